@@ -1,0 +1,420 @@
+"""Numba kernels of the far field: one finite-volume stage, boundaries, a full SSP-RK step.
+
+Scheme (per stage, one fused pass over the faces):
+
+1. MUSCL reconstruction with a limiter of the depth h, the surface
+   eta = h + z_b and the velocity u = hu/h; a dry cell (h <= h_dry) is
+   reconstructed at first order with u = 0. The bed at a face is
+   z = eta - h of the same side.
+2. Hydrostatic reconstruction (Audusse, Bouchut, Bristeau, Klein & Perthame
+   2004, SIAM J. Sci. Comput. 25, doi:10.1137/S1064827503431090): at the face
+   z* = max(z_l, z_r), h*_{l,r} = max(0, eta_{l,r} - z*). The flux F(q*_l, q*_r)
+   is corrected on each side by g/2 (h_side^2 - h*_side^2) and each cell gets the
+   centred second-order bed source -g h_i (d eta_i - d h_i) / dx. Lake at rest,
+   shorelines included, is an exact steady state; h stays >= 0 under the CFL
+   condition max|s| dt / dx <= 1/2 per stage.
+3. Numerical flux of ``riemann.py`` (HLL by default).
+4. Optional Manning friction, semi-implicit in each stage:
+   hu <- hu / (1 + dt g n^2 |u| / h^(4/3)); with ``manning_n=None`` numba
+   compiles a specialisation without it (absent costs nothing).
+
+Time integration: strong-stability-preserving Runge-Kutta in Shu-Osher form
+(Gottlieb, Shu & Tadmor 2001, SIAM Rev. 43, doi:10.1137/S003614450036757X),
+order 1 (Euler), 2 (Heun) or 3. The mass crossing each boundary is accumulated
+with the scheme's effective weights, so the ledger closes to round-off.
+
+Layout: q[0] = h, q[1] = hu on ``n + 2 NG`` cells, NG = 2 ghost cells per side.
+"""
+import math
+
+import numpy as np
+from numba import njit
+
+from .riemann import (REGIME_NAMES, SUBCRITICAL_INFLOW, SUPERCRITICAL_INFLOW,
+                      SUPERCRITICAL_OUTFLOW, depth_from_discharge, invariants,
+                      limited_slope, numerical_flux, regime,
+                      state_from_invariants)
+
+H, HU = 0, 1
+NG = 2
+
+# Boundary kinds (ints passed to kernels).
+WALL, OPEN, DISCHARGE, LEVEL, WAVE, EXTERNAL = 0, 1, 2, 3, 4, 5
+BOUNDARY_KINDS = {"wall": WALL, "open": OPEN, "discharge": DISCHARGE,
+                  "level": LEVEL, "wave": WAVE, "external": EXTERNAL}
+# Wave kinds for WAVE boundaries: params = [kind, amplitude, crest|period, h0, ...]
+SOLITARY, SINE = 0, 1
+N_PARAMS = 8
+
+# Shu-Osher coefficients: stage k computes  q_k = a_k q_0 + b_k (q_{k-1} + dt L(q_{k-1}))
+# at time t + c_k dt; w_k is the weight of stage k's fluxes in the full step.
+
+
+@njit(cache=True)
+def ssp_coefficients(order):
+    """(a, b, c, w) of the SSP Runge-Kutta scheme of order 1, 2 or 3 in Shu-Osher form."""
+    if order == 1:
+        return np.array([0.0]), np.array([1.0]), np.array([0.0]), np.array([1.0])
+    if order == 2:
+        return (np.array([0.0, 0.5]), np.array([1.0, 0.5]), np.array([0.0, 1.0]),
+                np.array([0.5, 0.5]))
+    return (np.array([0.0, 0.75, 1.0 / 3.0]), np.array([1.0, 0.25, 2.0 / 3.0]),
+            np.array([0.0, 1.0, 0.5]), np.array([1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0]))
+
+
+# Ledger slots
+L_IN_LEFT, L_IN_RIGHT, L_CLIPPED, L_MOM_LEFT, L_MOM_RIGHT = 0, 1, 2, 3, 4
+N_LEDGER = 5
+
+
+@njit(cache=True, inline="always")
+def cell_velocity(h, hu, h_dry):
+    """Velocity u = hu/h of a wet cell, 0 in a dry one (h <= h_dry)."""
+    return hu / h if h > h_dry else 0.0
+
+
+@njit(cache=True)
+def stage(h, hu, zb, h0, hu0, h_out, hu_out, a, b, dt, dx, g, h_dry,
+          limiter, flux, manning_n, face_flux):
+    """One Shu-Osher stage: q_out = a q0 + b (q + dt L(q)) on the interior cells.
+
+    ``face_flux[0:2]`` receive the mass flux through the left and right boundary
+    faces, ``face_flux[2:4]`` the momentum flux, ``face_flux[4]`` the volume added
+    by clipping round-off negative depths to zero, ``face_flux[5]`` the most
+    negative depth before clipping. Returns the largest wave speed met.
+    """
+    n_tot = h.shape[0]
+    first = NG
+    last = n_tot - NG  # one past the last interior cell
+    inv_dx = 1.0 / dx
+    s_max = 0.0
+    clipped = 0.0
+    most_negative = 0.0
+
+    # rolling window of cells j-1 (m), j (c), j+1 (p) around face j
+    h_m = h[first - 2]
+    e_m = h_m + zb[first - 2]
+    u_m = cell_velocity(h_m, hu[first - 2], h_dry)
+    h_c = h[first - 1]
+    e_c = h_c + zb[first - 1]
+    u_c = cell_velocity(h_c, hu[first - 1], h_dry)
+    # slopes of the cell left of the first face
+    h_p = h[first]
+    e_p = h_p + zb[first]
+    u_p = cell_velocity(h_p, hu[first], h_dry)
+    if h_c > h_dry:
+        sh_l = limited_slope(h_c - h_m, h_p - h_c, limiter)
+        se_l = limited_slope(e_c - e_m, e_p - e_c, limiter)
+        su_l = limited_slope(u_c - u_m, u_p - u_c, limiter)
+    else:
+        sh_l = 0.0
+        se_l = 0.0
+        su_l = 0.0
+    hl_c = h_c
+    el_c = e_c
+    ul_c = u_c
+    # shift so that (m, c) = (first-1, first)
+    h_m, e_m, u_m = h_c, e_c, u_c
+    h_c, e_c, u_c = h_p, e_p, u_p
+
+    fh_prev = 0.0  # flux through the left face of cell j-1, as seen by that cell
+    fq_prev = 0.0
+    for j in range(first, last + 1):
+        # cell j is (h_c, e_c, u_c); neighbour j+1
+        h_p = h[j + 1]
+        e_p = h_p + zb[j + 1]
+        u_p = cell_velocity(h_p, hu[j + 1], h_dry)
+        if h_c > h_dry:
+            sh_r = limited_slope(h_c - h_m, h_p - h_c, limiter)
+            se_r = limited_slope(e_c - e_m, e_p - e_c, limiter)
+            su_r = limited_slope(u_c - u_m, u_p - u_c, limiter)
+        else:
+            sh_r = 0.0
+            se_r = 0.0
+            su_r = 0.0
+        # face j between cell j-1 (left, values hl_c..) and cell j (right)
+        hf_l = hl_c + 0.5 * sh_l
+        ef_l = el_c + 0.5 * se_l
+        uf_l = ul_c + 0.5 * su_l
+        hf_r = h_c - 0.5 * sh_r
+        ef_r = e_c - 0.5 * se_r
+        uf_r = u_c - 0.5 * su_r
+        z_face = max(ef_l - hf_l, ef_r - hf_r)
+        hs_l = max(0.0, ef_l - z_face)
+        hs_r = max(0.0, ef_r - z_face)
+        fh, fq, s = numerical_flux(hs_l, uf_l, hs_r, uf_r, g, flux)
+        if s > s_max:
+            s_max = s
+        fq_l = fq + 0.5 * g * (hf_l * hf_l - hs_l * hs_l)
+        fq_r = fq + 0.5 * g * (hf_r * hf_r - hs_r * hs_r)
+        if j == first:
+            face_flux[0] = fh
+            face_flux[2] = fq_r
+        else:
+            # cell j-1 now has both faces: update it
+            i = j - 1
+            src = -g * hl_c * (se_l - sh_l) * inv_dx
+            rh = (fh_prev - fh) * inv_dx
+            rq = (fq_prev - fq_l) * inv_dx + src
+            hn = a * h0[i] + b * (h[i] + dt * rh)
+            qn = a * hu0[i] + b * (hu[i] + dt * rq)
+            if hn <= h_dry:
+                if hn < 0.0:
+                    if hn < most_negative:
+                        most_negative = hn
+                    clipped -= hn * dx
+                    hn = 0.0
+                qn = 0.0
+            elif manning_n is not None:
+                hin = h[i]
+                if hin > h_dry:
+                    cf = g * manning_n * manning_n * abs(hu[i] / hin) / hin ** (4.0 / 3.0)
+                    qn = qn / (1.0 + b * dt * cf)
+            h_out[i] = hn
+            hu_out[i] = qn
+        if j == last:
+            face_flux[1] = fh
+            face_flux[3] = fq_l
+        fh_prev = fh
+        fq_prev = fq_r
+        # advance the window
+        hl_c, el_c, ul_c = h_c, e_c, u_c
+        sh_l, se_l, su_l = sh_r, se_r, su_r
+        h_m, e_m, u_m = h_c, e_c, u_c
+        h_c, e_c, u_c = h_p, e_p, u_p
+    face_flux[4] = clipped
+    face_flux[5] = most_negative
+    return s_max
+
+
+@njit(cache=True)
+def incident_wave(params, t, g):
+    """Surface elevation and depth-mean velocity (eta, u) of the incident wave at the boundary.
+
+    params = [kind, amplitude, crest | period, h0, x_boundary, direction, ...]
+    Solitary: the exact Serre-Green-Naghdi solitary wave (Serre 1953; Rayleigh
+    1876), eta = a sech^2(k (x - x_crest - c t)), c = sqrt(g (h0 + a)),
+    k = sqrt(3 a / (4 h0^2 (h0 + a))), u = c eta / (h0 + eta), travelling in
+    ``direction`` (+1 towards +x). Sine: eta = a sin(2 pi t / T), shallow-water
+    simple wave u = direction * 2 (sqrt(g (h0 + eta)) - sqrt(g h0)).
+    """
+    kind = int(params[0])
+    a = params[1]
+    h0 = params[3]
+    direction = params[5]
+    if kind == SOLITARY:
+        c = math.sqrt(g * (h0 + a))
+        k = math.sqrt(3.0 * a / (4.0 * h0 * h0 * (h0 + a)))
+        xi = direction * (params[4] - params[2]) - c * t
+        arg = k * xi
+        if abs(arg) > 300.0:
+            return 0.0, 0.0
+        sech = 1.0 / math.cosh(arg)
+        eta = a * sech * sech
+        return eta, direction * c * eta / (h0 + eta)
+    eta = a * math.sin(2.0 * math.pi * t / params[2])
+    return eta, direction * 2.0 * (math.sqrt(g * max(h0 + eta, 0.0)) - math.sqrt(g * h0))
+
+
+@njit(cache=True)
+def boundary_state(kind, side, h_i, u_i, zb_b, params, t, g):
+    """Depth and velocity (h_b, u_b) imposed at one boundary, and the regime used.
+
+    side = -1 (left) or +1 (right): the outward normal. Every open kind goes
+    through the same Riemann-invariant mechanism (DESIGN.md, founding talk):
+    the outgoing invariant w_out = u_n + 2c comes from the inside cell, the
+    incoming w_in = u_n - 2c from the boundary data; supercritical outflow
+    takes both from inside, supercritical inflow imposes both.
+    """
+    un_i = side * u_i
+    w_out, _ = invariants(h_i, un_i, g)
+    reg = regime(h_i, un_i, g)
+    if reg == SUPERCRITICAL_OUTFLOW and kind != EXTERNAL:
+        return h_i, u_i, reg
+    if kind == OPEN:
+        # params = [h_still, u_still]
+        h_s = params[0]
+        un_s = side * params[1]
+        if reg == SUPERCRITICAL_INFLOW:
+            return h_s, params[1], reg
+        _, w_in = invariants(h_s, un_s, g)
+        hb, unb = state_from_invariants(w_out, w_in, g)
+        return hb, side * unb, reg
+    if kind == DISCHARGE:
+        # params = [q, level (NaN: none)]
+        q_n = side * params[0]
+        lev = params[1]
+        if reg == SUPERCRITICAL_INFLOW and not math.isnan(lev):
+            hb = max(lev - zb_b, 0.0)
+            return hb, (params[0] / hb if hb > 0.0 else 0.0), reg
+        hb = depth_from_discharge(q_n, w_out, g)
+        return hb, (params[0] / hb if hb > 0.0 else 0.0), reg
+    if kind == LEVEL:
+        # params = [level]
+        hb = max(params[0] - zb_b, 0.0)
+        if reg == SUPERCRITICAL_INFLOW:
+            return hb, u_i, reg
+        unb = w_out - 2.0 * math.sqrt(g * hb)
+        return hb, side * unb, reg
+    if kind == WAVE:
+        eta_in, u_in = incident_wave(params, t, g)
+        h_in = max(params[3] + eta_in, 0.0)
+        if reg == SUPERCRITICAL_INFLOW:
+            return h_in, u_in, reg
+        _, w_in = invariants(h_in, side * u_in, g)
+        hb, unb = state_from_invariants(w_out, w_in, g)
+        return hb, side * unb, reg
+    if kind == EXTERNAL:
+        # params = [w_in, h_ext, u_ext]: the incoming invariant set by a coupler,
+        # and the full outside state for supercritical inflow.
+        if reg == SUPERCRITICAL_OUTFLOW:
+            return h_i, u_i, reg
+        if reg == SUPERCRITICAL_INFLOW:
+            return params[1], params[2], reg
+        hb, unb = state_from_invariants(w_out, params[0], g)
+        return hb, side * unb, reg
+    return h_i, -u_i, reg  # not reached (walls are mirrored in fill_ghosts)
+
+
+@njit(cache=True)
+def fill_ghosts(h, hu, zb, kinds, params, t, g, h_dry, regimes):
+    """Fill the NG ghost cells of both sides from the boundary kinds and data.
+
+    Walls mirror the interior (h, -hu, z_b): the mass flux through the wall face
+    is then exactly zero. Other kinds set both ghost cells to the boundary
+    state of ``boundary_state`` over the bed of the last interior cell.
+    """
+    n_tot = h.shape[0]
+    for s in range(2):
+        side = -1.0 if s == 0 else 1.0
+        i_in = NG if s == 0 else n_tot - NG - 1
+        kind = kinds[s]
+        if kind == WALL:
+            for k in range(NG):
+                src = i_in + k if s == 0 else i_in - k
+                dst = i_in - 1 - k if s == 0 else i_in + 1 + k
+                h[dst] = h[src]
+                hu[dst] = -hu[src]
+                zb[dst] = zb[src]
+            regimes[s] = -1
+            continue
+        u_i = cell_velocity(h[i_in], hu[i_in], h_dry)
+        hb, ub, reg = boundary_state(kind, side, h[i_in], u_i, zb[i_in], params[s], t, g)
+        regimes[s] = reg
+        for k in range(NG):
+            dst = i_in - 1 - k if s == 0 else i_in + 1 + k
+            h[dst] = hb
+            hu[dst] = hb * ub
+            zb[dst] = zb[i_in]
+
+
+@njit(cache=True)
+def max_wave_speed(h, hu, h_dry):
+    """max(|u| + sqrt(g h)) / sqrt(g) over interior cells, without the factor sqrt(g)."""
+    s = 0.0
+    for i in range(NG, h.shape[0] - NG):
+        hi = h[i]
+        if hi > h_dry:
+            v = abs(hu[i] / hi) + math.sqrt(hi)
+            if v > s:
+                s = v
+    return s
+
+
+@njit(cache=True)
+def ssp_step(q, zb, work, dt, t, dx, g, h_dry, order, limiter, flux,
+             kinds, params, manning_n, ledger, regime_counts, negative_tolerance):
+    """Advance q by one SSP-RK step of size dt in place; return the largest wave speed met.
+
+    ``work`` is a (3, 2, n_tot) scratch array holding q0 and the stages. The
+    boundary mass and momentum fluxes, weighted as the scheme weights them, are
+    added to ``ledger``; ``regime_counts[side, regime]`` counts the stages that
+    used each regime. If any stage produced a depth below -negative_tolerance
+    (the step was too large for positivity), q, ledger and counts are left
+    untouched and -1 is returned: the caller retries with a smaller step.
+    Depths between -negative_tolerance and 0 are round-off: they are set to 0
+    and the volume so added is booked in ``ledger[L_CLIPPED]``.
+    """
+    a_c, b_c, c_c, w_c = ssp_coefficients(order)
+    h0 = q[0]
+    hu0 = q[1]
+    n_tot = h0.shape[0]
+    work[0, 0, :] = h0
+    work[0, 1, :] = hu0
+    regimes = np.empty(2, dtype=np.int64)
+    face_flux = np.zeros(6)
+    acc = np.zeros(N_LEDGER)
+    counts = np.zeros((2, 4), dtype=np.int64)
+    src = 0
+    s_max = 0.0
+    for st in range(order):
+        dst = 1 + (st % 2)
+        hh = work[src, 0]
+        qq = work[src, 1]
+        fill_ghosts(hh, qq, zb, kinds, params, t + c_c[st] * dt, g, h_dry, regimes)
+        for s in range(2):
+            if regimes[s] >= 0:
+                counts[s, regimes[s]] += 1
+        s_max = stage(hh, qq, zb, work[0, 0], work[0, 1], work[dst, 0], work[dst, 1],
+                      a_c[st], b_c[st], dt, dx, g, h_dry, limiter, flux, manning_n,
+                      face_flux)
+        if face_flux[5] < -negative_tolerance:
+            return -1.0
+        acc[L_IN_LEFT] += dt * w_c[st] * face_flux[0]
+        acc[L_IN_RIGHT] -= dt * w_c[st] * face_flux[1]
+        acc[L_MOM_LEFT] += dt * w_c[st] * face_flux[2]
+        acc[L_MOM_RIGHT] -= dt * w_c[st] * face_flux[3]
+        acc[L_CLIPPED] += face_flux[4]
+        src = dst
+    for i in range(NG, n_tot - NG):
+        h0[i] = work[src, 0, i]
+        hu0[i] = work[src, 1, i]
+    fill_ghosts(h0, hu0, zb, kinds, params, t + dt, g, h_dry, regimes)
+    for m in range(N_LEDGER):
+        ledger[m] += acc[m]
+    for s in range(2):
+        for r in range(4):
+            regime_counts[s, r] += counts[s, r]
+    return s_max
+
+
+@njit(cache=True)
+def interpolate_eta(h, zb, x0, dx, xs, out):
+    """Surface elevation eta = h + z_b at positions xs, linear between cell centres.
+
+    x0 is the centre of the first interior cell. Positions beyond the outer
+    centres take the end value.
+    """
+    n = h.shape[0] - 2 * NG
+    for k in range(xs.shape[0]):
+        r = (xs[k] - x0) / dx
+        if r <= 0.0:
+            out[k] = h[NG] + zb[NG]
+            continue
+        if r >= n - 1:
+            out[k] = h[NG + n - 1] + zb[NG + n - 1]
+            continue
+        i = int(r)
+        f = r - i
+        e0 = h[NG + i] + zb[NG + i]
+        e1 = h[NG + i + 1] + zb[NG + i + 1]
+        out[k] = (1.0 - f) * e0 + f * e1
+
+
+@njit(cache=True)
+def highest_wet_bed(h, zb, wet_depth):
+    """Largest z_b over interior cells with h > wet_depth (-inf if none)."""
+    z = -np.inf
+    for i in range(NG, h.shape[0] - NG):
+        if h[i] > wet_depth and zb[i] > z:
+            z = zb[i]
+    return z
+
+
+@njit(cache=True)
+def check_finite(h, hu):
+    """Index of the first interior cell with a non-finite or negative value, or -1."""
+    for i in range(NG, h.shape[0] - NG):
+        if not (math.isfinite(h[i]) and math.isfinite(hu[i])) or h[i] < 0.0:
+            return i
+    return -1

@@ -1,0 +1,267 @@
+"""The far-field model: 1D shallow water (Saint-Venant) on a uniform grid.
+
+Implements the model protocol of DESIGN.md (``time``, ``max_dt()``,
+``step(dt)``, ``diagnostics()``, ``to_dataset()``). Numerics in
+``kernels.py``; optional terms and boundaries in ``terms.py``.
+"""
+import math
+
+import numpy as np
+
+from . import kernels as K
+from .riemann import FLUXES, LIMITERS, REGIME_NAMES
+from .terms import Boundary, FrictionManning, Wall
+
+
+class BlowUp(RuntimeError):
+    """A numerical failure, with the time, place and quantity that went wrong."""
+
+    def __init__(self, message, time=None, x=None, quantity=None):
+        super().__init__(message)
+        self.time = time
+        self.x = x
+        self.quantity = quantity
+
+
+class ShallowWater1D:
+    """Well-balanced, positivity-preserving finite-volume shallow-water model.
+
+    Parameters
+    ----------
+    x_start, x_end : float
+        Extent of the channel (m).
+    cells : int
+        Number of cells (uniform spacing dx = (x_end - x_start) / cells).
+    bed : callable or array
+        Bed elevation z_b (m): a function of x (vectorised) or the values at the
+        cell centres.
+    gravity : float
+        g (m/s^2).
+    cfl : float
+        Courant number max(|u| + c) dt / dx. Positivity of the second-order
+        scheme holds up to 0.5 (Audusse et al. 2004); default 0.45.
+    left, right : Boundary
+        Boundary descriptions from ``terms.py`` (default: walls).
+    friction : FrictionManning or None
+        Manning friction; None means the term is never evaluated.
+    limiter, flux : str
+        Names from ``riemann.LIMITERS`` and ``riemann.FLUXES``.
+    order : int
+        SSP Runge-Kutta order (1, 2 or 3).
+    dry_depth : float
+        Depth (m) at or below which a cell is dry: its velocity is zero.
+    """
+
+    name = "farfield"
+
+    def __init__(self, x_start, x_end, cells, bed=0.0, gravity=9.81, cfl=0.45,
+                 left=None, right=None, friction=None, limiter="mc",
+                 flux="hll", order=2, dry_depth=1e-10):
+        if not x_end > x_start:
+            raise ValueError(f"x = [{x_start}, {x_end}]: x_end must exceed x_start")
+        if int(cells) < 4:
+            raise ValueError(f"cells = {cells}: need at least 4")
+        if limiter not in LIMITERS:
+            raise ValueError(f"limiter {limiter!r}: allowed {sorted(LIMITERS)}")
+        if flux not in FLUXES:
+            raise ValueError(f"flux {flux!r}: allowed {sorted(FLUXES)}")
+        if order not in (1, 2, 3):
+            raise ValueError(f"order {order!r}: allowed 1, 2, 3")
+        if friction is not None and not isinstance(friction, FrictionManning):
+            raise TypeError("friction must be a FrictionManning or None")
+        self.x_start = float(x_start)
+        self.x_end = float(x_end)
+        self.cells = int(cells)
+        self.dx = (self.x_end - self.x_start) / self.cells
+        self.g = float(gravity)
+        self.cfl = float(cfl)
+        self.left = left if left is not None else Wall()
+        self.right = right if right is not None else Wall()
+        self.friction = friction
+        self.limiter = limiter
+        self.flux = flux
+        self.order = int(order)
+        self.dry_depth = float(dry_depth)
+        self.negative_tolerance = 1e-12
+
+        n_tot = self.cells + 2 * K.NG
+        self.x = self.x_start + (np.arange(self.cells) + 0.5) * self.dx
+        self.q = np.zeros((2, n_tot))
+        self.zb = np.zeros(n_tot)
+        zb = bed(self.x) if callable(bed) else np.broadcast_to(np.asarray(bed, float), self.x.shape)
+        self.zb[K.NG:K.NG + self.cells] = zb
+        self.zb[:K.NG] = zb[0]
+        self.zb[K.NG + self.cells:] = zb[-1]
+        self._work = np.zeros((3, 2, n_tot))
+        self.ledger = np.zeros(K.N_LEDGER)
+        self.regime_counts = np.zeros((2, 4), dtype=np.int64)
+        self._kinds = np.array([self.left.kind, self.right.kind], dtype=np.int64)
+        self._params = np.zeros((2, K.N_PARAMS))
+        self._limiter = LIMITERS[limiter]
+        self._flux = FLUXES[flux]
+        self._manning = None if friction is None else float(friction.n)
+        self.time = 0.0
+        self.steps = 0
+        self.retries = 0
+        self._speed = 0.0
+        self._eta_buf = np.zeros(1)
+
+    # ------------------------------------------------------------------ state
+    @property
+    def interior(self):
+        return slice(K.NG, K.NG + self.cells)
+
+    @property
+    def h(self):
+        return self.q[K.H, self.interior]
+
+    @property
+    def hu(self):
+        return self.q[K.HU, self.interior]
+
+    @property
+    def bed(self):
+        return self.zb[self.interior]
+
+    @property
+    def u(self):
+        h = self.h
+        return np.where(h > self.dry_depth, self.hu / np.where(h > self.dry_depth, h, 1.0), 0.0)
+
+    @property
+    def eta(self):
+        return self.h + self.bed
+
+    def set_state(self, h, u=0.0, time=0.0):
+        """Set depth h (m) and depth-mean velocity u (m/s) at the cell centres."""
+        h = np.broadcast_to(np.asarray(h, float), self.x.shape)
+        u = np.broadcast_to(np.asarray(u, float), self.x.shape)
+        if np.any(~np.isfinite(h)) or np.any(h < 0):
+            raise ValueError("initial depth must be finite and >= 0")
+        self.q[K.H, self.interior] = h
+        self.q[K.HU, self.interior] = np.where(h > self.dry_depth, h * u, 0.0)
+        self.time = float(time)
+        self._init_boundaries()
+        self._fill_ghosts()
+        self._speed = K.max_wave_speed(self.q[0], self.q[1], self.dry_depth) * math.sqrt(self.g)
+
+    def _init_boundaries(self):
+        """Boundary parameter vectors from the state at the boundary cells."""
+        for s, (bnd, i) in enumerate(((self.left, 0), (self.right, self.cells - 1))):
+            side = -1.0 if s == 0 else 1.0
+            x_b = self.x_start if s == 0 else self.x_end
+            self._params[s] = bnd.parameters(side, x_b, self.bed[i], self.h[i], self.u[i], self.g)
+
+    def _fill_ghosts(self):
+        regimes = np.zeros(2, dtype=np.int64)
+        K.fill_ghosts(self.q[0], self.q[1], self.zb, self._kinds, self._params,
+                      self.time, self.g, self.dry_depth, regimes)
+
+    def set_external(self, side, w_in, h_ext, u_ext):
+        """Data of an ``External`` side (0 left, 1 right): incoming invariant and outside state."""
+        self._params[side, 0] = w_in
+        self._params[side, 1] = h_ext
+        self._params[side, 2] = u_ext
+
+    # --------------------------------------------------------------- protocol
+    def max_dt(self):
+        """Largest stable step: cfl * dx / max(|u| + c) over cells and faces."""
+        if self._speed <= 0.0:
+            return math.inf
+        return self.cfl * self.dx / self._speed
+
+    def step(self, dt, _depth=0):
+        """Advance by dt (s). A step that would break positivity is split in halves."""
+        s = K.ssp_step(self.q, self.zb, self._work, dt, self.time, self.dx, self.g,
+                       self.dry_depth, self.order, self._limiter, self._flux,
+                       self._kinds, self._params, self._manning, self.ledger,
+                       self.regime_counts, self.negative_tolerance)
+        if s < 0.0:
+            if _depth >= 20:
+                raise BlowUp(f"far field: depth negative at t = {self.time:.6g} s even with "
+                             f"dt = {dt:.3g} s", time=self.time, quantity="h")
+            self.retries += 1
+            self.step(0.5 * dt, _depth + 1)
+            self.step(0.5 * dt, _depth + 1)
+            return
+        self.time += dt
+        self.steps += 1
+        cell_speed = K.max_wave_speed(self.q[0], self.q[1], self.dry_depth) * math.sqrt(self.g)
+        self._speed = max(s, cell_speed)
+
+    def check(self):
+        """Raise BlowUp naming time, place and quantity if the state is not finite or h < 0."""
+        i = K.check_finite(self.q[0], self.q[1])
+        if i >= 0:
+            x = self.x[i - K.NG]
+            hv, qv = self.q[0, i], self.q[1, i]
+            what = "h" if not math.isfinite(hv) or hv < 0 else "hu"
+            raise BlowUp(f"far field blew up at t = {self.time:.6g} s, x = {x:.6g} m: "
+                         f"{what} = {hv if what == 'h' else qv!r}",
+                         time=self.time, x=float(x), quantity=what)
+
+    def volume(self):
+        """Water volume per unit width (m^2)."""
+        return float(np.sum(self.h) * self.dx)
+
+    def diagnostics(self):
+        h = self.h
+        u = self.u
+        zb = self.bed
+        return {
+            "volume": self.volume(),
+            "momentum": float(np.sum(self.hu) * self.dx),
+            "energy": float(np.sum(0.5 * h * u * u + 0.5 * self.g * h * h + self.g * h * zb) * self.dx),
+            "inflow_left": float(self.ledger[K.L_IN_LEFT]),
+            "inflow_right": float(self.ledger[K.L_IN_RIGHT]),
+            "clipped": float(self.ledger[K.L_CLIPPED]),
+        }
+
+    def regimes(self):
+        """Stages spent in each boundary regime, per side (walls report nothing)."""
+        out = {}
+        for s, side in enumerate(("left", "right")):
+            if self._kinds[s] == K.WALL:
+                continue
+            out[side] = {REGIME_NAMES[r]: int(self.regime_counts[s, r])
+                         for r in range(4) if self.regime_counts[s, r]}
+        return out
+
+    def eta_at(self, xs, out=None):
+        """Surface elevation at positions xs (linear between cell centres)."""
+        xs = np.asarray(xs, float)
+        if out is None:
+            out = np.empty(xs.shape)
+        K.interpolate_eta(self.q[0], self.zb, self.x[0], self.dx, xs, out)
+        return out
+
+    def highest_wet_bed(self, wet_depth):
+        return K.highest_wet_bed(self.q[0], self.zb, wet_depth)
+
+    def to_dataset(self):
+        import xarray as xr
+        x = xr.DataArray(self.x, dims="x", attrs={"units": "m", "long_name": "cell centre",
+                                                  "axis": "X"})
+        return xr.Dataset(
+            {
+                "h": ("x", self.h.copy(), {"units": "m", "long_name": "water depth"}),
+                "u": ("x", self.u, {"units": "m s-1", "long_name": "depth-mean velocity"}),
+                "eta": ("x", self.eta, {"units": "m", "long_name": "free-surface elevation"}),
+                "zb": ("x", self.bed.copy(), {"units": "m", "long_name": "bed elevation"}),
+            },
+            coords={"x": x, "time": self.time},
+        )
+
+    def describe(self):
+        terms = ["shallow water (Saint-Venant)"]
+        if self.friction is not None:
+            terms.append(f"Manning friction n = {self.friction.n:g}")
+        return {
+            "cells": self.cells,
+            "dx": self.dx,
+            "scheme": f"MUSCL-{self.limiter} + hydrostatic reconstruction + {self.flux}, SSP-RK{self.order}",
+            "cfl": self.cfl,
+            "terms": terms,
+            "left": self.left.describe(),
+            "right": self.right.describe(),
+        }
