@@ -58,8 +58,12 @@ def ssp_coefficients(order):
     if order == 2:
         return (np.array([0.0, 0.5]), np.array([1.0, 0.5]), np.array([0.0, 1.0]),
                 np.array([0.5, 0.5]))
-    return (np.array([0.0, 0.75, 1.0 / 3.0]), np.array([1.0, 0.25, 2.0 / 3.0]),
-            np.array([0.0, 1.0, 0.5]), np.array([1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0]))
+    # a_3 = 1 - fl(2/3) is exact (Sterbenz), so a_3 + b_3 == 1 exactly; with
+    # a_3 = fl(1/3) the sum is 1 - 2^-54 and a closed basin loses that fraction
+    # of its volume every step.
+    b3 = 2.0 / 3.0
+    return (np.array([0.0, 0.75, 1.0 - b3]), np.array([1.0, 0.25, b3]),
+            np.array([0.0, 1.0, 0.5]), np.array([0.25 * b3, 0.25 * b3, b3]))
 
 
 # Ledger slots
@@ -77,6 +81,11 @@ def cell_velocity(h, hu, h_dry):
 def stage(h, hu, zb, h0, hu0, h_out, hu_out, a, b, dt, dx, g, h_dry,
           limiter, flux, manning_n, face_flux):
     """One Shu-Osher stage: q_out = a q0 + b (q + dt L(q)) on the interior cells.
+
+    Every scheme of ``ssp_coefficients`` has a + b = 1 exactly, and the update is
+    evaluated as q0 + b (q + dt L(q) - q0): rounding then acts on the increment,
+    not on a q0 (the form a q0 + b (...) drifts a closed basin's volume by about
+    1e-17 per step with SSP-RK3, i.e. 1e-12 after 1e5 steps).
 
     ``face_flux[0:2]`` receive the mass flux through the left and right boundary
     faces, ``face_flux[2:4]`` the momentum flux, ``face_flux[4]`` the volume added
@@ -156,8 +165,8 @@ def stage(h, hu, zb, h0, hu0, h_out, hu_out, a, b, dt, dx, g, h_dry,
             src = -g * hl_c * (se_l - sh_l) * inv_dx
             rh = (fh_prev - fh) * inv_dx
             rq = (fq_prev - fq_l) * inv_dx + src
-            hn = a * h0[i] + b * (h[i] + dt * rh)
-            qn = a * hu0[i] + b * (hu[i] + dt * rq)
+            hn = h0[i] + b * (h[i] + dt * rh - h0[i])
+            qn = hu0[i] + b * (hu[i] + dt * rq - hu0[i])
             if hn <= h_dry:
                 if hn < 0.0:
                     if hn < most_negative:

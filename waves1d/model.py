@@ -247,7 +247,8 @@ class ShallowWater1D:
                 "h": ("x", self.h.copy(), {"units": "m", "long_name": "water depth"}),
                 "u": ("x", self.u, {"units": "m s-1", "long_name": "depth-mean velocity"}),
                 "eta": ("x", self.eta, {"units": "m", "long_name": "free-surface elevation"}),
-                "zb": ("x", self.bed.copy(), {"units": "m", "long_name": "bed elevation"}),
+                "zb": ("x", self.bed.copy(), {"units": "m", "long_name": "bed elevation",
+                                               "varies_with": "space"}),
             },
             coords={"x": x, "time": self.time},
         )

@@ -1,0 +1,85 @@
+"""Build only the models and terms a scene asks for, in their initial state."""
+import math
+
+import numpy as np
+
+from waves1d import (Discharge, FrictionManning, Level, Open, ShallowWater1D, Wall,
+                     Wave)
+
+from .scene import SceneError
+
+
+def initial_depth(scene, x):
+    """Depth h (m) and velocity u (m/s) at positions x from [initial] (before any solitary wave)."""
+    zb = scene.bed(x)
+    ini = scene.initial
+    if ini.dam is not None:
+        level = np.where(x < ini.dam.x, ini.dam.left_level, ini.dam.right_level)
+    else:
+        level = np.full_like(x, ini.level)
+    h = np.maximum(level - zb, 0.0)
+    u = np.where(h > 0.0, ini.velocity, 0.0)
+    return h, u
+
+
+def solitary_wave(x, amplitude, depth, crest, g):
+    """Exact Serre-Green-Naghdi solitary wave (eta, u) travelling towards +x (Serre 1953).
+
+    eta = a sech^2(k (x - crest)), k = sqrt(3 a / (4 d^2 (d + a))),
+    c = sqrt(g (d + a)), u = c eta / (d + eta) (mass flux of a permanent form).
+    """
+    k = math.sqrt(3.0 * amplitude / (4.0 * depth ** 2 * (depth + amplitude)))
+    c = math.sqrt(g * (depth + amplitude))
+    arg = np.clip(k * (x - crest), -300.0, 300.0)
+    eta = amplitude / np.cosh(arg) ** 2
+    return eta, c * eta / (depth + eta)
+
+
+def _boundary(spec):
+    if spec.type == "wall":
+        return Wall()
+    if spec.type == "open":
+        return Open()
+    if spec.type == "discharge":
+        return Discharge(spec.q, float("nan") if spec.level is None else spec.level)
+    if spec.type == "level":
+        return Level(spec.level)
+    if spec.type == "wave":
+        w = spec.wave
+        return Wave(w["kind"], w["amplitude"], crest=w.get("crest", float("nan")),
+                    period=w.get("period", float("nan")))
+    raise SceneError(f"boundary type {spec.type!r}: not available for the far field in this version")
+
+
+def build_farfield(scene):
+    far = scene.farfield
+    if far.dispersion is not None:
+        raise SceneError("farfield.dispersion: the Serre-Green-Naghdi dispersive term is not "
+                         "available in this version; remove the table for plain shallow water")
+    friction = None
+    if far.friction is not None:
+        friction = FrictionManning(far.friction["n"])
+    model = ShallowWater1D(far.x[0], far.x[1], far.cells, bed=scene.bed, gravity=scene.gravity,
+                           cfl=far.cfl, left=_boundary(far.left), right=_boundary(far.right),
+                           friction=friction, limiter=far.limiter, flux=far.flux,
+                           order=far.order, dry_depth=far.dry_depth)
+    h, u = initial_depth(scene, model.x)
+    sol = scene.initial.solitary
+    if sol is not None:
+        d = float(np.interp(sol.crest, model.x, h))
+        if d <= 0.0:
+            raise SceneError(f"initial.solitary.crest = {sol.crest:g}: the bed is dry there")
+        eta, us = solitary_wave(model.x, sol.amplitude, d, sol.crest, scene.gravity)
+        wet = h > 0.0
+        u = np.where(wet, u + us, u)
+        h = np.where(wet, h + eta, h)
+    model.set_state(h, u)
+    return model
+
+
+def build(scene):
+    """The model a scene runs: the far field, or (later) the near field or the coupler."""
+    if scene.nearfield is not None:
+        raise SceneError("nearfield: the SPH near field is not available in this version; "
+                         "remove [nearfield] to run the far field alone")
+    return build_farfield(scene)

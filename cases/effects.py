@@ -1,0 +1,168 @@
+"""Which effects a scene calls for, read from its numbers (``wavecouple check``).
+
+From the waves a scene generates (an initial solitary wave, a wave boundary)
+and its bathymetry, compute the dimensionless numbers that decide which terms
+matter and say which the scene has, lacks (and what that costs) or could drop:
+
+- kh (k from the linear dispersion relation of Airy, omega^2 = g k tanh(kh)):
+  the phase speed of plain shallow water, sqrt(g h), is too fast by
+  sqrt(kh / tanh(kh)) - 1 (14.6 % at kh = 1).
+- a/h, the nonlinearity, and the Ursell number U = a L^2 / h^3 (> ~ 26 : the
+  wave steepens and nonlinear shallow-water behaviour dominates; << 1 : linear).
+- the Froude number u / sqrt(g h) of the imposed flows.
+- breaking: a/h > 0.78 (McCowan 1894) at the shallowest wet point after
+  Green's-law shoaling a ~ h^(-1/4); for a solitary wave on a plane beach
+  of slope 1:cot, breaking when H/d > 0.8183 cot^(-10/9) (Synolakis 1987,
+  J. Fluid Mech. 185, doi:10.1017/S002211208700329X).
+"""
+import math
+
+import numpy as np
+
+
+def airy_kh(period, depth, g):
+    """kh from omega^2 = g k tanh(k h) (Newton from the shallow-water guess)."""
+    omega = 2.0 * math.pi / period
+    k = omega / math.sqrt(g * depth)
+    for _ in range(50):
+        f = g * k * math.tanh(k * depth) - omega ** 2
+        df = g * math.tanh(k * depth) + g * k * depth / math.cosh(k * depth) ** 2
+        k_new = k - f / df
+        if abs(k_new - k) < 1e-14 * k:
+            k = k_new
+            break
+        k = k_new
+    return k * depth
+
+
+def swe_phase_error(kh):
+    """Relative phase-speed error of plain shallow water against Airy at kh."""
+    return math.sqrt(kh / math.tanh(kh)) - 1.0 if kh > 0 else 0.0
+
+
+def _waves(scene):
+    """(label, amplitude, kh at the generation depth, depth, wavelength) of each wave."""
+    g = scene.gravity
+    out = []
+    ini = scene.initial
+    far = scene.farfield
+    if ini.solitary is not None:
+        d = ini.level - float(scene.bed(ini.solitary.crest))
+        a = ini.solitary.amplitude
+        k = math.sqrt(3 * a / (4 * d ** 2 * (d + a)))
+        # effective wavelength of a solitary wave: the width holding 95 % of its mass
+        lam = 2 * math.atanh(0.95) / k
+        out.append(("initial solitary wave", a, 2 * math.pi / lam * d, d, lam))
+    if far is not None:
+        for side in ("left", "right"):
+            spec = getattr(far, side)
+            if spec.type != "wave":
+                continue
+            xb = far.x[0] if side == "left" else far.x[1]
+            d = ini.level - float(scene.bed(xb))
+            a = spec.wave["amplitude"]
+            if spec.wave["kind"] == "sine":
+                kh = airy_kh(spec.wave["period"], d, g)
+                lam = 2 * math.pi * d / kh
+            else:
+                k = math.sqrt(3 * a / (4 * d ** 2 * (d + a)))
+                lam = 2 * math.atanh(0.95) / k
+                kh = 2 * math.pi / lam * d
+            out.append((f"{side} wave boundary ({spec.wave['kind']})", a, kh, d, lam))
+    return out
+
+
+def report(scene, model):
+    """Lines of text: the numbers, and the terms needed, lacking or droppable."""
+    g = scene.gravity
+    lines = ["effects this scene calls for:"]
+    far = scene.farfield
+    x = model.x
+    h = model.h
+    wet = h > scene.output.wet_depth
+    has_disp = far.dispersion is not None
+    has_fric = far.friction is not None
+    needs_disp = False
+    waves = _waves(scene)
+    if not waves:
+        lines.append("  no waves are generated (no solitary wave, no wave boundary): "
+                     "dispersion would change nothing")
+    h_min = float(h[wet].min()) if np.any(wet) else 0.0
+    for label, a, kh, d, lam in waves:
+        err = swe_phase_error(kh)
+        ursell = a * lam ** 2 / d ** 3
+        lines.append(f"  {label}: a = {a:g} m on h = {d:g} m: a/h = {a / d:.3g}, kh = {kh:.3g}, "
+                     f"wavelength {lam:.3g} m, Ursell {ursell:.3g}")
+        if h_min > 0 and h_min < d:
+            kh_s = kh * (h_min / d) ** 0.5  # shallow-water scaling of k h at fixed period
+            lines.append(f"    at the shallowest wet point (h = {h_min:.3g} m): kh ~ {kh_s:.3g}, "
+                         f"a/h ~ {a * (d / h_min) ** 0.25 / h_min:.3g} (Green's law)")
+        if err > 0.01:
+            needs_disp = True
+            lines.append(f"    dispersion matters: shallow water makes the phase speed "
+                         f"{100 * err:.3g} % too fast at kh = {kh:.3g}")
+        else:
+            lines.append(f"    shallow water is within {100 * err:.2g} % of the Airy phase speed")
+        if ursell > 26 and a / d > 0.05:
+            lines.append("    strongly nonlinear (Ursell > 26): the wave steepens; "
+                         "a nonlinear model is required")
+        if a / d > 0.78:
+            lines.append(f"    a/h = {a / d:.3g} > 0.78: the wave breaks at once (McCowan 1894)")
+    slope = _beach_slope(scene, model)
+    for label, a, kh, d, lam in waves:
+        if slope is not None and "solitary" in label:
+            crit = 0.8183 * slope ** (-10.0 / 9.0)
+            verdict = "breaks" if a / d > crit else "does not break"
+            lines.append(f"  beach 1:{slope:.4g}: a solitary wave with H/d = {a / d:.3g} {verdict} "
+                         f"(threshold H/d = {crit:.3g}, Synolakis 1987); analytic runup "
+                         f"R/d = {2.831 * math.sqrt(slope) * (a / d) ** 1.25:.3g}")
+    fr = _froude(scene, model)
+    if fr is not None:
+        lines.append(f"  imposed flow: Froude number {fr:.3g} at the boundary "
+                     f"({'supercritical' if fr > 1 else 'subcritical'})")
+    lines.append("terms:")
+    if has_disp:
+        lines.append("  dispersion: present" + ("" if needs_disp else
+                     " but could be dropped: the waves are long enough for shallow water"))
+    else:
+        lines.append("  dispersion: absent" + (" - LACKING: see the phase-speed error above; "
+                     "add [farfield.dispersion]" if needs_disp else " (not needed)"))
+    if has_fric:
+        lines.append(f"  friction: Manning n = {far.friction['n']:g}"
+                     + (" (n = 0: the term costs time for no change; drop it)"
+                        if far.friction["n"] == 0 else ""))
+    else:
+        lines.append("  friction: absent (never evaluated); add [farfield.friction] for bed losses")
+    lines.append("  breaking: " + ("switch present" if far.breaking is not None else
+                 "no switch (plain shallow water breaks as a bore by itself)"))
+    return lines
+
+
+def _beach_slope(scene, model):
+    """cot(beta) of the steepest plane rising to the shoreline, or None without a shoreline."""
+    h = model.h
+    wet = h > scene.output.wet_depth
+    if not (np.any(wet) and np.any(~wet)):
+        return None
+    zb = model.bed
+    dz = np.diff(zb) / model.dx
+    i = int(np.argmax(np.abs(dz))) if dz.size else 0
+    s = abs(dz[i]) if dz.size else 0.0
+    return 1.0 / s if s > 0 else None
+
+
+def _froude(scene, model):
+    far = scene.farfield
+    g = scene.gravity
+    best = None
+    for side in ("left", "right"):
+        spec = getattr(far, side)
+        if spec.type != "discharge":
+            continue
+        xb = far.x[0] if side == "left" else far.x[1]
+        d = scene.initial.level - float(scene.bed(xb)) if spec.level is None else \
+            spec.level - float(scene.bed(xb))
+        if d > 0:
+            fr = abs(spec.q) / (d * math.sqrt(g * d))
+            best = fr if best is None else max(best, fr)
+    return best

@@ -1,0 +1,195 @@
+"""The one run loop: owns time, output, progress and the handling of failures.
+
+It drives any model of the protocol of DESIGN.md (``time``, ``max_dt()``,
+``step(dt)``, ``diagnostics()``, ``to_dataset()``); a model that also offers
+``eta_at(xs, out)`` feeds gauges, ``highest_wet_bed(wet_depth)`` the runup,
+and ``check()`` a blow-up test after every step.
+
+Snapshots fall exactly on multiples of ``output.every`` (the step is shortened
+to land on them). SIGINT and SIGTERM end the run after the current step; the
+files then hold every snapshot so far and ``summary.json`` says
+``"status": "interrupted"``. A numerical blow-up stops the run with a message
+naming time, place and quantity (``"status": "failed"``); nothing non-finite
+is written.
+"""
+import math
+import signal
+import sys
+import time as wallclock
+from pathlib import Path
+
+import numpy as np
+
+from .build import build
+from .writers import GaugeRecorder, SeriesWriter, write_gauges, write_summary
+
+
+class Interrupted(Exception):
+    pass
+
+
+def _has_shoreline(model, scene):
+    """True when the far field starts with a wet-dry transition (a beach or an island)."""
+    if not hasattr(model, "highest_wet_bed") or scene.initial.level is None:
+        return False
+    h = model.h
+    wet = h > scene.output.wet_depth
+    rises = float(np.max(model.bed)) > scene.initial.level
+    return bool(rises and np.any(wet) and np.any(~wet))
+
+
+def run_scene(scene, out_dir, progress=None, model=None):
+    """Run a validated scene, writing the run folder; return the summary dict."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t_build = wallclock.perf_counter()
+    model = build(scene) if model is None else model
+    build_seconds = wallclock.perf_counter() - t_build
+    duration = scene.duration
+    every = scene.output.every
+    n_snap = int(math.floor(duration / every + 1e-9))
+    snap_times = [k * every for k in range(n_snap + 1)]
+    if duration - snap_times[-1] > 1e-9 * duration:
+        snap_times.append(duration)
+
+    summary = {
+        "name": scene.name,
+        "scene": scene.source,
+        "status": "running",
+        "reason": None,
+        "duration": duration,
+        "models": {model.name: model.describe()},
+        "wall_seconds": {},
+        "steps": {},
+    }
+    diag0 = model.diagnostics()
+    write_summary(out / "summary.json", summary)
+
+    writer = SeriesWriter(out / f"{model.name}.nc", model.to_dataset(),
+                          title=f"wavecouple {model.name}: {scene.name}",
+                          attrs={"scene": scene.name})
+    gauges = GaugeRecorder(scene.output.gauges) if scene.output.gauges else None
+    shoreline = _has_shoreline(model, scene)
+    wet_depth = scene.output.wet_depth
+    runup = -math.inf
+    runup_time = None
+    if shoreline:
+        runup = model.highest_wet_bed(wet_depth)
+        runup_time = model.time
+    has_check = hasattr(model, "check")
+
+    stop = {"signal": None}
+
+    def on_signal(signum, frame):
+        stop["signal"] = signal.Signals(signum).name
+
+    old = {}
+    for s in (signal.SIGINT, signal.SIGTERM):
+        try:
+            old[s] = signal.signal(s, on_signal)
+        except ValueError:  # not the main thread
+            pass
+
+    if progress is None:
+        progress = sys.stderr.isatty()
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=duration, unit="s", desc=scene.name, leave=True,
+                   bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} s [{elapsed}<{remaining}]")
+    shown = 0.0
+
+    status, reason = "completed", None
+    t0 = wallclock.perf_counter()
+    step_seconds = 0.0
+    try:
+        writer.append(model.to_dataset())
+        if gauges is not None:
+            gauges.record(model.time, model, force=True)
+        next_snap = 1
+        while next_snap < len(snap_times):
+            if stop["signal"] is not None:
+                raise Interrupted(f"interrupted by {stop['signal']} at t = {model.time:.6g} s")
+            target = snap_times[next_snap]
+            dt = model.max_dt()
+            remaining = target - model.time
+            if not dt > 0.0 or not math.isfinite(dt):
+                raise FloatingPointError(f"time step {dt!r} at t = {model.time:.6g} s")
+            last = dt >= remaining * (1.0 - 1e-12)
+            if last:
+                dt = remaining
+            elif dt > 0.5 * remaining:
+                dt = 0.5 * remaining  # two even steps rather than one long and one tiny
+            ts = wallclock.perf_counter()
+            model.step(dt)
+            step_seconds += wallclock.perf_counter() - ts
+            if last:
+                model.time = target  # land exactly on the snapshot time
+            if has_check:
+                model.check()
+            if gauges is not None:
+                gauges.record(model.time, model)
+            if shoreline:
+                z = model.highest_wet_bed(wet_depth)
+                if z > runup:
+                    runup, runup_time = z, model.time
+            if last:
+                writer.append(model.to_dataset())
+                next_snap += 1
+            if bar is not None and (last or model.time - shown > 0.01 * duration):
+                bar.update(model.time - shown)
+                shown = model.time
+    except Interrupted as e:
+        status, reason = "interrupted", str(e)
+    except KeyboardInterrupt:
+        status, reason = "interrupted", f"interrupted at t = {model.time:.6g} s"
+    except Exception as e:  # a blow-up or any other failure: keep what was written
+        status, reason = "failed", f"{type(e).__name__}: {e}"
+        for attr in ("time", "x", "quantity"):
+            if getattr(e, attr, None) is not None:
+                summary.setdefault("failure", {})[attr] = getattr(e, attr)
+    finally:
+        wall = wallclock.perf_counter() - t0
+        for s, h in old.items():
+            signal.signal(s, h)
+        if bar is not None:
+            bar.close()
+        writer.close()
+        if gauges is not None:
+            write_gauges(out / "gauges.nc", gauges, scene.output.gauge_every)
+        diag1 = model.diagnostics()
+        summary["status"] = status
+        summary["reason"] = reason
+        summary["time_reached"] = model.time
+        summary["snapshots"] = writer.records
+        summary["wall_seconds"] = {"total": wall + build_seconds, "build": build_seconds,
+                                   model.name: step_seconds,
+                                   "output": wall - step_seconds}
+        summary["steps"] = {model.name: getattr(model, "steps", None)}
+        if hasattr(model, "retries"):
+            summary["steps"][f"{model.name}_positivity_retries"] = model.retries
+        summary["ledger"] = {model.name: ledger(diag0, diag1)}
+        if hasattr(model, "regimes"):
+            summary["boundary_regimes"] = {model.name: model.regimes()}
+        if shoreline:
+            summary["runup_max"] = runup - scene.initial.level
+            summary["runup_time"] = runup_time
+            summary["runup_wet_depth"] = wet_depth
+        if scene.reference is not None and status == "completed":
+            from .validation import evaluate
+            summary["error"] = evaluate(scene, model, summary)
+        write_summary(out / "summary.json", summary)
+    return summary
+
+
+def ledger(d0, d1):
+    """Volume ledger of one model: inventory change minus net inflow, absolute and relative."""
+    inflow = {"left": d1["inflow_left"] - d0["inflow_left"],
+              "right": d1["inflow_right"] - d0["inflow_right"]}
+    clipped = d1.get("clipped", 0.0) - d0.get("clipped", 0.0)
+    change = d1["volume"] - d0["volume"]
+    defect = change - inflow["left"] - inflow["right"] - clipped
+    scale = max(abs(d0["volume"]), abs(inflow["left"]) + abs(inflow["right"]), 1e-300)
+    return {"volume_start": d0["volume"], "volume_end": d1["volume"], "inflow": inflow,
+            "clipped_roundoff": clipped, "defect": defect, "defect_relative": defect / scale,
+            "units": "m^2 (volume per unit width)"}

@@ -1,0 +1,523 @@
+"""Scene files: load a TOML scene, validate every key, and describe it as plain data.
+
+The contract is ../shared/CASE_FORMAT.md. Every error is a ``SceneError`` whose
+message names the key (as a dotted path, e.g. ``farfield.left.q``) and says what
+is allowed. No code is ever evaluated from a scene: values are read with
+``tomllib`` and checked one by one.
+
+Keys this project adds to the contract (all optional):
+
+- ``[farfield]``: ``limiter`` ("minmod", "vanleer", "mc", "superbee"; default "mc"),
+  ``flux`` ("hll", "hllc", "central-upwind", "rusanov"; default "hll"),
+  ``order`` (SSP Runge-Kutta order 1, 2, 3; default 2), ``dry_depth``
+  (m, default 1e-10: cells at or below it are dry, with zero velocity).
+- ``[reference]``: what the run is compared with, written to ``summary.json``:
+  ``analytic`` one of ``bump``, ``ritter``, ``stoker``, ``lake_at_rest``,
+  ``runup_synolakis``; ``norm`` "L1" (default) or "max".
+"""
+import copy
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+SCENES_DIR = Path(__file__).resolve().parent / "scenes"
+
+
+class SceneError(ValueError):
+    """An invalid scene: the message names the key and what is allowed."""
+
+
+# ---------------------------------------------------------------------------
+# small checkers
+# ---------------------------------------------------------------------------
+
+def _is_number(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _number(d, key, path, default=None, required=False, positive=False,
+            nonnegative=False, integer=False):
+    if key not in d:
+        if required:
+            raise SceneError(f"{path}{key}: required, a number" + (" > 0" if positive else ""))
+        return default
+    v = d[key]
+    what = "an integer" if integer else "a number"
+    if integer:
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise SceneError(f"{path}{key} = {v!r}: must be {what}")
+    elif not _is_number(v):
+        raise SceneError(f"{path}{key} = {v!r}: must be {what}")
+    if not math.isfinite(v):
+        raise SceneError(f"{path}{key} = {v!r}: must be finite")
+    if positive and not v > 0:
+        raise SceneError(f"{path}{key} = {v!r}: must be > 0")
+    if nonnegative and not v >= 0:
+        raise SceneError(f"{path}{key} = {v!r}: must be >= 0")
+    return int(v) if integer else float(v)
+
+
+def _table(d, path, allowed, name=None):
+    """Check that d is a table whose keys are all in ``allowed``."""
+    label = name or path.rstrip(".") or "scene"
+    if not isinstance(d, dict):
+        raise SceneError(f"{label}: must be a table, got {type(d).__name__} {d!r}")
+    unknown = sorted(set(d) - set(allowed))
+    if unknown:
+        raise SceneError(f"{path}{unknown[0]}: unknown key; allowed in [{label}]: "
+                         f"{', '.join(sorted(allowed))}")
+    return d
+
+
+def _choice(d, key, path, choices, default=None):
+    if key not in d:
+        if default is None:
+            raise SceneError(f"{path}{key}: required, one of {', '.join(map(repr, choices))}")
+        return default
+    v = d[key]
+    if v not in choices:
+        raise SceneError(f"{path}{key} = {v!r}: allowed {', '.join(map(repr, choices))}")
+    return v
+
+
+def _extent(d, key, path):
+    v = d.get(key)
+    if v is None:
+        raise SceneError(f"{path}{key}: required, [x_start, x_end] in m")
+    if (not isinstance(v, list) or len(v) != 2 or not all(_is_number(a) for a in v)
+            or not all(math.isfinite(a) for a in v)):
+        raise SceneError(f"{path}{key} = {v!r}: must be [x_start, x_end], two numbers")
+    if not v[1] > v[0]:
+        raise SceneError(f"{path}{key} = {v!r}: x_end must be greater than x_start")
+    return float(v[0]), float(v[1])
+
+
+# ---------------------------------------------------------------------------
+# the scene as plain data
+# ---------------------------------------------------------------------------
+
+@dataclass
+class Bump:
+    center: float
+    half_width: float
+    height: float
+
+
+@dataclass
+class Bed:
+    """z_b(x): piecewise-linear points (held constant beyond the ends) plus parabolic bumps."""
+
+    points: list
+    bumps: list = field(default_factory=list)
+
+    def __call__(self, x):
+        x = np.asarray(x, float)
+        px = np.array([p[0] for p in self.points])
+        pz = np.array([p[1] for p in self.points])
+        z = np.interp(x, px, pz)
+        for b in self.bumps:
+            r = (x - b.center) / b.half_width
+            z = z + np.where(np.abs(r) < 1.0, b.height * (1.0 - r * r), 0.0)
+        return z
+
+    def max(self, x_start, x_end):
+        xs = np.concatenate([np.linspace(x_start, x_end, 2001),
+                             [p[0] for p in self.points if x_start <= p[0] <= x_end],
+                             [b.center for b in self.bumps]])
+        return float(np.max(self(xs)))
+
+
+@dataclass
+class Dam:
+    x: float
+    left_level: float
+    right_level: float
+
+
+@dataclass
+class Solitary:
+    amplitude: float
+    crest: float
+
+
+@dataclass
+class Initial:
+    level: float
+    velocity: float = 0.0
+    dam: Dam = None
+    solitary: Solitary = None
+
+
+@dataclass
+class BoundarySpec:
+    type: str
+    q: float = None
+    level: float = None
+    wave: dict = None
+
+    def describe(self):
+        if self.type == "discharge":
+            s = f"discharge q = {self.q:g} m^2/s"
+            return s + (f" (level {self.level:g} m if supercritical)" if self.level is not None else "")
+        if self.type == "level":
+            return f"level {self.level:g} m"
+        if self.type == "wave":
+            w = self.wave
+            if w["kind"] == "solitary":
+                return f"wave: solitary, amplitude {w['amplitude']:g} m, crest at {w['crest']:g} m"
+            return f"wave: sine, amplitude {w['amplitude']:g} m, period {w['period']:g} s"
+        return self.type
+
+
+@dataclass
+class FarfieldSpec:
+    x: tuple
+    cells: int
+    cfl: float
+    left: BoundarySpec
+    right: BoundarySpec
+    dispersion: dict = None
+    friction: dict = None
+    breaking: dict = None
+    limiter: str = "mc"
+    flux: str = "hll"
+    order: int = 2
+    dry_depth: float = 1e-10
+
+    @property
+    def dx(self):
+        return (self.x[1] - self.x[0]) / self.cells
+
+
+@dataclass
+class Output:
+    every: float
+    gauges: list
+    gauge_every: float = None
+    wet_depth: float = 0.001
+
+
+@dataclass
+class Scene:
+    name: str
+    description: str
+    duration: float
+    gravity: float
+    bed: Bed
+    initial: Initial
+    farfield: FarfieldSpec
+    nearfield: dict
+    output: Output
+    reference: dict = None
+    source: str = None
+    raw: dict = None
+
+
+TOP_KEYS = {"name", "description", "duration", "gravity", "bed", "initial",
+            "farfield", "nearfield", "output", "reference"}
+FARFIELD_KEYS = {"x", "cells", "dx", "cfl", "dispersion", "friction", "breaking",
+                 "left", "right", "limiter", "flux", "order", "dry_depth"}
+BOUNDARY_TYPES = ("wall", "open", "discharge", "level", "wave", "farfield", "nearfield")
+LIMITERS = ("minmod", "vanleer", "mc", "superbee")
+FLUXES = ("hll", "hllc", "central-upwind", "rusanov")
+ANALYTIC = ("bump", "ritter", "stoker", "lake_at_rest", "runup_synolakis")
+
+
+def _bed(d, x_min):
+    if d is None:
+        return Bed(points=[[x_min, 0.0]])
+    _table(d, "bed.", {"points", "bumps"}, "bed")
+    pts = d.get("points", [[x_min, 0.0]])
+    if not isinstance(pts, list) or not pts:
+        raise SceneError(f"bed.points = {pts!r}: must be a non-empty list of [x, z] pairs")
+    for k, p in enumerate(pts):
+        if (not isinstance(p, list) or len(p) != 2 or not all(_is_number(a) for a in p)
+                or not all(math.isfinite(a) for a in p)):
+            raise SceneError(f"bed.points[{k}] = {p!r}: must be [x, z], two finite numbers")
+    xs = [p[0] for p in pts]
+    if any(b <= a for a, b in zip(xs, xs[1:])):
+        raise SceneError(f"bed.points: x must be strictly increasing, got x = {xs}")
+    bumps = []
+    raw_bumps = d.get("bumps", [])
+    if not isinstance(raw_bumps, list):
+        raise SceneError("bed.bumps: must be a list of {center, half_width, height} tables")
+    for k, b in enumerate(raw_bumps):
+        path = f"bed.bumps[{k}]."
+        _table(b, path, {"center", "half_width", "height"}, f"bed.bumps[{k}]")
+        bumps.append(Bump(_number(b, "center", path, required=True),
+                          _number(b, "half_width", path, required=True, positive=True),
+                          _number(b, "height", path, required=True)))
+    return Bed(points=[[float(a), float(b)] for a, b in pts], bumps=bumps)
+
+
+def _initial(d, extent):
+    if d is None:
+        raise SceneError("initial: required table with at least `level` (still-water surface, m)")
+    _table(d, "initial.", {"level", "velocity", "dam", "solitary"}, "initial")
+    level = _number(d, "level", "initial.", required="dam" not in d)
+    velocity = _number(d, "velocity", "initial.", default=0.0)
+    dam = sol = None
+    if "dam" in d:
+        t = _table(d["dam"], "initial.dam.", {"x", "left_level", "right_level"}, "initial.dam")
+        dam = Dam(_number(t, "x", "initial.dam.", required=True),
+                  _number(t, "left_level", "initial.dam.", required=True),
+                  _number(t, "right_level", "initial.dam.", required=True))
+        if extent is not None and not extent[0] < dam.x < extent[1]:
+            raise SceneError(f"initial.dam.x = {dam.x:g}: must lie inside the domain "
+                             f"({extent[0]:g}, {extent[1]:g})")
+        if level is None:
+            level = dam.right_level
+    if "solitary" in d:
+        t = _table(d["solitary"], "initial.solitary.", {"amplitude", "crest"}, "initial.solitary")
+        sol = Solitary(_number(t, "amplitude", "initial.solitary.", required=True, positive=True),
+                       _number(t, "crest", "initial.solitary.", required=True))
+        if extent is not None and not extent[0] <= sol.crest <= extent[1]:
+            raise SceneError(f"initial.solitary.crest = {sol.crest:g}: must lie inside the domain "
+                             f"[{extent[0]:g}, {extent[1]:g}]")
+    return Initial(level=level, velocity=velocity, dam=dam, solitary=sol)
+
+
+def _boundary(d, path, model):
+    if d is None:
+        raise SceneError(f"{path.rstrip('.')}: required boundary table, "
+                         f"e.g. {{type = \"wall\"}}; types: {', '.join(BOUNDARY_TYPES)}")
+    if not isinstance(d, dict):
+        raise SceneError(f"{path.rstrip('.')}: must be a table such as {{type = \"wall\"}}, got {d!r}")
+    kind = _choice(d, "type", path, BOUNDARY_TYPES)
+    allowed = {"wall": {"type"}, "open": {"type"}, "discharge": {"type", "q", "level"},
+               "level": {"type", "level"}, "wave": {"type", "wave"},
+               "farfield": {"type"}, "nearfield": {"type"}}[kind]
+    _table(d, path, allowed, path.rstrip("."))
+    spec = BoundarySpec(type=kind)
+    if kind == "discharge":
+        spec.q = _number(d, "q", path, required=True)
+        spec.level = _number(d, "level", path)
+    elif kind == "level":
+        spec.level = _number(d, "level", path, required=True)
+    elif kind == "wave":
+        w = d.get("wave")
+        wp = path + "wave."
+        if not isinstance(w, dict):
+            raise SceneError(f"{wp.rstrip('.')}: required, {{kind = \"solitary\", amplitude, crest}} "
+                             f"or {{kind = \"sine\", amplitude, period}}")
+        wk = _choice(w, "kind", wp, ("solitary", "sine"))
+        if wk == "solitary":
+            _table(w, wp, {"kind", "amplitude", "crest"}, wp.rstrip("."))
+            spec.wave = {"kind": wk, "amplitude": _number(w, "amplitude", wp, required=True, positive=True),
+                         "crest": _number(w, "crest", wp, required=True)}
+        else:
+            _table(w, wp, {"kind", "amplitude", "period"}, wp.rstrip("."))
+            spec.wave = {"kind": wk, "amplitude": _number(w, "amplitude", wp, required=True, positive=True),
+                         "period": _number(w, "period", wp, required=True, positive=True)}
+    elif kind in ("farfield", "nearfield"):
+        expected = "nearfield" if model == "farfield" else "farfield"
+        if kind != expected:
+            raise SceneError(f"{path}type = {kind!r}: a [{model}] side coupled to the other model "
+                             f"has type {expected!r}")
+    return spec
+
+
+def _farfield(d):
+    _table(d, "farfield.", FARFIELD_KEYS, "farfield")
+    x = _extent(d, "x", "farfield.")
+    if ("cells" in d) == ("dx" in d):
+        raise SceneError("farfield: give exactly one of `cells` (integer >= 4) or `dx` (m, > 0)")
+    if "cells" in d:
+        cells = _number(d, "cells", "farfield.", integer=True)
+        if cells < 4:
+            raise SceneError(f"farfield.cells = {cells}: must be an integer >= 4")
+    else:
+        dx = _number(d, "dx", "farfield.", positive=True)
+        cells = int(round((x[1] - x[0]) / dx))
+        if cells < 4:
+            raise SceneError(f"farfield.dx = {dx:g}: gives {cells} cells over "
+                             f"{x[1] - x[0]:g} m; need at least 4")
+        if abs(cells * dx - (x[1] - x[0])) > 1e-6 * dx * cells:
+            raise SceneError(f"farfield.dx = {dx:g}: does not divide the length {x[1] - x[0]:g} m "
+                             f"into whole cells (nearest: {(x[1] - x[0]) / cells:g} m)")
+    if cells > 50_000_000:
+        raise SceneError(f"farfield.cells = {cells}: more than 50,000,000 cells is not supported")
+    cfl = _number(d, "cfl", "farfield.", default=0.45, positive=True)
+    if cfl > 1.0:
+        raise SceneError(f"farfield.cfl = {cfl:g}: must be in (0, 1]; positivity holds up to 0.5")
+    order = _number(d, "order", "farfield.", default=2, integer=True)
+    if order not in (1, 2, 3):
+        raise SceneError(f"farfield.order = {order}: allowed 1, 2, 3 (SSP Runge-Kutta)")
+    spec = FarfieldSpec(
+        x=x, cells=cells, cfl=cfl,
+        left=_boundary(d.get("left"), "farfield.left.", "farfield"),
+        right=_boundary(d.get("right"), "farfield.right.", "farfield"),
+        limiter=_choice(d, "limiter", "farfield.", LIMITERS, default="mc"),
+        flux=_choice(d, "flux", "farfield.", FLUXES, default="hll"),
+        order=order,
+        dry_depth=_number(d, "dry_depth", "farfield.", default=1e-10, positive=True),
+    )
+    if "friction" in d:
+        f = _table(d["friction"], "farfield.friction.", {"model", "n"}, "farfield.friction")
+        _choice(f, "model", "farfield.friction.", ("manning",), default="manning")
+        spec.friction = {"model": "manning",
+                         "n": _number(f, "n", "farfield.friction.", required=True, nonnegative=True)}
+    if "dispersion" in d:
+        f = _table(d["dispersion"], "farfield.dispersion.", {"model", "alpha"}, "farfield.dispersion")
+        model = _choice(f, "model", "farfield.dispersion.", ("sgn",), default="sgn")
+        spec.dispersion = {"model": model,
+                           "alpha": _number(f, "alpha", "farfield.dispersion.", default=1.153,
+                                            positive=True)}
+    if "breaking" in d:
+        if "dispersion" not in d:
+            raise SceneError("farfield.breaking: needs farfield.dispersion (breaking switches the "
+                             "dispersive terms off; plain shallow water breaks as a bore by itself)")
+        spec.breaking = _table(d["breaking"], "farfield.breaking.", set(), "farfield.breaking")
+    return spec
+
+
+def _output(d, duration, extent):
+    d = {} if d is None else d
+    _table(d, "output.", {"every", "gauges", "gauge_every", "wet_depth"}, "output")
+    every = _number(d, "every", "output.", default=duration / 100.0, positive=True)
+    if every > duration:
+        every = duration
+    gauges = d.get("gauges", [])
+    if not isinstance(gauges, list) or not all(_is_number(g) and math.isfinite(g) for g in gauges):
+        raise SceneError(f"output.gauges = {gauges!r}: must be a list of x positions (m)")
+    if extent is not None:
+        for k, g in enumerate(gauges):
+            if not extent[0] <= g <= extent[1]:
+                raise SceneError(f"output.gauges[{k}] = {g:g}: outside the domain "
+                                 f"[{extent[0]:g}, {extent[1]:g}]")
+    if len(set(gauges)) != len(gauges):
+        raise SceneError(f"output.gauges = {gauges!r}: positions must be distinct")
+    return Output(every=every, gauges=[float(g) for g in gauges],
+                  gauge_every=_number(d, "gauge_every", "output.", positive=True),
+                  wet_depth=_number(d, "wet_depth", "output.", default=0.001, positive=True))
+
+
+def _reference(d):
+    if d is None:
+        return None
+    _table(d, "reference.", {"analytic", "norm"}, "reference")
+    return {"analytic": _choice(d, "analytic", "reference.", ANALYTIC),
+            "norm": _choice(d, "norm", "reference.", ("L1", "max"), default="L1")}
+
+
+def validate(raw, name="scene", source=None):
+    """Validate a scene given as a dict (as read from TOML); return a ``Scene``."""
+    if not isinstance(raw, dict):
+        raise SceneError("scene: must be a TOML table")
+    _table(raw, "", TOP_KEYS, "scene")
+    nm = raw.get("name", name)
+    if not isinstance(nm, str) or not nm.strip():
+        raise SceneError(f"name = {nm!r}: must be a non-empty string")
+    desc = raw.get("description", "")
+    if not isinstance(desc, str):
+        raise SceneError(f"description = {desc!r}: must be a string")
+    duration = _number(raw, "duration", "", required=True, positive=True)
+    gravity = _number(raw, "gravity", "", default=9.81, positive=True)
+    if "farfield" not in raw and "nearfield" not in raw:
+        raise SceneError("scene: needs a [farfield] table, a [nearfield] table, or both")
+    far = _farfield(raw["farfield"]) if "farfield" in raw else None
+    near = raw.get("nearfield")
+    if near is not None:
+        _table(near, "nearfield.", set(near), "nearfield")
+        _extent(near, "x", "nearfield.")
+    extents = [e for e in (far.x if far else None,
+                           tuple(near["x"]) if near else None) if e is not None]
+    extent = (min(e[0] for e in extents), max(e[1] for e in extents))
+    bed = _bed(raw.get("bed"), extent[0])
+    initial = _initial(raw.get("initial"), extent)
+    output = _output(raw.get("output"), duration, extent)
+    if far is not None:
+        _check_boundary_data(far, bed, initial)
+    return Scene(name=nm, description=desc, duration=duration, gravity=gravity, bed=bed,
+                 initial=initial, farfield=far, nearfield=near, output=output,
+                 reference=_reference(raw.get("reference")), source=source, raw=raw)
+
+
+def _check_boundary_data(far, bed, initial):
+    for side, spec in (("left", far.left), ("right", far.right)):
+        xb = far.x[0] if side == "left" else far.x[1]
+        zb = float(bed(xb))
+        path = f"farfield.{side}."
+        if spec.type == "level" and spec.level <= zb:
+            raise SceneError(f"{path}level = {spec.level:g}: at or below the bed ({zb:g} m) at "
+                             f"x = {xb:g}; an imposed level must leave water at the boundary")
+        if spec.type == "discharge" and spec.level is not None and spec.level <= zb:
+            raise SceneError(f"{path}level = {spec.level:g}: at or below the bed ({zb:g} m) at x = {xb:g}")
+        if spec.type == "wave":
+            h0 = initial.level - zb if initial.level is not None else 0.0
+            if h0 <= 0:
+                raise SceneError(f"{path}wave: the boundary at x = {xb:g} is dry at t = 0 "
+                                 f"(bed {zb:g} m, level {initial.level}); a wave needs water")
+            if spec.wave["amplitude"] > 2.0 * h0:
+                raise SceneError(f"{path}wave.amplitude = {spec.wave['amplitude']:g}: more than twice "
+                                 f"the still depth {h0:g} m at the boundary")
+        if spec.type in ("farfield", "nearfield"):
+            raise SceneError(f"{path}type = {spec.type!r}: coupling to the near field is not "
+                             f"available in this version; use wall, open, discharge, level or wave")
+
+
+def resolve(scene):
+    """Path of a scene given as a file path or as the name of a shipped scene."""
+    p = Path(scene)
+    if p.suffix == ".toml" and p.exists():
+        return p
+    if p.exists() and p.is_file():
+        return p
+    shipped = SCENES_DIR / (p.stem + ".toml")
+    if p.parent == Path(".") and shipped.exists():
+        return shipped
+    names = ", ".join(shipped_scenes())
+    raise SceneError(f"scene {scene!r}: no such file, and not a shipped scene (shipped: {names})")
+
+
+def shipped_scenes():
+    return sorted(p.stem for p in SCENES_DIR.glob("*.toml"))
+
+
+def parse_override(text):
+    """``KEY=VALUE`` with a dotted key and a TOML value (``farfield.cells=400``)."""
+    if "=" not in text:
+        raise SceneError(f"--set {text!r}: expected KEY=VALUE, e.g. farfield.cells=400")
+    key, value = text.split("=", 1)
+    key = key.strip()
+    if not key or any(not part for part in key.split(".")):
+        raise SceneError(f"--set {text!r}: KEY must be a dotted key such as farfield.cells")
+    try:
+        parsed = tomllib.loads(f"v = {value.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        parsed = value.strip()  # a bare word is a string
+    return key, parsed
+
+
+def apply_overrides(raw, overrides):
+    raw = copy.deepcopy(raw)
+    for key, value in overrides:
+        parts = key.split(".")
+        d = raw
+        for p in parts[:-1]:
+            if p not in d:
+                d[p] = {}
+            if not isinstance(d[p], dict):
+                raise SceneError(f"--set {key}: {p} is not a table")
+            d = d[p]
+        if parts[-1] in ("cells", "dx") and parts[0] == "farfield":
+            d.pop("cells", None)
+            d.pop("dx", None)
+        d[parts[-1]] = value
+    return raw
+
+
+def load_scene(scene, overrides=()):
+    """Read and validate a scene file (or a shipped scene's name); ``overrides`` are (key, value) pairs."""
+    path = resolve(scene)
+    try:
+        raw = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise SceneError(f"{path}: not valid TOML: {e}") from None
+    except UnicodeDecodeError:
+        raise SceneError(f"{path}: not a text file") from None
+    raw = apply_overrides(raw, overrides)
+    return validate(raw, name=path.stem, source=str(path))

@@ -1,0 +1,168 @@
+"""Output writers: netCDF snapshot series, gauge series and the run summary.
+
+Writers never compute physics: they take what models hand them
+(``to_dataset()``, diagnostics) and put it on disk. Snapshot files are written
+record by record along an unlimited ``time`` dimension and synced after each
+record, so an interrupted run leaves a valid file up to its last snapshot.
+"""
+import json
+import math
+import os
+from pathlib import Path
+
+import netCDF4
+import numpy as np
+
+TIME_ATTRS = {"units": "s", "long_name": "time since the start of the run",
+              "standard_name": "time", "axis": "T"}
+
+
+class SeriesWriter:
+    """A netCDF file of snapshots: coordinates from the first dataset, one record per append."""
+
+    def __init__(self, path, first, title, attrs=None):
+        self.path = Path(path)
+        self.nc = netCDF4.Dataset(self.path, "w", format="NETCDF4")
+        self.nc.Conventions = "CF-1.8"
+        self.nc.title = title
+        self.nc.source = "wavecouple"
+        for k, v in (attrs or {}).items():
+            setattr(self.nc, k, v)
+        self.nc.createDimension("time", None)
+        t = self.nc.createVariable("time", "f8", ("time",))
+        t.setncatts(TIME_ATTRS)
+        for name, coord in first.coords.items():
+            if name == "time" or coord.ndim != 1:
+                continue
+            dim = coord.dims[0]
+            if dim not in self.nc.dimensions:
+                self.nc.createDimension(dim, coord.size)
+            v = self.nc.createVariable(name, "f8", (dim,))
+            v.setncatts(dict(coord.attrs))
+            v[:] = coord.values
+        self.timed = []
+        for name, var in first.data_vars.items():
+            static = "time" not in var.attrs.get("varies_with", "time")
+            dims = tuple(var.dims) if static else ("time",) + tuple(var.dims)
+            v = self.nc.createVariable(name, "f8", dims, zlib=True, complevel=1,
+                                       fill_value=np.nan if not static else None)
+            attrs = {k: val for k, val in var.attrs.items() if k != "varies_with"}
+            v.setncatts(attrs)
+            if static:
+                v[:] = var.values
+            else:
+                self.timed.append(name)
+        self.records = 0
+        self.nc.sync()
+
+    def append(self, ds):
+        k = self.records
+        self.nc["time"][k] = float(ds["time"])
+        for name in self.timed:
+            self.nc[name][k, ...] = ds[name].values
+        self.records += 1
+        self.nc.sync()
+
+    def close(self):
+        if self.nc is not None:
+            self.nc.close()
+            self.nc = None
+
+
+class GaugeRecorder:
+    """Surface elevation at fixed x, sampled every step, memory bounded.
+
+    Rows are kept every ``stride`` steps; when the buffer fills, every other row
+    is dropped and the stride doubles, so at least ``max_rows / 2`` rows of the
+    whole run are always kept. ``resample`` then writes at most ``max_rows``.
+    """
+
+    def __init__(self, xs, max_rows=10_000):
+        self.xs = np.asarray(xs, float)
+        self.max_rows = max_rows
+        self.capacity = 4 * max_rows
+        self.t = np.empty(self.capacity)
+        self.eta = np.empty((self.capacity, self.xs.size))
+        self.n = 0
+        self.stride = 1
+        self.calls = 0
+        self._buf = np.empty(self.xs.size)
+
+    def record(self, t, model, force=False):
+        self.calls += 1
+        if not force and (self.calls - 1) % self.stride:
+            return
+        if self.n == self.capacity:
+            half = self.capacity // 2
+            self.t[:half] = self.t[0:self.capacity:2]
+            self.eta[:half] = self.eta[0:self.capacity:2]
+            self.n = half
+            self.stride *= 2
+        model.eta_at(self.xs, self._buf)
+        self.t[self.n] = t
+        self.eta[self.n] = self._buf
+        self.n += 1
+
+    def series(self, every=None):
+        t = self.t[:self.n]
+        eta = self.eta[:self.n]
+        if self.n == 0:
+            return t, eta
+        if every is not None:
+            times = np.arange(0.0, t[-1] + 1e-9 * max(1.0, t[-1]), every)
+        elif self.n > self.max_rows:
+            times = np.linspace(t[0], t[-1], self.max_rows)
+        else:
+            return t.copy(), eta.copy()
+        out = np.empty((times.size, self.xs.size))
+        for k in range(self.xs.size):
+            out[:, k] = np.interp(times, t, eta[:, k])
+        return times, out
+
+
+def write_gauges(path, recorder, every=None, model_of_gauge=None):
+    t, eta = recorder.series(every)
+    with netCDF4.Dataset(path, "w", format="NETCDF4") as nc:
+        nc.Conventions = "CF-1.8"
+        nc.title = "wavecouple surface-elevation gauges"
+        nc.source = "wavecouple"
+        nc.createDimension("time", t.size)
+        nc.createDimension("gauge", recorder.xs.size)
+        v = nc.createVariable("time", "f8", ("time",))
+        v.setncatts(TIME_ATTRS)
+        v[:] = t
+        v = nc.createVariable("gauge", "i4", ("gauge",))
+        v.setncatts({"long_name": "gauge number"})
+        v[:] = np.arange(recorder.xs.size)
+        v = nc.createVariable("x", "f8", ("gauge",))
+        v.setncatts({"units": "m", "long_name": "gauge position"})
+        v[:] = recorder.xs
+        v = nc.createVariable("eta", "f8", ("time", "gauge"))
+        v.setncatts({"units": "m", "long_name": "free-surface elevation at the gauge"})
+        v[:] = eta
+        if model_of_gauge is not None:
+            nc.createVariable("model", str, ("gauge",))[:] = np.array(model_of_gauge, dtype=object)
+
+
+def _clean(obj):
+    """JSON-safe copy: numpy scalars to Python, non-finite floats to None."""
+    if isinstance(obj, dict):
+        return {str(k): _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.ndarray):
+        return _clean(obj.tolist())
+    return obj
+
+
+def write_summary(path, summary):
+    """Write summary.json atomically (a reader never sees half a file)."""
+    path = Path(path)
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(_clean(summary), indent=2) + "\n")
+    os.replace(tmp, path)
