@@ -77,120 +77,98 @@ def cell_velocity(h, hu, h_dry):
     return hu / h if h > h_dry else 0.0
 
 
+N_SCRATCH = 9  # u, eta, slopes of h, eta, u; face fluxes F_h, F_hu (left side), F_hu (right side); speeds
+
+
 @njit(cache=True)
 def stage(h, hu, zb, h0, hu0, h_out, hu_out, a, b, dt, dx, g, h_dry,
-          limiter, flux, manning_n, face_flux):
+          limiter, flux, manning_n, face_flux, scratch):
     """One Shu-Osher stage: q_out = a q0 + b (q + dt L(q)) on the interior cells.
 
-    Every scheme of ``ssp_coefficients`` has a + b = 1 exactly, and the update is
-    evaluated as q0 + b (q + dt L(q) - q0): rounding then acts on the increment,
-    not on a q0 (the form a q0 + b (...) drifts a closed basin's volume by about
-    1e-17 per step with SSP-RK3, i.e. 1e-12 after 1e5 steps).
-
-    ``face_flux[0:2]`` receive the mass flux through the left and right boundary
-    faces, ``face_flux[2:4]`` the momentum flux, ``face_flux[4]`` the volume added
-    by clipping round-off negative depths to zero, ``face_flux[5]`` the most
-    negative depth before clipping. Returns the largest wave speed met.
+    Three passes, each branch-free on the data and indexed with non-negative
+    offsets from the loop counter so that LLVM vectorises them: cell values and
+    limited slopes; fluxes at the faces; the update. ``scratch`` is a
+    (N_SCRATCH, n_tot) array. ``face_flux[0:2]`` receive the mass flux through
+    the left and right boundary faces, ``face_flux[2:4]`` the momentum flux,
+    ``face_flux[4]`` the volume added by clipping round-off negative depths to
+    zero, ``face_flux[5]`` the most negative depth before clipping. Returns the
+    largest wave speed met at a face.
     """
     n_tot = h.shape[0]
-    first = NG
-    last = n_tot - NG  # one past the last interior cell
+    u = scratch[0]
+    e = scratch[1]
+    sh = scratch[2]
+    se = scratch[3]
+    su = scratch[4]
+    f_h = scratch[5]
+    f_ql = scratch[6]
+    f_qr = scratch[7]
+    speed = scratch[8]
+    # pass 1: velocity, surface; slopes (first order in dry cells)
+    for i in range(n_tot):
+        hi = h[i]
+        wet = hi > h_dry
+        u[i] = hu[i] / (hi if wet else 1.0) if wet else 0.0
+        e[i] = hi + zb[i]
+    for k in range(n_tot - 2):
+        wet = 1.0 if h[k + 1] > h_dry else 0.0
+        sh[k + 1] = wet * limited_slope(h[k + 1] - h[k], h[k + 2] - h[k + 1], limiter)
+        se[k + 1] = wet * limited_slope(e[k + 1] - e[k], e[k + 2] - e[k + 1], limiter)
+        su[k + 1] = wet * limited_slope(u[k + 1] - u[k], u[k + 2] - u[k + 1], limiter)
+    # pass 2: face j = k + NG between cells j-1 = k + 1 and j = k + 2
+    for k in range(n_tot - 2 * NG + 1):
+        hf_l = h[k + 1] + 0.5 * sh[k + 1]
+        ef_l = e[k + 1] + 0.5 * se[k + 1]
+        uf_l = u[k + 1] + 0.5 * su[k + 1]
+        hf_r = h[k + 2] - 0.5 * sh[k + 2]
+        ef_r = e[k + 2] - 0.5 * se[k + 2]
+        uf_r = u[k + 2] - 0.5 * su[k + 2]
+        z_l = ef_l - hf_l
+        z_r = ef_r - hf_r
+        z_face = z_l if z_l > z_r else z_r
+        hs_l = ef_l - z_face
+        hs_l = hs_l if hs_l > 0.0 else 0.0
+        hs_r = ef_r - z_face
+        hs_r = hs_r if hs_r > 0.0 else 0.0
+        fh, fq, sp = numerical_flux(hs_l, uf_l, hs_r, uf_r, g, flux)
+        f_h[k + 2] = fh
+        f_ql[k + 2] = fq + 0.5 * g * (hf_l * hf_l - hs_l * hs_l)
+        f_qr[k + 2] = fq + 0.5 * g * (hf_r * hf_r - hs_r * hs_r)
+        speed[k + 2] = sp
+    # pass 3: update of interior cell i = k + NG (left face k + 2, right face k + 3)
     inv_dx = 1.0 / dx
-    s_max = 0.0
+    bdt = b * dt * inv_dx
+    for k in range(n_tot - 2 * NG):
+        i = k + 2
+        hn = a * h0[i] + b * h[i] + bdt * (f_h[i] - f_h[i + 1])
+        qn = (a * hu0[i] + b * hu[i]
+              + bdt * (f_qr[i] - f_ql[i + 1] - g * h[i] * (se[i] - sh[i])))
+        if manning_n is not None:
+            hin = h[i]
+            wet_in = hin > h_dry
+            hs = hin if wet_in else 1.0
+            cf = g * manning_n * manning_n * abs(u[i]) / (hs * math.cbrt(hs))
+            qn = qn / (1.0 + b * dt * (cf if wet_in else 0.0))
+        h_out[i] = hn
+        hu_out[i] = 0.0 if hn <= h_dry else qn
+    # round-off negative depths: clip and book the volume; speeds
     clipped = 0.0
     most_negative = 0.0
-
-    # rolling window of cells j-1 (m), j (c), j+1 (p) around face j
-    h_m = h[first - 2]
-    e_m = h_m + zb[first - 2]
-    u_m = cell_velocity(h_m, hu[first - 2], h_dry)
-    h_c = h[first - 1]
-    e_c = h_c + zb[first - 1]
-    u_c = cell_velocity(h_c, hu[first - 1], h_dry)
-    # slopes of the cell left of the first face
-    h_p = h[first]
-    e_p = h_p + zb[first]
-    u_p = cell_velocity(h_p, hu[first], h_dry)
-    if h_c > h_dry:
-        sh_l = limited_slope(h_c - h_m, h_p - h_c, limiter)
-        se_l = limited_slope(e_c - e_m, e_p - e_c, limiter)
-        su_l = limited_slope(u_c - u_m, u_p - u_c, limiter)
-    else:
-        sh_l = 0.0
-        se_l = 0.0
-        su_l = 0.0
-    hl_c = h_c
-    el_c = e_c
-    ul_c = u_c
-    # shift so that (m, c) = (first-1, first)
-    h_m, e_m, u_m = h_c, e_c, u_c
-    h_c, e_c, u_c = h_p, e_p, u_p
-
-    fh_prev = 0.0  # flux through the left face of cell j-1, as seen by that cell
-    fq_prev = 0.0
-    for j in range(first, last + 1):
-        # cell j is (h_c, e_c, u_c); neighbour j+1
-        h_p = h[j + 1]
-        e_p = h_p + zb[j + 1]
-        u_p = cell_velocity(h_p, hu[j + 1], h_dry)
-        if h_c > h_dry:
-            sh_r = limited_slope(h_c - h_m, h_p - h_c, limiter)
-            se_r = limited_slope(e_c - e_m, e_p - e_c, limiter)
-            su_r = limited_slope(u_c - u_m, u_p - u_c, limiter)
-        else:
-            sh_r = 0.0
-            se_r = 0.0
-            su_r = 0.0
-        # face j between cell j-1 (left, values hl_c..) and cell j (right)
-        hf_l = hl_c + 0.5 * sh_l
-        ef_l = el_c + 0.5 * se_l
-        uf_l = ul_c + 0.5 * su_l
-        hf_r = h_c - 0.5 * sh_r
-        ef_r = e_c - 0.5 * se_r
-        uf_r = u_c - 0.5 * su_r
-        z_face = max(ef_l - hf_l, ef_r - hf_r)
-        hs_l = max(0.0, ef_l - z_face)
-        hs_r = max(0.0, ef_r - z_face)
-        fh, fq, s = numerical_flux(hs_l, uf_l, hs_r, uf_r, g, flux)
-        if s > s_max:
-            s_max = s
-        fq_l = fq + 0.5 * g * (hf_l * hf_l - hs_l * hs_l)
-        fq_r = fq + 0.5 * g * (hf_r * hf_r - hs_r * hs_r)
-        if j == first:
-            face_flux[0] = fh
-            face_flux[2] = fq_r
-        else:
-            # cell j-1 now has both faces: update it
-            i = j - 1
-            src = -g * hl_c * (se_l - sh_l) * inv_dx
-            rh = (fh_prev - fh) * inv_dx
-            rq = (fq_prev - fq_l) * inv_dx + src
-            hn = h0[i] + b * (h[i] + dt * rh - h0[i])
-            qn = hu0[i] + b * (hu[i] + dt * rq - hu0[i])
-            if hn <= h_dry:
-                if hn < 0.0:
-                    if hn < most_negative:
-                        most_negative = hn
-                    clipped -= hn * dx
-                    hn = 0.0
-                qn = 0.0
-            elif manning_n is not None:
-                hin = h[i]
-                if hin > h_dry:
-                    cf = g * manning_n * manning_n * abs(hu[i] / hin) / hin ** (4.0 / 3.0)
-                    qn = qn / (1.0 + b * dt * cf)
-            h_out[i] = hn
-            hu_out[i] = qn
-        if j == last:
-            face_flux[1] = fh
-            face_flux[3] = fq_l
-        fh_prev = fh
-        fq_prev = fq_r
-        # advance the window
-        hl_c, el_c, ul_c = h_c, e_c, u_c
-        sh_l, se_l, su_l = sh_r, se_r, su_r
-        h_m, e_m, u_m = h_c, e_c, u_c
-        h_c, e_c, u_c = h_p, e_p, u_p
+    s_max = 0.0
+    for i in range(NG, n_tot - NG):
+        hn = h_out[i]
+        if hn < 0.0:
+            if hn < most_negative:
+                most_negative = hn
+            clipped -= hn * dx
+            h_out[i] = 0.0
+    for j in range(NG, n_tot - NG + 1):
+        if speed[j] > s_max:
+            s_max = speed[j]
+    face_flux[0] = f_h[NG]
+    face_flux[1] = f_h[n_tot - NG]
+    face_flux[2] = f_qr[NG]
+    face_flux[3] = f_ql[n_tot - NG]
     face_flux[4] = clipped
     face_flux[5] = most_negative
     return s_max
@@ -331,11 +309,14 @@ def max_wave_speed(h, hu, h_dry):
 
 
 @njit(cache=True)
-def ssp_step(q, zb, work, dt, t, dx, g, h_dry, order, limiter, flux,
+def ssp_step(q, zb, work, scratch, dt, t, dx, g, h_dry, order, limiter, flux,
              kinds, params, manning_n, ledger, regime_counts, negative_tolerance):
-    """Advance q by one SSP-RK step of size dt in place; return the largest wave speed met.
+    """Advance q by one SSP-RK step of size dt in place; return the largest face wave speed met.
 
-    ``work`` is a (3, 2, n_tot) scratch array holding q0 and the stages. The
+    That speed, over the stages of this step, sets the next step (``max_dt``).
+
+    ``work`` is a (3, 2, n_tot) array holding q0 and the stages, ``scratch``
+    the (N_SCRATCH, n_tot) scratch of ``stage``. The
     boundary mass and momentum fluxes, weighted as the scheme weights them, are
     added to ``ledger``; ``regime_counts[side, regime]`` counts the stages that
     used each regime. If any stage produced a depth below -negative_tolerance
@@ -357,17 +338,24 @@ def ssp_step(q, zb, work, dt, t, dx, g, h_dry, order, limiter, flux,
     src = 0
     s_max = 0.0
     for st in range(order):
-        dst = 1 + (st % 2)
         hh = work[src, 0]
         qq = work[src, 1]
         fill_ghosts(hh, qq, zb, kinds, params, t + c_c[st] * dt, g, h_dry, regimes)
         for s in range(2):
             if regimes[s] >= 0:
                 counts[s, regimes[s]] += 1
-        s_max = stage(hh, qq, zb, work[0, 0], work[0, 1], work[dst, 0], work[dst, 1],
-                      a_c[st], b_c[st], dt, dx, g, h_dry, limiter, flux, manning_n,
-                      face_flux)
+        # the last stage writes straight into q (q0 is kept in work[0])
+        dst = 1 + (st % 2)
+        out_h = h0 if st == order - 1 else work[dst, 0]
+        out_q = hu0 if st == order - 1 else work[dst, 1]
+        sp = stage(hh, qq, zb, work[0, 0], work[0, 1], out_h, out_q,
+                   a_c[st], b_c[st], dt, dx, g, h_dry, limiter, flux, manning_n,
+                   face_flux, scratch)
+        if sp > s_max:
+            s_max = sp
         if face_flux[5] < -negative_tolerance:
+            h0[:] = work[0, 0]
+            hu0[:] = work[0, 1]
             return -1.0
         acc[L_IN_LEFT] += dt * w_c[st] * face_flux[0]
         acc[L_IN_RIGHT] -= dt * w_c[st] * face_flux[1]
@@ -375,9 +363,6 @@ def ssp_step(q, zb, work, dt, t, dx, g, h_dry, order, limiter, flux,
         acc[L_MOM_RIGHT] -= dt * w_c[st] * face_flux[3]
         acc[L_CLIPPED] += face_flux[4]
         src = dst
-    for i in range(NG, n_tot - NG):
-        h0[i] = work[src, 0, i]
-        hu0[i] = work[src, 1, i]
     fill_ghosts(h0, hu0, zb, kinds, params, t + dt, g, h_dry, regimes)
     for m in range(N_LEDGER):
         ledger[m] += acc[m]

@@ -93,6 +93,7 @@ class ShallowWater1D:
         self.zb[:K.NG] = zb[0]
         self.zb[K.NG + self.cells:] = zb[-1]
         self._work = np.zeros((3, 2, n_tot))
+        self._scratch = np.zeros((K.N_SCRATCH, n_tot))
         self.ledger = np.zeros(K.N_LEDGER)
         self.regime_counts = np.zeros((2, 4), dtype=np.int64)
         self._kinds = np.array([self.left.kind, self.right.kind], dtype=np.int64)
@@ -172,7 +173,7 @@ class ShallowWater1D:
 
     def step(self, dt, _depth=0):
         """Advance by dt (s). A step that would break positivity is split in halves."""
-        s = K.ssp_step(self.q, self.zb, self._work, dt, self.time, self.dx, self.g,
+        s = K.ssp_step(self.q, self.zb, self._work, self._scratch, dt, self.time, self.dx, self.g,
                        self.dry_depth, self.order, self._limiter, self._flux,
                        self._kinds, self._params, self._manning, self.ledger,
                        self.regime_counts, self.negative_tolerance)
@@ -186,8 +187,7 @@ class ShallowWater1D:
             return
         self.time += dt
         self.steps += 1
-        cell_speed = K.max_wave_speed(self.q[0], self.q[1], self.dry_depth) * math.sqrt(self.g)
-        self._speed = max(s, cell_speed)
+        self._speed = s
 
     def check(self):
         """Raise BlowUp naming time, place and quantity if the state is not finite or h < 0."""

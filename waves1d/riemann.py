@@ -18,9 +18,10 @@ code   name              reference
                          (2001, Shock-capturing methods for free-surface
                          shallow flows, ch. 10)
 1      ``central-upwind`` Kurganov & Petrova (2007), Commun. Math. Sci. 5,
-                         doi:10.4310/CMS.2007.v5.n1.a6 (HLL with the one-sided
-                         speeds clamped through zero)
-2      ``rusanov``       local Lax-Friedrichs, one speed max(|u|+c)
+                         doi:10.4310/CMS.2007.v5.n1.a6: the same formula with
+                         the one-sided speeds clamped through zero, which is
+                         algebraically HLL; kept as a name
+2      ``rusanov``       local Lax-Friedrichs, one speed max(|u|+c) both ways
 =====  ================  =====================================================
 
 In one dimension without passive scalars HLLC reduces to HLL (the contact
@@ -50,22 +51,28 @@ LIMITERS = {"minmod": 0, "vanleer": 1, "mc": 2, "superbee": 3}
 
 @njit(cache=True, inline="always")
 def limited_slope(a, b, limiter):
-    """Limited slope (per cell) from the backward difference a and forward difference b."""
-    if a * b <= 0.0:
-        return 0.0
-    if limiter == 0:
-        return a if abs(a) < abs(b) else b
-    if limiter == 1:
-        return 2.0 * a * b / (a + b)
-    if limiter == 2:
-        c = 0.5 * (a + b)
-        m = min(abs(2.0 * a), abs(2.0 * b), abs(c))
-        return m if a > 0.0 else -m
-    # superbee: max(minmod(2a, b), minmod(a, 2b))
+    """Limited slope (per cell) from the backward difference a and forward difference b.
+
+    Written without branches on the data (selects only) so that the loops that
+    call it vectorise.
+    """
+    sgn = 0.5 * (math.copysign(1.0, a) + math.copysign(1.0, b))
     aa = abs(a)
     bb = abs(b)
-    m = max(min(2.0 * aa, bb), min(aa, 2.0 * bb))
-    return m if a > 0.0 else -m
+    lo = aa if aa < bb else bb
+    if limiter == 0:
+        return sgn * lo
+    if limiter == 1:
+        s = aa + bb
+        return sgn * (2.0 * aa * bb / (s if s > 0.0 else 1.0))
+    if limiter == 2:
+        m = 2.0 * lo
+        c = 0.5 * (aa + bb)
+        return sgn * (m if m < c else c)
+    # superbee: max(min(2|a|, |b|), min(|a|, 2|b|))
+    m1 = 2.0 * aa if 2.0 * aa < bb else bb
+    m2 = aa if aa < 2.0 * bb else 2.0 * bb
+    return sgn * (m1 if m1 > m2 else m2)
 
 
 @njit(cache=True, inline="always")
@@ -84,11 +91,13 @@ def wave_speeds(h_l, u_l, h_r, u_r, g):
     """
     c_l = math.sqrt(g * h_l)
     c_r = math.sqrt(g * h_r)
-    if h_l <= 0.0:
-        return u_r - 2.0 * c_r, u_r + c_r
-    if h_r <= 0.0:
-        return u_l - c_l, u_l + 2.0 * c_l
-    return min(u_l - c_l, u_r - c_r), max(u_l + c_l, u_r + c_r)
+    wet_l = h_l > 0.0
+    wet_r = h_r > 0.0
+    a = u_l - c_l if wet_l else u_r - 2.0 * c_r
+    b = u_r - c_r if wet_r else u_l - c_l
+    c = u_l + c_l if wet_l else u_r + c_r
+    d = u_r + c_r if wet_r else u_l + 2.0 * c_l
+    return (a if a < b else b), (c if c > d else d)
 
 
 @njit(cache=True, inline="always")
@@ -96,31 +105,26 @@ def numerical_flux(h_l, u_l, h_r, u_r, g, flux):
     """Numerical flux through a face between the left state (h_l, u_l) and the right (h_r, u_r).
 
     Returns (F_h, F_hu, s_max) where s_max = max |wave speed| bounds the time step.
-    Two dry sides give a zero flux.
+    HLL is evaluated in the form of Kurganov & Petrova's central-upwind flux,
+    with the one-sided speeds clamped through zero, s_l <= 0 <= s_r: for
+    s_l >= 0 it returns F(q_l), for s_r <= 0 F(q_r), in between the HLL
+    average, so the two names give the same flux. Two dry sides give zero.
+    Branch-free (selects only) so that the face loop vectorises.
     """
-    if h_l <= 0.0 and h_r <= 0.0:
-        return 0.0, 0.0, 0.0
     s_l, s_r = wave_speeds(h_l, u_l, h_r, u_r, g)
+    if flux == 2:
+        s_r = s_r if s_r > -s_l else -s_l
+        s_l = -s_r
+    s_l = s_l if s_l < 0.0 else 0.0
+    s_r = s_r if s_r > 0.0 else 0.0
     fh_l, fq_l = physical_flux(h_l, u_l, g)
     fh_r, fq_r = physical_flux(h_r, u_r, g)
-    if flux == 2:
-        s = max(abs(s_l), abs(s_r))
-        s_l = -s
-        s_r = s
-    elif flux == 1:
-        s_l = min(s_l, 0.0)
-        s_r = max(s_r, 0.0)
-        if s_r - s_l <= 0.0:
-            return 0.0, 0.0, 0.0
-    else:
-        if s_l >= 0.0:
-            return fh_l, fq_l, max(abs(s_l), abs(s_r))
-        if s_r <= 0.0:
-            return fh_r, fq_r, max(abs(s_l), abs(s_r))
-    inv = 1.0 / (s_r - s_l)
-    fh = (s_r * fh_l - s_l * fh_r + s_l * s_r * (h_r - h_l)) * inv
-    fq = (s_r * fq_l - s_l * fq_r + s_l * s_r * (h_r * u_r - h_l * u_l)) * inv
-    return fh, fq, max(abs(s_l), abs(s_r))
+    d = s_r - s_l
+    inv = 1.0 / (d if d > 0.0 else 1.0)
+    ss = s_l * s_r
+    fh = (s_r * fh_l - s_l * fh_r + ss * (h_r - h_l)) * inv
+    fq = (s_r * fq_l - s_l * fq_r + ss * (fh_r - fh_l)) * inv
+    return fh, fq, (s_r if s_r > -s_l else -s_l)
 
 
 # ----------------------------------------------------------------------------
