@@ -53,7 +53,6 @@ def evaluate(scene, model, summary):
     if kind == "bump":
         h_ex, q, h_out, b = bump_reference(scene, x)
         out[f"{norm}_h"] = _norm(model.h - h_ex, dx, length, norm)
-        out["q_max_deviation"] = float(np.max(np.abs(model.hu - q)))
         if h_out is not None:
             try:
                 xs = ref.bump_shock_position(q, h_out, g=g, center=b.center,

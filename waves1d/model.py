@@ -45,9 +45,14 @@ class ShallowWater1D:
     friction : FrictionManning or None
         Manning friction; None means the term is never evaluated.
     limiter, flux : str
-        Names from ``riemann.LIMITERS`` and ``riemann.FLUXES``.
+        Names from ``riemann.LIMITERS`` and ``riemann.FLUXES``. Van Leer's
+        limiter is the default: on the Goutal & Maurel bump it reaches a true
+        steady state converging at second order, where the more compressive MC
+        limiter settles into a small limit cycle (measured, see the tests).
     order : int
-        SSP Runge-Kutta order (1, 2 or 3).
+        SSP Runge-Kutta order (1, 2 or 3). Order 1 is the first-order Godunov
+        scheme (forward Euler with piecewise-constant cells: forward Euler on
+        the MUSCL reconstruction is unstable for smooth flows).
     dry_depth : float
         Depth (m) at or below which a cell is dry: its velocity is zero.
     """
@@ -55,7 +60,7 @@ class ShallowWater1D:
     name = "farfield"
 
     def __init__(self, x_start, x_end, cells, bed=0.0, gravity=9.81, cfl=0.45,
-                 left=None, right=None, friction=None, limiter="mc",
+                 left=None, right=None, friction=None, limiter="vanleer",
                  flux="hll", order=2, dry_depth=1e-10):
         if not x_end > x_start:
             raise ValueError(f"x = [{x_start}, {x_end}]: x_end must exceed x_start")
@@ -98,7 +103,7 @@ class ShallowWater1D:
         self.regime_counts = np.zeros((2, 4), dtype=np.int64)
         self._kinds = np.array([self.left.kind, self.right.kind], dtype=np.int64)
         self._params = np.zeros((2, K.N_PARAMS))
-        self._limiter = LIMITERS[limiter]
+        self._limiter = LIMITERS[limiter] if self.order > 1 else -1
         self._flux = FLUXES[flux]
         self._manning = None if friction is None else float(friction.n)
         self.time = 0.0

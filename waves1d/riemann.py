@@ -39,7 +39,8 @@ code   name          slope
 =====  ============  ============================================
 
 Every one of them keeps a face value between the neighbouring cell averages,
-so a reconstructed depth is never negative.
+so a reconstructed depth is never negative. A negative code gives zero slopes
+(the first-order Godunov scheme).
 """
 import math
 
@@ -56,6 +57,8 @@ def limited_slope(a, b, limiter):
     Written without branches on the data (selects only) so that the loops that
     call it vectorise.
     """
+    if limiter < 0:
+        return 0.0  # first order (piecewise-constant reconstruction)
     sgn = 0.5 * (math.copysign(1.0, a) + math.copysign(1.0, b))
     aa = abs(a)
     bb = abs(b)

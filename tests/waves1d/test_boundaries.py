@@ -1,0 +1,240 @@
+"""Layer 3: the far-field boundaries with transients, on both sides.
+
+A steady flow cannot see a sign error in a boundary (DESIGN.md), so each kind
+is hit by a travelling pulse from inside, on the left and on the right, and the
+reflected amplitude is compared with linear theory: open and wave absorb (0),
+a wall and a zero discharge reflect +1, an imposed level (pressure-release
+end) reflects -1. Then: a steady channel from a discharge inlet to a level
+outlet, a level outlet that must stop imposing the level when the flow there
+is supercritical, and the waves a ``wave`` boundary generates.
+Given / When / Then; every tolerance says where it comes from.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from waves1d import Discharge, Level, Open, ShallowWater1D, Wall, Wave
+
+G = 9.81
+H0 = 1.0
+C0 = math.sqrt(G * H0)
+
+# ---------------------------------------------------------------------------
+# Reflection of a small simple-wave pulse
+# ---------------------------------------------------------------------------
+# Gaussian hump a/h0 = 0.01, half-width 0.5 m, with u = +/- 2 (sqrt(g h) - sqrt(g h0)) so
+# that it is a simple wave: it travels one way only. Domain 20 m, dx = 0.05 m; the pulse
+# starts 10 m from the boundary it is sent to and is observed at T = 20 m / c0, when its
+# reflection is back at the centre and the incident pulse has met the boundary. It would
+# break after ~18 s; T = 6.4 s.
+AMP = 0.01
+SIGMA = 0.5
+LENGTH = 20.0
+CELLS = 400
+T_REFLECT = 2.0 * 10.0 / C0
+
+
+def _pulse(x, centre, direction):
+    h = H0 + AMP * np.exp(-((x - centre) / SIGMA) ** 2)
+    return h, direction * 2.0 * (np.sqrt(G * h) - C0)
+
+
+def _run(left, right, x_end, cells, centre, direction, t_end):
+    model = ShallowWater1D(0.0, x_end, cells, bed=0.0, left=left, right=right)
+    model.set_state(*_pulse(model.x, centre, direction))
+    while model.time < t_end - 1e-12:
+        model.step(min(model.max_dt(), t_end - model.time))
+    return model
+
+
+@pytest.fixture(scope="module")
+def free_amplitude():
+    """Peak of the same pulse after the same 20 m of travel, in a domain it does not leave:
+    the numerical damping of the pulse (about 11 % at 10 cells per half-width) cancels
+    in the reflection coefficient."""
+    model = _run(Open(), Open(), 2.0 * LENGTH, 2 * CELLS, 10.0, +1.0, T_REFLECT)
+    return float(np.max(model.eta - H0))
+
+
+def _boundary(kind, side):
+    if kind == "wall":
+        return Wall()
+    if kind == "open":
+        return Open()
+    if kind == "level":
+        return Level(H0)
+    if kind == "discharge":
+        return Discharge(0.0)
+    # a wave boundary whose solitary wave (1 mm) is 10 km away: it only absorbs
+    return Wave("solitary", 1e-3, crest=-1e4 if side == "left" else LENGTH + 1e4)
+
+
+def reflected(kind, side):
+    """Signed reflected extremum / free amplitude, and the model at T_REFLECT."""
+    if side == "right":
+        model = _run(Open(), _boundary(kind, side), LENGTH, CELLS, 10.0, +1.0, T_REFLECT)
+    else:
+        model = _run(_boundary(kind, side), Open(), LENGTH, CELLS, 10.0, -1.0, T_REFLECT)
+    e = model.eta - H0
+    i = int(np.argmax(np.abs(e)))
+    return e[i], model
+
+
+# Expected coefficients from linear theory and the tolerances of the brief:
+#   wall, discharge q = 0: u = 0 at the end, R = +1 (3 %; measured +1.0034 wall,
+#     +0.9996 discharge, on both sides)
+#   level: h = h0 at the end, R = -1 (3 %; measured -0.9966 on both sides)
+#   open, wave: the incoming invariant is that of still water, which is exactly the
+#     one a simple wave carries: R = 0 (< 2 %; measured |R| = 6.5e-5 on both sides)
+EXPECTED = {"wall": 1.0, "discharge": 1.0, "level": -1.0, "open": 0.0, "wave": 0.0}
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+@pytest.mark.parametrize("kind", sorted(EXPECTED))
+def test_reflection_of_a_small_pulse(kind, side, free_amplitude):
+    # Given a small simple-wave pulse travelling towards a `kind` boundary on `side`
+    # When it has reached the boundary and what reflects has come back 10 m
+    extremum, model = reflected(kind, side)
+    r = extremum / free_amplitude
+    # Then the reflection coefficient is that of linear theory
+    if EXPECTED[kind] == 0.0:
+        assert abs(r) < 0.02, f"{kind} {side}: R = {r:.4g}"
+    else:
+        assert r == pytest.approx(EXPECTED[kind], abs=0.03), f"{kind} {side}: R = {r:.4g}"
+        # and the reflection is where a wave reflected at the end should be (the centre,
+        # to within the half-width: the nonlinear speed-up is 1.5 a/h0 ~ 1.5 %)
+        x_peak = model.x[int(np.argmax(np.abs(model.eta - H0)))]
+        assert abs(x_peak - 10.0) < SIGMA
+    # And the incident pulse has gone through the opposite boundary's side untouched:
+    # nothing above round-off is left travelling the wrong way in the open far half
+    far = model.x > 15.0 if side == "left" else model.x < 5.0
+    assert np.max(np.abs(model.eta[far] - H0)) < 0.02 * AMP
+
+
+@pytest.mark.parametrize("kind", sorted(EXPECTED))
+def test_left_and_right_boundaries_are_mirror_images(kind):
+    # Given the same experiment sent to the right boundary and, mirrored, to the left one
+    _, right = reflected(kind, "right")
+    _, left = reflected(kind, "left")
+    # Then the left run is the mirror image of the right one: eta(x) = eta(L - x) and
+    # u(x) = -u(L - x). Tolerance 1e-12: the mirrored arithmetic differs only in rounding
+    # (~900 steps); a sign error in one side's boundary would show at the 1e-3 level.
+    assert np.max(np.abs(left.eta[::-1] - right.eta)) <= 1e-12
+    assert np.max(np.abs(left.u[::-1] + right.u)) <= 1e-12
+
+
+# ---------------------------------------------------------------------------
+# Steady channel flow through discharge inlet and level outlet
+# ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("inlet_side", ["left", "right"])
+def test_steady_subcritical_channel_from_discharge_to_level(inlet_side):
+    # Given still water 1 m deep in a flat 10 m channel, a discharge inlet of q = 1 m^2/s
+    # (Fr = 0.32 once established) and a level outlet at 1 m on the other side
+    q, level = 1.0, 1.0
+    sign = 1.0 if inlet_side == "left" else -1.0
+    inlet, outlet = Discharge(sign * q), Level(level)
+    left, right = (inlet, outlet) if inlet_side == "left" else (outlet, inlet)
+    model = ShallowWater1D(0.0, 10.0, 25, bed=0.0, left=left, right=right)
+    model.set_state(level, 0.0)
+    # When it runs 250 s. The start-up bore bounces between the ends; per round trip
+    # (7 s) its amplitude is multiplied by the discharge end's linear reflection
+    # (c - u)/(c + u) = 0.52 and by -1 at the level end: 35 trips leave ~1e-10.
+    while model.time < 250.0:
+        model.step(model.max_dt())
+    # Then the discharge is uniform and equal to the imposed one, to 1e-8 (the brief's
+    # figure; measured 6e-11), and the depth is the outlet depth everywhere (the steady
+    # uniform flow of a flat frictionless channel), to 1e-8
+    assert np.max(np.abs(model.hu - sign * q)) <= 1e-8
+    assert np.max(np.abs(model.h - level)) <= 1e-8
+    outlet_cell = -1 if inlet_side == "left" else 0
+    assert model.eta[outlet_cell] == pytest.approx(level, abs=1e-8)
+    regimes = model.regimes()
+    assert set(regimes[inlet_side]) <= {"subcritical inflow"}
+    outlet_side = "right" if inlet_side == "left" else "left"
+    assert regimes[outlet_side]["subcritical outflow"] > 0
+
+
+@pytest.mark.parametrize("inlet_side", ["left", "right"])
+def test_supercritical_outflow_does_not_impose_the_level(inlet_side):
+    # Given a supercritical flow q = 3 m^2/s, h = 0.3 m (u = 10 m/s, Fr = 5.8) entering
+    # through a discharge boundary (with its depth given for supercritical inflow) and
+    # leaving through a level boundary at 1.0 m
+    q, h, level = 3.0, 0.3, 1.0
+    sign = 1.0 if inlet_side == "left" else -1.0
+    inlet, outlet = Discharge(sign * q, level=h), Level(level)
+    left, right = (inlet, outlet) if inlet_side == "left" else (outlet, inlet)
+    model = ShallowWater1D(0.0, 10.0, 50, bed=0.0, left=left, right=right)
+    model.set_state(h, sign * q / h)
+    # When it runs 5 s (the water crosses the channel five times)
+    while model.time < 5.0:
+        model.step(model.max_dt())
+    # Then the level is never imposed: the flow stays uniform and supercritical (no
+    # hydraulic jump travels in from the outlet). Uniform to round-off of the flux of
+    # equal states (1e-12), Fr > 1 everywhere
+    assert np.max(np.abs(model.h - h)) <= 1e-12
+    assert np.max(np.abs(model.hu - sign * q)) <= 1e-12
+    assert np.min(np.abs(model.u) / np.sqrt(G * model.h)) > 1.0
+    # and the regime counts say so: the outlet spent every stage in supercritical outflow,
+    # the inlet in supercritical inflow
+    outlet_side = "right" if inlet_side == "left" else "left"
+    regimes = model.regimes()
+    assert list(regimes[outlet_side]) == ["supercritical outflow"]
+    assert list(regimes[inlet_side]) == ["supercritical inflow"]
+
+
+# ---------------------------------------------------------------------------
+# Wave generation
+# ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_sine_wave_boundary_generates_the_requested_amplitude(side):
+    # Given still water 1 m deep in a 400 m channel (dx = 1 m), a sine wave boundary with
+    # a = 0.01 m, T = 25 s (wavelength 78 m, kh = 0.08: shallow water, 78 cells per
+    # wavelength) on `side` and an open boundary on the other
+    a, period, length = 0.01, 25.0, 400.0
+    generator = Wave("sine", a, period=period)
+    left, right = (generator, Open()) if side == "left" else (Open(), generator)
+    model = ShallowWater1D(0.0, length, 400, bed=0.0, left=left, right=right)
+    model.set_state(H0, 0.0)
+    x_gauge = 100.0 if side == "left" else length - 100.0
+    arrival = 100.0 / C0
+    times, etas = [], []
+    # When it runs until two periods after the first crest has reached a gauge 100 m away
+    # (reflections from the far end would come back only after (300 + 200) m / c0 = 160 s)
+    while model.time < arrival + 3.0 * period:
+        model.step(model.max_dt())
+        times.append(model.time)
+        etas.append(model.eta_at([x_gauge])[0] - H0)
+    times, etas = np.array(times), np.array(etas)
+    window = (times > arrival + period) & (times < arrival + 3.0 * period)
+    # Then crest and trough have the requested amplitude within 5 % (the brief's figure;
+    # measured 0.985 a for both, the loss being the scheme's damping over 100 m)
+    assert np.max(etas[window]) == pytest.approx(a, rel=0.05)
+    assert -np.min(etas[window]) == pytest.approx(a, rel=0.05)
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_solitary_wave_boundary_generates_the_requested_amplitude(side):
+    # Given still water 1 m deep, a solitary wave boundary a = 0.1 m (a/h = 0.1, half-width
+    # 1/k = 3.8 m) whose crest starts 15 m outside the domain, and a coarse grid dx = 0.25 m
+    a, length = 0.1, 60.0
+    if side == "left":
+        generator = Wave("solitary", a, crest=-15.0)
+        left, right, gauges = generator, Open(), [2.0, 5.0]
+    else:
+        generator = Wave("solitary", a, crest=length + 15.0)
+        left, right, gauges = Open(), generator, [length - 2.0, length - 5.0]
+    model = ShallowWater1D(0.0, length, 240, bed=0.0, left=left, right=right)
+    model.set_state(H0, 0.0)
+    peak = np.zeros(len(gauges))
+    # When the crest has entered and passed the gauges close to the boundary (the SWE
+    # steepen a solitary wave, so it is measured early: the crest is at 5 m at t = 6.1 s)
+    while model.time < 12.0:
+        model.step(model.max_dt())
+        peak = np.maximum(peak, model.eta_at(gauges) - H0)
+    # Then the peak elevation at the gauges is the solitary amplitude within 5 % (the brief's
+    # figure; measured 0.982 a at 2 m and 0.980 a at 5 m on both sides: the SWE boundary
+    # builds its depth from the incoming invariant of the SGN wave, ~1 % low at the crest)
+    assert peak == pytest.approx([a, a], rel=0.05)
