@@ -192,4 +192,5 @@ def ledger(d0, d1):
     scale = max(abs(d0["volume"]), abs(inflow["left"]) + abs(inflow["right"]), 1e-300)
     return {"volume_start": d0["volume"], "volume_end": d1["volume"], "inflow": inflow,
             "clipped_roundoff": clipped, "defect": defect, "defect_relative": defect / scale,
+            "most_negative_stage_depth": d1.get("most_negative_stage_depth", 0.0),
             "units": "m^2 (volume per unit width)"}

@@ -67,8 +67,10 @@ def ssp_coefficients(order):
 
 
 # Ledger slots
-L_IN_LEFT, L_IN_RIGHT, L_CLIPPED, L_MOM_LEFT, L_MOM_RIGHT = 0, 1, 2, 3, 4
-N_LEDGER = 5
+# L_MOST_NEGATIVE: the most negative depth any stage produced before clipping
+# (0 when none did): round-off only, or the step would have been retried.
+L_IN_LEFT, L_IN_RIGHT, L_CLIPPED, L_MOM_LEFT, L_MOM_RIGHT, L_MOST_NEGATIVE = 0, 1, 2, 3, 4, 5
+N_LEDGER = 6
 
 
 @njit(cache=True, inline="always")
@@ -362,10 +364,14 @@ def ssp_step(q, zb, work, scratch, dt, t, dx, g, h_dry, order, limiter, flux,
         acc[L_MOM_LEFT] += dt * w_c[st] * face_flux[2]
         acc[L_MOM_RIGHT] -= dt * w_c[st] * face_flux[3]
         acc[L_CLIPPED] += face_flux[4]
+        if face_flux[5] < acc[L_MOST_NEGATIVE]:
+            acc[L_MOST_NEGATIVE] = face_flux[5]
         src = dst
     fill_ghosts(h0, hu0, zb, kinds, params, t + dt, g, h_dry, regimes)
-    for m in range(N_LEDGER):
+    for m in range(N_LEDGER - 1):
         ledger[m] += acc[m]
+    if acc[L_MOST_NEGATIVE] < ledger[L_MOST_NEGATIVE]:
+        ledger[L_MOST_NEGATIVE] = acc[L_MOST_NEGATIVE]
     for s in range(2):
         for r in range(4):
             regime_counts[s, r] += counts[s, r]

@@ -220,6 +220,7 @@ class ShallowWater1D:
             "inflow_left": float(self.ledger[K.L_IN_LEFT]),
             "inflow_right": float(self.ledger[K.L_IN_RIGHT]),
             "clipped": float(self.ledger[K.L_CLIPPED]),
+            "most_negative_stage_depth": float(self.ledger[K.L_MOST_NEGATIVE]),
         }
 
     def regimes(self):

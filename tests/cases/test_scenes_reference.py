@@ -1,0 +1,166 @@
+"""Headline far-field scenes against their references (the acceptance figures of the foundation).
+
+Each test runs a shipped scene through the same run loop as ``wavecouple run``
+and reads the error that ``cases.validation`` writes into the summary.
+Tolerances are the project's acceptance figures; where they come from is said
+at each test (published figures of TELEMAC, CelerisAi, SWASHES).
+"""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from cases import references as ref
+from cases.build import build
+from cases.runloop import run_scene
+from cases.scene import load_scene, shipped_scenes
+
+
+def run(tmp_path, name, **overrides):
+    scene = load_scene(name, list(overrides.items()))
+    out = tmp_path / name
+    summary = run_scene(scene, out, progress=False)
+    assert summary["status"] == "completed", summary["reason"]
+    return scene, summary
+
+
+def test_goutal_subcritical_l1_and_second_order(tmp_path):
+    # Given the subcritical bump at 250 and 500 cells (dx = 10 cm, 5 cm), run to a steady state
+    _, s500 = run(tmp_path, "goutal_subcritical")
+    _, s250 = run(tmp_path, "goutal_subcritical", **{"farfield.cells": 250})
+    e500 = s500["error"]["L1_h"]
+    e250 = s250["error"]["L1_h"]
+    # Then L1(h) <= 0.1 mm at 500 cells (acceptance figure) and the error falls
+    # at least 3x on halving dx (second order gives 4x; 3x leaves room for the
+    # first-order bed kinks at the bump ends). Measured: 3.4e-5 -> 7.8e-6 m.
+    assert e500 <= 1e-4
+    assert e250 / e500 >= 3.0
+
+
+def test_goutal_transcritical_l1(tmp_path):
+    # Given the transcritical bump without shock at 500 cells; then L1(h) <= 0.2 mm (acceptance)
+    _, s = run(tmp_path, "goutal_transcritical")
+    assert s["error"]["L1_h"] <= 2e-4
+
+
+def test_goutal_shock_l1_and_position(tmp_path):
+    # Given the bump with a stationary shock at 500 cells
+    _, s = run(tmp_path, "goutal_shock")
+    err = s["error"]
+    # Then L1(h) <= 0.5 mm with the jump included, and the jump lies within one
+    # cell of the analytic 11.666 m (acceptance figures)
+    assert err["L1_h"] <= 5e-4
+    assert abs(err["shock_x_exact"] - 11.6656) < 2e-3
+    assert abs(err["shock_offset_cells"]) <= 1.0
+
+
+def test_talk_bump_subcritical_surface_dip(tmp_path):
+    # Given the founding talk's 10 m channel (q = 0.25, outlet 0.5 m)
+    scene, s = run(tmp_path, "bump_talk_subcritical")
+    # Then the surface over the crest is about 0.469 m (the talk's figure, Bernoulli)
+    import xarray as xr
+    with xr.open_dataset(tmp_path / "bump_talk_subcritical" / "farfield.nc") as ds:
+        eta = ds["eta"].isel(time=-1).interp(x=5.0).item()
+    exact = float(ref.bump_steady(np.array([5.0]), 0.25, 0.5, center=5.0, x_end=10.0)[0]) + 0.2
+    assert abs(exact - 0.469) < 1e-3
+    assert abs(eta - exact) < 5e-4  # about 1e-4 m measured at dx = 5 cm
+    assert s["error"]["L1_h"] <= 1e-4
+
+
+def test_talk_bump_shock_position(tmp_path):
+    # Given the talk's channel with the stationary shock (q = 0.18, outlet 0.33 m)
+    _, s = run(tmp_path, "bump_talk_shock")
+    # Then the jump is within one cell of x = 6.666 m
+    assert abs(s["error"]["shock_x_exact"] - 6.6656) < 2e-3
+    assert abs(s["error"]["shock_offset_cells"]) <= 1.0
+
+
+def test_ritter_l1_volume_positivity(tmp_path):
+    # Given Ritter's dam break at dx = 5 cm, t = 1.2 s
+    _, s = run(tmp_path, "dam_break_ritter")
+    led = s["ledger"]["farfield"]
+    # Then L1(h) <= 2 mm (acceptance; TELEMAC publishes 7.2 mm), the volume is
+    # constant to 1e-12 (walls: no flux), and no stage ever produced a depth below
+    # round-off before clipping (so h >= 0 in every stage, not only in the output)
+    assert s["error"]["L1_h"] <= 2e-3
+    assert abs(led["volume_end"] - led["volume_start"]) <= 1e-12 * led["volume_start"]
+    assert led["most_negative_stage_depth"] >= -1e-12
+    assert abs(led["clipped_roundoff"]) <= 1e-12 * led["volume_start"]
+
+
+def test_stoker_l1(tmp_path):
+    # Given Stoker's wet dam break (h_r/h_l = 0.2) at dx = 5 cm, t = 1.5 s
+    _, s = run(tmp_path, "dam_break_stoker")
+    # Then L1(h) <= 1.5 mm (acceptance; CelerisAi publishes 1.85 mm)
+    assert s["error"]["L1_h"] <= 1.5e-3
+
+
+def test_lake_at_rest_with_island(tmp_path):
+    # Given still water around a dry island and against a beach, for 20 s
+    _, s = run(tmp_path, "lake_at_rest_island")
+    # Then |u| and |eta - level| stay <= 1e-10 (acceptance; round-off is ~1e-15)
+    assert s["error"]["max_abs_u"] <= 1e-10
+    assert s["error"]["max_abs_eta_minus_level"] <= 1e-10
+
+
+def test_bp1_runup(tmp_path):
+    # Given NTHMP BP1 (H/d = 0.019 on a 1:19.85 beach), shoreline where h > 1 mm
+    _, s = run(tmp_path, "solitary_runup_bp1")
+    # Then the maximum runup is within 5 % of the analytic 0.091 d (acceptance)
+    assert abs(s["runup_max"] / 0.091 - 1.0) <= 0.05
+    assert abs(s["error"]["runup_relative_error"]) <= 0.05
+
+
+def test_bp1_profiles_against_analytic(tmp_path):
+    # Given BP1, compare the surface at t/tau = 35..70 with the analytic profiles
+    try:
+        prof = ref.load_bp1_profiles()
+    except FileNotFoundError:
+        pytest.skip("shared data not available")
+    # snapshots every 5 tau, tau = sqrt(d/g)
+    tau = math.sqrt(1.0 / 9.81)
+    scene = load_scene("solitary_runup_bp1", [("output.every", 5 * tau), ("duration", 70 * tau)])
+    s = run_scene(scene, tmp_path / "bp1", progress=False)
+    import xarray as xr
+    with xr.open_dataset(tmp_path / "bp1" / "farfield.nc") as ds:
+        errs = []
+        for k, tt in enumerate(prof["t_over_tau"]):
+            snap = ds.isel(time=int(round(tt / 5)))
+            assert abs(float(snap["time"]) / tau - tt) < 1e-6
+            x_ref = -prof["x_over_d"]  # reference: shoreline 0, seaward +; here seaward is -x
+            eta_ref = prof["eta_over_d"][k]
+            eta = np.interp(x_ref, ds["x"].values, snap["eta"].values)
+            h = np.interp(x_ref, ds["x"].values, snap["h"].values)
+            ok = np.isfinite(eta_ref) & (h > 1e-3) & (x_ref < -0.5)
+            errs.append(np.max(np.abs(eta[ok] - eta_ref[ok])))
+    # Then offshore of the swash zone the surface matches the analytic solution
+    # to within 15 % of the wave height at every time (measured 2 to 4 %, 8 % at
+    # t/tau = 70 during the rundown:
+    # the SGN initial wave and the linear theory of the reference differ a little)
+    print('BP1 max |eta - analytic| / H per profile:', [round(e / 0.019, 3) for e in errs])
+    assert max(errs) <= 0.15 * 0.019
+
+
+def test_open_domain_ledger_closes(tmp_path):
+    # Given the subcritical bump (discharge in, level out) over a shortened run
+    _, s = run(tmp_path, "goutal_subcritical", duration=20.0)
+    led = s["ledger"]["farfield"]
+    # Then volume change minus net boundary inflow is <= 1e-10 relative (acceptance)
+    assert abs(led["defect_relative"]) <= 1e-10
+    assert led["inflow"]["left"] > 0
+
+
+@pytest.mark.parametrize("name", shipped_scenes())
+def test_every_shipped_scene_runs_coarse(tmp_path, name):
+    # Given any shipped scene at a coarse resolution for a short time
+    scene = load_scene(name)
+    cells = max(40, scene.farfield.cells // 8)
+    scene = load_scene(name, [("farfield.cells", cells), ("duration", min(scene.duration, 2.0)),
+                              ("output.every", min(scene.duration, 2.0) / 4)])
+    s = run_scene(scene, tmp_path / name, progress=False)
+    # Then it completes with a closed ledger and finite output
+    assert s["status"] == "completed", s["reason"]
+    assert abs(s["ledger"]["farfield"]["defect_relative"]) <= 1e-10
+    assert (tmp_path / name / "summary.json").exists()
+    json.loads((tmp_path / name / "summary.json").read_text())
