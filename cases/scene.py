@@ -7,7 +7,8 @@ is allowed. No code is ever evaluated from a scene: values are read with
 
 Keys this project adds to the contract (all optional):
 
-- ``[farfield]``: ``limiter`` ("minmod", "vanleer", "mc", "superbee"; default "vanleer"),
+- ``[farfield]``: ``limiter`` ("minmod", "vanleer", "mc", "superbee"; default "vanleer",
+  or "mc" with dispersion),
   ``flux`` ("hll", "hllc", "central-upwind", "rusanov"; default "hll"),
   ``order`` (SSP Runge-Kutta order 1, 2, 3; default 2), ``dry_depth``
   (m, default 1e-10: cells at or below it are dry, with zero velocity).
@@ -182,7 +183,7 @@ class FarfieldSpec:
     dispersion: dict = None
     friction: dict = None
     breaking: dict = None
-    limiter: str = "vanleer"
+    limiter: str = None
     flux: str = "hll"
     order: int = 2
     dry_depth: float = 1e-10
@@ -350,7 +351,7 @@ def _farfield(d):
         x=x, cells=cells, cfl=cfl,
         left=_boundary(d.get("left"), "farfield.left.", "farfield"),
         right=_boundary(d.get("right"), "farfield.right.", "farfield"),
-        limiter=_choice(d, "limiter", "farfield.", LIMITERS, default="vanleer"),
+        limiter=d.get("limiter") and _choice(d, "limiter", "farfield.", LIMITERS),
         flux=_choice(d, "flux", "farfield.", FLUXES, default="hll"),
         order=order,
         dry_depth=_number(d, "dry_depth", "farfield.", default=1e-10, positive=True),

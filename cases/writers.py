@@ -75,6 +75,8 @@ class GaugeRecorder:
     Rows are kept every ``stride`` steps; when the buffer fills, every other row
     is dropped and the stride doubles, so at least ``max_rows / 2`` rows of the
     whole run are always kept. ``resample`` then writes at most ``max_rows``.
+    The latest sample is always kept too (even between strides), so the
+    series ends at the last time recorded.
     """
 
     def __init__(self, xs, max_rows=10_000):
@@ -87,11 +89,15 @@ class GaugeRecorder:
         self.stride = 1
         self.calls = 0
         self._buf = np.empty(self.xs.size)
+        self._pending = None  # time of the latest sample when it fell between strides
 
     def record(self, t, model, force=False):
         self.calls += 1
         if not force and (self.calls - 1) % self.stride:
+            model.eta_at(self.xs, self._buf)
+            self._pending = t
             return
+        self._pending = None
         if self.n == self.capacity:
             half = self.capacity // 2
             self.t[:half] = self.t[0:self.capacity:2]
@@ -106,11 +112,14 @@ class GaugeRecorder:
     def series(self, every=None):
         t = self.t[:self.n]
         eta = self.eta[:self.n]
-        if self.n == 0:
+        if self._pending is not None:
+            t = np.append(t, self._pending)
+            eta = np.vstack([eta, self._buf[None, :]])
+        if t.size == 0:
             return t, eta
         if every is not None:
             times = np.arange(0.0, t[-1] + 1e-9 * max(1.0, t[-1]), every)
-        elif self.n > self.max_rows:
+        elif t.size > self.max_rows:
             times = np.linspace(t[0], t[-1], self.max_rows)
         else:
             return t.copy(), eta.copy()

@@ -2,8 +2,15 @@
 
 Knows nothing of SPH. See ``model.ShallowWater1D``.
 """
+from pathlib import Path as _Path
+
+from ._cache import refresh_stale_cache as _refresh
+
+_refresh(_Path(__file__).resolve().parent)
+
+from .dispersion import BreakingEtaOverH, DispersionSGN
 from .model import BlowUp, ShallowWater1D
 from .terms import Discharge, External, FrictionManning, Level, Open, Wall, Wave
 
-__all__ = ["BlowUp", "ShallowWater1D", "Discharge", "External", "FrictionManning",
+__all__ = ["BlowUp", "ShallowWater1D", "BreakingEtaOverH", "DispersionSGN", "Discharge", "External", "FrictionManning",
            "Level", "Open", "Wall", "Wave"]

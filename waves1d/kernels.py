@@ -35,13 +35,9 @@ from .riemann import (REGIME_NAMES, SUBCRITICAL_INFLOW, SUPERCRITICAL_INFLOW,
                       limited_slope, numerical_flux, regime,
                       state_from_invariants)
 
-H, HU = 0, 1
-NG = 2
-
-# Boundary kinds (ints passed to kernels).
-WALL, OPEN, DISCHARGE, LEVEL, WAVE, EXTERNAL = 0, 1, 2, 3, 4, 5
-BOUNDARY_KINDS = {"wall": WALL, "open": OPEN, "discharge": DISCHARGE,
-                  "level": LEVEL, "wave": WAVE, "external": EXTERNAL}
+from .layout import (BOUNDARY_KINDS, DISCHARGE, EXTERNAL, H, HU, LEVEL, NG, OPEN,
+                     WALL, WAVE)
+from .dispersion import sgn_source
 # Wave kinds for WAVE boundaries: params = [kind, amplitude, crest|period, h0, ...]
 SOLITARY, SINE = 0, 1
 N_PARAMS = 8
@@ -84,7 +80,7 @@ N_SCRATCH = 9  # u, eta, slopes of h, eta, u; face fluxes F_h, F_hu (left side),
 
 @njit(cache=True)
 def stage(h, hu, zb, h0, hu0, h_out, hu_out, a, b, dt, dx, g, h_dry,
-          limiter, flux, manning_n, face_flux, scratch):
+          limiter, flux, manning_n, face_flux, scratch, source):
     """One Shu-Osher stage: q_out = a q0 + b (q + dt L(q)) on the interior cells.
 
     Three passes, each branch-free on the data and indexed with non-negative
@@ -94,7 +90,8 @@ def stage(h, hu, zb, h0, hu0, h_out, hu_out, a, b, dt, dx, g, h_dry,
     the left and right boundary faces, ``face_flux[2:4]`` the momentum flux,
     ``face_flux[4]`` the volume added by clipping round-off negative depths to
     zero, ``face_flux[5]`` the most negative depth before clipping. Returns the
-    largest wave speed met at a face.
+    largest wave speed met at a face. ``source`` is None or an extra momentum
+    source per cell (m^2/s^2, e.g. the dispersive term), added explicitly.
     """
     n_tot = h.shape[0]
     u = scratch[0]
@@ -142,14 +139,19 @@ def stage(h, hu, zb, h0, hu0, h_out, hu_out, a, b, dt, dx, g, h_dry,
     bdt = b * dt * inv_dx
     for k in range(n_tot - 2 * NG):
         i = k + 2
-        hn = a * h0[i] + b * h[i] + bdt * (f_h[i] - f_h[i + 1])
-        qn = (a * hu0[i] + b * hu[i]
+        # a + b = 1 exactly (ssp_coefficients): a q0 + b q is written q0 + b (q - q0)
+        # so that rounding acts on the increment; the form a q0 + b q drifts a
+        # closed basin's volume by ~5e-18 per SSP-RK3 step (1e-12 after 2e5 steps)
+        hn = h0[i] + b * (h[i] - h0[i]) + bdt * (f_h[i] - f_h[i + 1])
+        qn = (hu0[i] + b * (hu[i] - hu0[i])
               + bdt * (f_qr[i] - f_ql[i + 1] - g * h[i] * (se[i] - sh[i])))
+        if source is not None:
+            qn += b * dt * source[i]
         if manning_n is not None:
             hin = h[i]
             wet_in = hin > h_dry
             hs = hin if wet_in else 1.0
-            cf = g * manning_n * manning_n * abs(u[i]) / (hs * math.cbrt(hs))
+            cf = g * manning_n * manning_n * abs(u[i]) / hs ** (4.0 / 3.0)  # numba has no math.cbrt
             qn = qn / (1.0 + b * dt * (cf if wet_in else 0.0))
         h_out[i] = hn
         hu_out[i] = 0.0 if hn <= h_dry else qn
@@ -184,8 +186,14 @@ def incident_wave(params, t, g):
     Solitary: the exact Serre-Green-Naghdi solitary wave (Serre 1953; Rayleigh
     1876), eta = a sech^2(k (x - x_crest - c t)), c = sqrt(g (h0 + a)),
     k = sqrt(3 a / (4 h0^2 (h0 + a))), u = c eta / (h0 + eta), travelling in
-    ``direction`` (+1 towards +x). Sine: eta = a sin(2 pi t / T), shallow-water
-    simple wave u = direction * 2 (sqrt(g (h0 + eta)) - sqrt(g h0)).
+    ``direction`` (+1 towards +x). Sine: eta = a sin(2 pi t / T) with, when
+    params[6] holds the model's linear phase speed c_p at that period (a
+    dispersive model), the linear velocity u = c_p eta / h0, or else the
+    shallow-water simple wave u = 2 (sqrt(g (h0 + eta)) - sqrt(g h0)).
+    The incoming invariant built from a velocity that does not match the
+    model's own dispersion makes the boundary see part of its own wave as
+    reflected: the generated amplitude then comes out 2 c0 / (c0 + c_p)
+    times too large (19 % at kh = 2).
     """
     kind = int(params[0])
     a = params[1]
@@ -202,6 +210,8 @@ def incident_wave(params, t, g):
         eta = a * sech * sech
         return eta, direction * c * eta / (h0 + eta)
     eta = a * math.sin(2.0 * math.pi * t / params[2])
+    if params[6] > 0.0:
+        return eta, direction * params[6] * eta / h0
     return eta, direction * 2.0 * (math.sqrt(g * max(h0 + eta, 0.0)) - math.sqrt(g * h0))
 
 
@@ -312,7 +322,8 @@ def max_wave_speed(h, hu, h_dry):
 
 @njit(cache=True)
 def ssp_step(q, zb, work, scratch, dt, t, dx, g, h_dry, order, limiter, flux,
-             kinds, params, manning_n, ledger, regime_counts, negative_tolerance):
+             kinds, params, manning_n, ledger, regime_counts, negative_tolerance,
+             alpha, breaking, level, slope_max, dscratch, dsrc):
     """Advance q by one SSP-RK step of size dt in place; return the largest face wave speed met.
 
     That speed, over the stages of this step, sets the next step (``max_dt``).
@@ -324,6 +335,10 @@ def ssp_step(q, zb, work, scratch, dt, t, dx, g, h_dry, order, limiter, flux,
     used each regime. If any stage produced a depth below -negative_tolerance
     (the step was too large for positivity), q, ledger and counts are left
     untouched and -1 is returned: the caller retries with a smaller step.
+    ``alpha`` is None (plain shallow water: the dispersive code is compiled
+    out) or the SGN parameter; then ``breaking`` (None or the eta/h ratio),
+    ``level``, ``slope_max`` configure the breaking switch, ``dscratch`` and
+    ``dsrc`` are the scratch and source arrays of ``dispersion.sgn_source``.
     Depths between -negative_tolerance and 0 are round-off: they are set to 0
     and the volume so added is booked in ``ledger[L_CLIPPED]``.
     """
@@ -350,9 +365,16 @@ def ssp_step(q, zb, work, scratch, dt, t, dx, g, h_dry, order, limiter, flux,
         dst = 1 + (st % 2)
         out_h = h0 if st == order - 1 else work[dst, 0]
         out_q = hu0 if st == order - 1 else work[dst, 1]
-        sp = stage(hh, qq, zb, work[0, 0], work[0, 1], out_h, out_q,
-                   a_c[st], b_c[st], dt, dx, g, h_dry, limiter, flux, manning_n,
-                   face_flux, scratch)
+        if alpha is not None:
+            sgn_source(hh, qq, zb, dx, g, h_dry, kinds, alpha, breaking, level, slope_max,
+                       dscratch, dsrc)
+            sp = stage(hh, qq, zb, work[0, 0], work[0, 1], out_h, out_q,
+                       a_c[st], b_c[st], dt, dx, g, h_dry, limiter, flux, manning_n,
+                       face_flux, scratch, dsrc)
+        else:
+            sp = stage(hh, qq, zb, work[0, 0], work[0, 1], out_h, out_q,
+                       a_c[st], b_c[st], dt, dx, g, h_dry, limiter, flux, manning_n,
+                       face_flux, scratch, None)
         if sp > s_max:
             s_max = sp
         if face_flux[5] < -negative_tolerance:

@@ -10,6 +10,7 @@ import numpy as np
 
 from . import kernels as K
 from .riemann import FLUXES, LIMITERS, REGIME_NAMES
+from .dispersion import N_DISP_SCRATCH, BreakingEtaOverH, DispersionSGN, model_wavenumber
 from .terms import Boundary, FrictionManning, Wall
 
 
@@ -45,27 +46,36 @@ class ShallowWater1D:
     friction : FrictionManning or None
         Manning friction; None means the term is never evaluated.
     limiter, flux : str
-        Names from ``riemann.LIMITERS`` and ``riemann.FLUXES``. Van Leer's
-        limiter is the default: on the Goutal & Maurel bump it reaches a true
-        steady state converging at second order, where the more compressive MC
-        limiter settles into a small limit cycle (measured, see the tests).
+        Names from ``riemann.LIMITERS`` and ``riemann.FLUXES``. The default
+        limiter (None) is van Leer's for shallow water: on the Goutal & Maurel
+        bump it reaches a true steady state converging at second order, where
+        the more compressive MC limiter settles into a small limit cycle; and
+        MC with dispersion, where it damps a kh = 1 wave half as much per
+        wavelength (measured: 0.5 % against 1 % at 40 cells per wavelength).
     order : int
         SSP Runge-Kutta order (1, 2 or 3). Order 1 is the first-order Godunov
         scheme (forward Euler with piecewise-constant cells: forward Euler on
         the MUSCL reconstruction is unstable for smooth flows).
     dry_depth : float
         Depth (m) at or below which a cell is dry: its velocity is zero.
+    dispersion : DispersionSGN or None
+        Serre-Green-Naghdi dispersive terms (``dispersion.py``); None means
+        plain shallow water, compiled without the dispersive code.
+    breaking : BreakingEtaOverH or None
+        Breaking switch for the dispersive terms (needs ``dispersion``).
     """
 
     name = "farfield"
 
     def __init__(self, x_start, x_end, cells, bed=0.0, gravity=9.81, cfl=0.45,
-                 left=None, right=None, friction=None, limiter="vanleer",
-                 flux="hll", order=2, dry_depth=1e-10):
+                 left=None, right=None, friction=None, limiter=None,
+                 flux="hll", order=2, dry_depth=1e-10, dispersion=None, breaking=None):
         if not x_end > x_start:
             raise ValueError(f"x = [{x_start}, {x_end}]: x_end must exceed x_start")
         if int(cells) < 4:
             raise ValueError(f"cells = {cells}: need at least 4")
+        if limiter is None:
+            limiter = "mc" if dispersion is not None else "vanleer"
         if limiter not in LIMITERS:
             raise ValueError(f"limiter {limiter!r}: allowed {sorted(LIMITERS)}")
         if flux not in FLUXES:
@@ -74,6 +84,10 @@ class ShallowWater1D:
             raise ValueError(f"order {order!r}: allowed 1, 2, 3")
         if friction is not None and not isinstance(friction, FrictionManning):
             raise TypeError("friction must be a FrictionManning or None")
+        if dispersion is not None and not isinstance(dispersion, DispersionSGN):
+            raise TypeError("dispersion must be a DispersionSGN or None")
+        if breaking is not None and dispersion is None:
+            raise ValueError("breaking needs dispersion: plain shallow water breaks as a bore by itself")
         self.x_start = float(x_start)
         self.x_end = float(x_end)
         self.cells = int(cells)
@@ -106,6 +120,15 @@ class ShallowWater1D:
         self._limiter = LIMITERS[limiter] if self.order > 1 else -1
         self._flux = FLUXES[flux]
         self._manning = None if friction is None else float(friction.n)
+        self.dispersion = dispersion
+        self.breaking = breaking
+        self._alpha = None if dispersion is None else float(dispersion.alpha)
+        self._breaking = None if breaking is None else float(breaking.ratio)
+        self._break_level = 0.0 if breaking is None else float(breaking.level)
+        self._break_slope = np.inf if breaking is None else float(breaking.slope)
+        n_d = n_tot if dispersion is not None else 1
+        self._dscratch = np.zeros((N_DISP_SCRATCH, n_d))
+        self._dsrc = np.zeros(n_d)
         self.time = 0.0
         self.steps = 0
         self.retries = 0
@@ -157,6 +180,10 @@ class ShallowWater1D:
             side = -1.0 if s == 0 else 1.0
             x_b = self.x_start if s == 0 else self.x_end
             self._params[s] = bnd.parameters(side, x_b, self.bed[i], self.h[i], self.u[i], self.g)
+            if bnd.kind == K.WAVE and int(self._params[s, 0]) == K.SINE and self.dispersion is not None:
+                omega = 2.0 * math.pi / self._params[s, 2]
+                k = model_wavenumber(omega, self.h[i], self.g, self.dispersion.alpha)
+                self._params[s, 6] = omega / k
 
     def _fill_ghosts(self):
         regimes = np.zeros(2, dtype=np.int64)
@@ -181,7 +208,9 @@ class ShallowWater1D:
         s = K.ssp_step(self.q, self.zb, self._work, self._scratch, dt, self.time, self.dx, self.g,
                        self.dry_depth, self.order, self._limiter, self._flux,
                        self._kinds, self._params, self._manning, self.ledger,
-                       self.regime_counts, self.negative_tolerance)
+                       self.regime_counts, self.negative_tolerance, self._alpha,
+                       self._breaking, self._break_level, self._break_slope,
+                       self._dscratch, self._dsrc)
         if s < 0.0:
             if _depth >= 20:
                 raise BlowUp(f"far field: depth negative at t = {self.time:.6g} s even with "
@@ -261,6 +290,11 @@ class ShallowWater1D:
 
     def describe(self):
         terms = ["shallow water (Saint-Venant)"]
+        if self.dispersion is not None:
+            terms.append(f"Serre-Green-Naghdi dispersion alpha = {self.dispersion.alpha:g}")
+        if self.breaking is not None:
+            terms.append(f"breaking switch (eta/h > {self.breaking.ratio:g} or slope > "
+                         f"{self.breaking.slope:g})")
         if self.friction is not None:
             terms.append(f"Manning friction n = {self.friction.n:g}")
         return {

@@ -41,7 +41,9 @@ def _pulse(x, centre, direction):
 
 
 def _run(left, right, x_end, cells, centre, direction, t_end):
-    model = ShallowWater1D(0.0, x_end, cells, bed=0.0, left=left, right=right)
+    # the scheme is pinned so that the measured figures quoted below stay those of this test
+    model = ShallowWater1D(0.0, x_end, cells, bed=0.0, left=left, right=right,
+                           limiter="vanleer", flux="hll", order=2)
     model.set_state(*_pulse(model.x, centre, direction))
     while model.time < t_end - 1e-12:
         model.step(min(model.max_dt(), t_end - model.time))
@@ -51,7 +53,7 @@ def _run(left, right, x_end, cells, centre, direction, t_end):
 @pytest.fixture(scope="module")
 def free_amplitude():
     """Peak of the same pulse after the same 20 m of travel, in a domain it does not leave:
-    the numerical damping of the pulse (about 11 % at 10 cells per half-width) cancels
+    the numerical damping of the pulse (about 16 % at 10 cells per half-width) cancels
     in the reflection coefficient."""
     model = _run(Open(), Open(), 2.0 * LENGTH, 2 * CELLS, 10.0, +1.0, T_REFLECT)
     return float(np.max(model.eta - H0))
@@ -82,11 +84,11 @@ def reflected(kind, side):
 
 
 # Expected coefficients from linear theory and the tolerances of the brief:
-#   wall, discharge q = 0: u = 0 at the end, R = +1 (3 %; measured +1.0034 wall,
-#     +0.9996 discharge, on both sides)
-#   level: h = h0 at the end, R = -1 (3 %; measured -0.9966 on both sides)
+#   wall, discharge q = 0: u = 0 at the end, R = +1 (3 %; measured +1.0045 wall,
+#     +0.9993 discharge, the same on both sides to 1e-10)
+#   level: h = h0 at the end, R = -1 (3 %; measured -0.9947 on both sides)
 #   open, wave: the incoming invariant is that of still water, which is exactly the
-#     one a simple wave carries: R = 0 (< 2 %; measured |R| = 6.5e-5 on both sides)
+#     one a simple wave carries: R = 0 (< 2 %; measured R = -3e-5 on both sides)
 EXPECTED = {"wall": 1.0, "discharge": 1.0, "level": -1.0, "open": 0.0, "wave": 0.0}
 
 
@@ -144,7 +146,7 @@ def test_steady_subcritical_channel_from_discharge_to_level(inlet_side):
     while model.time < 250.0:
         model.step(model.max_dt())
     # Then the discharge is uniform and equal to the imposed one, to 1e-8 (the brief's
-    # figure; measured 6e-11), and the depth is the outlet depth everywhere (the steady
+    # figure; measured 2e-11), and the depth is the outlet depth everywhere (the steady
     # uniform flow of a flat frictionless channel), to 1e-8
     assert np.max(np.abs(model.hu - sign * q)) <= 1e-8
     assert np.max(np.abs(model.h - level)) <= 1e-8
@@ -210,7 +212,7 @@ def test_sine_wave_boundary_generates_the_requested_amplitude(side):
     times, etas = np.array(times), np.array(etas)
     window = (times > arrival + period) & (times < arrival + 3.0 * period)
     # Then crest and trough have the requested amplitude within 5 % (the brief's figure;
-    # measured 0.985 a for both, the loss being the scheme's damping over 100 m)
+    # measured 0.976 a for both, on both sides, the loss being the scheme's damping over 100 m)
     assert np.max(etas[window]) == pytest.approx(a, rel=0.05)
     assert -np.min(etas[window]) == pytest.approx(a, rel=0.05)
 
@@ -235,6 +237,7 @@ def test_solitary_wave_boundary_generates_the_requested_amplitude(side):
         model.step(model.max_dt())
         peak = np.maximum(peak, model.eta_at(gauges) - H0)
     # Then the peak elevation at the gauges is the solitary amplitude within 5 % (the brief's
-    # figure; measured 0.982 a at 2 m and 0.980 a at 5 m on both sides: the SWE boundary
-    # builds its depth from the incoming invariant of the SGN wave, ~1 % low at the crest)
+    # figure; measured 0.981 a at 2 m and 0.976 a at 5 m on both sides: the SWE boundary
+    # builds its depth from the incoming invariant of the SGN wave, ~1 % low at the crest,
+    # and the scheme damps the crest a little more on the way)
     assert peak == pytest.approx([a, a], rel=0.05)

@@ -130,12 +130,14 @@ def test_closed_basin_volume_does_not_drift_over_many_steps(order):
     model = ShallowWater1D(0.0, 10.0, 40, bed=lambda x: 0.2 * np.sin(x) ** 2, order=order)
     model.set_state(np.where(model.x < 5.0, 1.0, 0.5) - model.bed, 0.0)
     v0 = model.volume()
-    # When it runs 30000 steps
-    run_steps(model, 30000)
-    # Then the relative drift is still <= 1e-12. Random round-off grows like sqrt(steps)
-    # (~1e-15 here); a systematic bias does not: Shu-Osher weights with a + b != 1 in
-    # binary (fl(1/3) + fl(2/3) = 1 - 2^-54) lose 5.6e-17 per step, 1.7e-12 here.
-    assert abs(model.volume() - v0) / v0 <= 1e-12
+    # When it runs 1e5 steps
+    run_steps(model, 100_000)
+    # Then the relative drift is <= 1e-13. Unbiased round-off grows like a random walk,
+    # at most ~EPS sqrt(steps) = 7e-14 (measured <= 5e-15 for every order); a systematic
+    # bias grows linearly and fails: Shu-Osher weights with a + b != 1 in binary
+    # (fl(1/3) + fl(2/3) = 1 - 2^-54) give 5e-12 here, the form a q0 + b q of the
+    # update with exact weights still 5e-13 (SSP-RK3).
+    assert abs(model.volume() - v0) / v0 <= 1e-13
 
 
 # ---------------------------------------------------------------------------
@@ -180,7 +182,8 @@ def test_runup_on_a_slope_keeps_depth_nonnegative(limiter):
     # When the wave runs up and down the beach
     # Then h >= 0 after every step
     run_to(model, 15.0, lambda m: (assert_nonnegative(m), shore.append(m.highest_wet_bed(1e-4))))
-    # and the shoreline really moved up and back down (measured: up to ~0.8 m, down to ~0.46 m)
+    # and the shoreline really moved up and back down (measured: up to 0.78-0.82 m, down to
+    # 0.46 m, by limiter)
     assert max(shore) > h0 + 0.1
     assert min(shore) < h0
 
@@ -228,31 +231,33 @@ def test_zero_friction_is_bitwise_no_friction(order):
 
 @pytest.mark.parametrize("order", ORDERS)
 def test_friction_decays_a_uniform_flow_as_manning_predicts(order):
-    # Given a uniform flow h = 1 m, u = 1 m/s in a 1 km channel with Manning n = 0.03
+    # Given a uniform flow h = 1 m, u = 1 m/s in a 2 km channel (dx = 10 m) with Manning n = 0.03
     n, h0, u0, t_end = 0.03, 1.0, 1.0, 100.0
-    model = ShallowWater1D(0.0, 1000.0, 100, bed=0.0, left=Open(), right=Open(),
+    model = ShallowWater1D(0.0, 2000.0, 200, bed=0.0, left=Open(), right=Open(),
                            friction=FrictionManning(n), order=order)
     model.set_state(h0, u0)
-    dt_max = model.max_dt()
+    steps = []
     # When it runs 100 s
-    run_to(model, t_end)
+    run_to(model, t_end, lambda m: steps.append(m.time))
+    dt_max = float(np.max(np.diff([0.0] + steps)))
     # Then in the middle (which the boundary disturbances, travelling at most at
-    # u + c = 4.1 m/s from the left and c - u >= 2.1 m/s from the right, have not reached)
+    # u + c = 4.1 m/s from the left and c - u >= 2.1 m/s from the right, have not reached
+    # by 500 m, more than the numerical-diffusion tails of the first-order scheme)
     # the depth is still uniform and the velocity follows du/dt = -g n^2 u^2 / h^(4/3):
     # 1/u = 1/u0 + k t with k = g n^2 / h^(4/3)
-    mid = (model.x > 450.0) & (model.x < 650.0)
+    mid = (model.x > 900.0) & (model.x < 1100.0)
     k = G * n * n / h0 ** (4.0 / 3.0)
     u_exact = u0 / (1.0 + k * u0 * t_end)
     assert np.ptp(model.h[mid]) == 0.0
     err = abs(model.u[mid].mean() - u_exact) / u_exact
     if order == 1:
         # Euler with the semi-implicit factor 1 / (1 + dt k |u|) is exact for this ODE:
-        # 1/u_{n+1} = 1/u_n + k dt. Round-off over 130 steps: 1e-12.
+        # 1/u_{n+1} = 1/u_n + k dt. Round-off over ~90 steps: 1e-12 (measured 2e-16).
         assert err <= 1e-12
     else:
         # In the multi-stage schemes the friction factor is applied stage by stage,
         # which is first order in k u dt (local error ~ (k u dt)^2 / 4 for SSP-RK2).
-        # Bound: 0.5 k u0 dt = 3.4e-3; measured 1.1e-3 (RK2), 0.95e-3 (RK3).
+        # Bound: 0.5 k u0 dt_max = 3.6e-3; measured 1.6e-3 (RK2), 1.4e-3 (RK3).
         assert err <= 0.5 * k * u0 * dt_max
     assert model.u[mid].mean() < u0
 
@@ -341,7 +346,7 @@ def test_second_order_convergence_on_a_smooth_simple_wave(limiter, order):
         errors.append(np.sum(np.abs(model.h - h_ref)) * model.dx)
     observed = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     # Then the L1 error falls at second order: observed order > 1.8 on both refinements.
-    # Measured 2.01-2.02 (mc), 2.00-2.02 (vanleer); 1.8 leaves room for the reference's
+    # Measured 2.01-2.02 (mc, orders 2 and 3), 2.00-2.02 (vanleer); 1.8 leaves room for the reference's
     # own error (1/64 of the 800-cell error) and pre-asymptotic terms, and still fails for
     # a scheme degraded to first order (order ~1).
     assert np.all(observed > 1.8), (errors, observed)

@@ -47,14 +47,14 @@ def test_flux_of_equal_states_is_the_physical_flux(flux, h, u):
 
 
 @pytest.mark.parametrize("flux", [0, 1])
-def test_supercritical_flux_is_upwind_exactly(flux):
+def test_supercritical_flux_is_upwind(flux):
     # Given a supercritical jump with both states moving to +x faster than c
     h_l, u_l, h_r, u_r = 0.3, 10.0, 0.35, 9.0
-    # When the HLL / central-upwind flux is evaluated (s_l >= 0 for HLL; for
-    # central-upwind s_l is clamped to 0)
+    # When the HLL / central-upwind flux is evaluated (all wave speeds >= 0, so the
+    # one-sided speed s_l is clamped to 0)
     fh, fq, _ = R.numerical_flux(h_l, u_l, h_r, u_r, G, flux)
-    # Then it is the left state's physical flux (HLL returns it exactly; for
-    # central-upwind s_l = 0 makes the formula collapse to F_l up to 4 roundings)
+    # Then it is the left state's physical flux: with s_l = 0 the formula collapses to
+    # s_r F_l / s_r, 4 roundings
     fh_ex, fq_ex = R.physical_flux(h_l, u_l, G)
     assert abs(fh - fh_ex) <= 4 * EPS * abs(fh_ex)
     assert abs(fq - fq_ex) <= 4 * EPS * abs(fq_ex)
@@ -129,18 +129,26 @@ def test_limiters_bounded_symmetric_and_exact_for_linear_data(name):
     b = np.abs(rng.lognormal(0.0, 1.5, 500)) * np.sign(a)
     for ai, bi in zip(a, b):
         s = R.limited_slope(ai, bi, code)
-        # Then the slope has the sign of the data, and |s| <= 2 min(|a|, |b|), the bound that
-        # keeps face values between neighbouring averages (Sweby 1984); 2 EPS for the
-        # rounding of (a + b)/2 and of 2ab/(a + b)
+        # Then the slope has the sign of the data and lies in Sweby's (1984) second-order
+        # TVD region min(|a|, |b|) <= |s| <= 2 min(|a|, |b|): the upper bound keeps face
+        # values between neighbouring averages (so h >= 0 at faces), the lower one is
+        # minmod. 2 EPS for the rounding of (a + b)/2 and of 2ab/(a + b)
         assert s * ai > 0.0
         assert abs(s) <= 2.0 * min(abs(ai), abs(bi)) * (1 + 2 * EPS)
-        assert abs(s) >= min(abs(ai), abs(bi)) * (1 - 2 * EPS) or name in ("vanleer", "mc")
+        assert abs(s) >= min(abs(ai), abs(bi)) * (1 - 2 * EPS)
         # symmetric in (a, b) and odd (same arithmetic reordered: 2 EPS)
         assert R.limited_slope(bi, ai, code) == pytest.approx(s, rel=2 * EPS)
         assert R.limited_slope(-ai, -bi, code) == -s
     # And linear data (a == b) is reproduced exactly: the source of second-order accuracy
     for v in (0.37, -2.5, 1e-8):
         assert R.limited_slope(v, v, code) == v
+
+
+def test_negative_limiter_code_is_first_order():
+    # Given the code the model passes for order 1 (first-order Godunov), any data
+    # Then the slope is zero (piecewise-constant reconstruction)
+    for a, b in ((1.0, 2.0), (-3.0, -1.0), (1.0, -1.0)):
+        assert R.limited_slope(a, b, -1) == 0.0
 
 
 @pytest.mark.parametrize("name, a, b, expected", [

@@ -1,0 +1,305 @@
+"""Tests of the ``wavecouple`` command line (cases.cli), in-process and as ``python -m cases``.
+
+Exit status: 0 success, 1 a run that failed or was interrupted, 2 invalid
+input with a one-line message ``wavecouple: error: ...`` naming the key and no
+traceback. Scenes are tiny (50-100 cells, under a second of simulated time).
+Given / When / Then. About 10 s, most of it in the two subprocesses.
+"""
+import json
+import math
+import os
+import subprocess
+import sys
+
+import pytest
+
+import cases.runloop
+from cases.build import build
+from cases.cli import main
+from cases.scene import shipped_scenes
+
+TINY = """\
+# A dam break in a closed 10 m basin.
+description = "tiny dam break for the CLI tests"
+duration = 0.3
+
+[initial]
+level = 1.0
+dam = {{x = 5.0, left_level = 1.0, right_level = 0.5}}
+
+[farfield]
+x = [0.0, 10.0]
+cells = 100
+left = {{type = "wall"}}
+right = {{type = "wall"}}
+
+[output]
+every = 0.1
+{gauges}
+"""
+
+
+def write_scene(tmp_path, name="tiny", gauges=(2.05, 7.0)):
+    p = tmp_path / f"{name}.toml"
+    g = f"gauges = [{', '.join(map(str, gauges))}]" if gauges else ""
+    p.write_text(TINY.format(gauges=g))
+    return p
+
+
+def bad_scene(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text(TINY.format(gauges="").replace("cells = 100", "cells = 2"))
+    return p
+
+
+def assert_clean_error(captured, *fragments):
+    err = captured.err
+    assert err.startswith("wavecouple: error:"), err
+    assert "Traceback" not in err and "Traceback" not in captured.out
+    for f in fragments:
+        assert f in err, f"{f!r} not in {err!r}"
+
+
+# ---------------------------------------------------------------------------
+# run
+# ---------------------------------------------------------------------------
+
+def test_run_writes_the_run_folder(tmp_path, capsys):
+    # Given a tiny scene with gauges
+    scene = write_scene(tmp_path)
+    out = tmp_path / "run"
+    # When it is run
+    rc = main(["run", str(scene), "--out", str(out), "--no-progress"])
+    # Then it exits 0, says it completed, and writes farfield.nc, gauges.nc, summary.json
+    assert rc == 0
+    captured = capsys.readouterr()
+    assert "tiny: completed" in captured.out
+    assert "ledger" in captured.out
+    assert (out / "farfield.nc").is_file()
+    assert (out / "gauges.nc").is_file()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["name"] == "tiny" and summary["status"] == "completed"
+    # and nothing a model of the scene does not have
+    assert not (out / "nearfield.nc").exists()
+
+
+def test_run_without_gauges_writes_no_gauge_file(tmp_path):
+    # Given a tiny scene without gauges
+    scene = write_scene(tmp_path, gauges=())
+    out = tmp_path / "run"
+    # When run, Then there is no gauges.nc but the other files are there
+    assert main(["run", str(scene), "--out", str(out), "--no-progress"]) == 0
+    assert (out / "farfield.nc").is_file() and (out / "summary.json").is_file()
+    assert not (out / "gauges.nc").exists()
+
+
+def test_run_defaults_to_runs_name(tmp_path, monkeypatch):
+    # Given a working directory and no --out
+    scene = write_scene(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    # When run, Then the folder is runs/NAME
+    assert main(["run", str(scene), "--no-progress"]) == 0
+    assert (tmp_path / "runs" / "tiny" / "summary.json").is_file()
+
+
+def test_run_of_a_shipped_scene_with_coarse_overrides(tmp_path, monkeypatch):
+    # Given the shipped lake at rest, made short and coarse with --set
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "lake"
+    # When run by name
+    rc = main(["run", "lake_at_rest_island", "--out", str(out), "--no-progress",
+               "--set", "duration=1.0", "--set", "farfield.cells=100"])
+    # Then it completes with the overrides applied
+    assert rc == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["name"] == "lake_at_rest_island"
+    assert summary["status"] == "completed"
+    assert summary["duration"] == 1.0 and summary["time_reached"] == 1.0
+    assert summary["models"]["farfield"]["cells"] == 100
+    # the beach gives a shoreline, so a runup, and still water stays still
+    assert "runup_max" in summary
+    assert abs(summary["ledger"]["farfield"]["defect_relative"]) <= 1e-10
+    assert (out / "gauges.nc").is_file()
+
+
+def test_a_failed_run_exits_1_with_the_reason(tmp_path, capsys, monkeypatch):
+    # Given a model that produces NaN at its third step
+    def poisoned(scene):
+        model = build(scene)
+        step = model.step
+
+        def bad_step(dt, *a):
+            step(dt, *a)
+            if model.steps == 3:
+                model.q[0, 10] = math.nan
+        model.step = bad_step
+        return model
+    monkeypatch.setattr(cases.runloop, "build", poisoned)
+    scene = write_scene(tmp_path)
+    # When it is run from the command line
+    rc = main(["run", str(scene), "--out", str(tmp_path / "run"), "--no-progress"])
+    # Then the exit status is 1 and stderr gives the reason, without a traceback
+    assert rc == 1
+    captured = capsys.readouterr()
+    assert "tiny: failed" in captured.out
+    assert "reason:" in captured.err and "blew up" in captured.err
+    assert "Traceback" not in captured.err
+
+
+# ---------------------------------------------------------------------------
+# invalid input: exit status 2, one message, no traceback
+# ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("command", ["run", "check"])
+def test_an_invalid_scene_exits_2_naming_the_key(tmp_path, capsys, command):
+    # Given a scene with farfield.cells = 2
+    scene = bad_scene(tmp_path)
+    # When run or checked
+    rc = main([command, str(scene)] + (["--out", str(tmp_path / "o")] if command == "run" else []))
+    # Then exit status 2 and the message names the key and what is allowed
+    assert rc == 2
+    assert_clean_error(capsys.readouterr(), "farfield.cells", ">= 4")
+    assert not (tmp_path / "o" / "summary.json").exists()
+
+
+def test_an_unknown_shipped_scene_exits_2(tmp_path, capsys, monkeypatch):
+    # Given a name that is not a file nor a shipped scene
+    monkeypatch.chdir(tmp_path)
+    # When run, Then exit status 2, the message names it and lists the shipped scenes
+    assert main(["run", "no_such_scene", "--no-progress"]) == 2
+    assert_clean_error(capsys.readouterr(), "no_such_scene", "dam_break_ritter")
+    assert not (tmp_path / "runs").exists()
+
+
+def test_a_scene_that_is_not_toml_exits_2(tmp_path, capsys):
+    # Given a file of garbage
+    p = tmp_path / "garbage.toml"
+    p.write_text("this is [not toml\n")
+    # When checked, Then exit status 2 and the message says why
+    assert main(["check", str(p)]) == 2
+    assert_clean_error(capsys.readouterr(), "not valid TOML")
+
+
+@pytest.mark.parametrize("override, fragment", [
+    ("farfield.cells", "KEY=VALUE"),
+    ("farfield.cells=3", "farfield.cells"),
+    ("farfield.limiter=foo", "farfield.limiter"),
+])
+def test_an_invalid_override_exits_2(tmp_path, capsys, override, fragment):
+    # Given a valid scene and a bad --set
+    scene = write_scene(tmp_path)
+    # When checked with it, Then exit status 2 and the message names it
+    assert main(["check", str(scene), "--set", override]) == 2
+    assert_clean_error(capsys.readouterr(), fragment)
+
+
+def test_plot_of_a_missing_folder_exits_2(tmp_path, capsys):
+    # Given a folder that does not exist, When plotted, Then exit status 2
+    assert main(["plot", str(tmp_path / "nowhere")]) == 2
+    assert_clean_error(capsys.readouterr(), "nowhere")
+
+
+# ---------------------------------------------------------------------------
+# check, plot, scenes
+# ---------------------------------------------------------------------------
+
+def test_check_prints_the_grid_and_the_effects_report(tmp_path, capsys):
+    # Given a tiny scene
+    scene = write_scene(tmp_path)
+    # When checked
+    rc = main(["check", str(scene)])
+    # Then exit 0, and the grid, boundaries, gauges and the effects report are printed
+    assert rc == 0
+    out = capsys.readouterr().out
+    assert "scene 'tiny'" in out and "is valid" in out
+    assert "tiny dam break for the CLI tests" in out
+    assert "x = [0, 10] m, 100 cells of 0.1 m" in out
+    assert "left: wall; right: wall" in out
+    assert "gauges at x = 2.05, 7 m" in out
+    assert "effects this scene calls for:" in out
+    assert "terms:" in out
+    # and nothing is run
+    assert not (tmp_path / "runs").exists()
+
+
+def test_check_applies_overrides(tmp_path, capsys):
+    # Given a tiny scene, When checked with --set farfield.cells=50
+    assert main(["check", str(write_scene(tmp_path)), "--set", "farfield.cells=50"]) == 0
+    # Then the grid printed is the overridden one
+    assert "50 cells of 0.2 m" in capsys.readouterr().out
+
+
+def test_plot_writes_pngs(tmp_path, capsys):
+    # Given the run folder of a tiny scene with gauges
+    out = tmp_path / "run"
+    assert main(["run", str(write_scene(tmp_path)), "--out", str(out), "--no-progress"]) == 0
+    capsys.readouterr()
+    # When plotted
+    rc = main(["plot", str(out)])
+    # Then surface.png and gauges.png are written and their paths printed
+    assert rc == 0
+    printed = capsys.readouterr().out
+    for png in ("surface.png", "gauges.png"):
+        assert (out / png).is_file() and (out / png).stat().st_size > 1000
+        assert png in printed
+        assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_plot_without_gauges_writes_no_gauge_plot(tmp_path):
+    # Given a run without gauges, When plotted, Then surface.png but no gauges.png
+    out = tmp_path / "run"
+    assert main(["run", str(write_scene(tmp_path, gauges=())), "--out", str(out),
+                 "--no-progress"]) == 0
+    assert main(["plot", str(out)]) == 0
+    assert (out / "surface.png").is_file()
+    assert not (out / "gauges.png").exists()
+
+
+def test_scenes_lists_the_shipped_scenes(capsys):
+    # Given the shipped scenes, When listed
+    assert main(["scenes"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    # Then each appears once at the start of a line, with its description
+    names = [line.split()[0] for line in lines if line.strip()]
+    assert names == shipped_scenes()
+    assert "lake_at_rest_island" in names
+    ritter = next(line for line in lines if line.startswith("dam_break_ritter"))
+    assert "Ritter" in ritter
+
+
+def test_no_command_is_a_usage_error(capsys):
+    # Given no sub-command, When parsed, Then argparse exits 2
+    with pytest.raises(SystemExit) as info:
+        main([])
+    assert info.value.code == 2
+
+
+# ---------------------------------------------------------------------------
+# python -m cases: the real exit status and stderr
+# ---------------------------------------------------------------------------
+
+def _python_m_cases(args, cwd):
+    env = dict(os.environ)
+    env.pop("PYTHONWARNINGS", None)
+    return subprocess.run([sys.executable, "-m", "cases", *args], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_python_m_cases_run_and_invalid_scene(tmp_path):
+    # Given a tiny valid scene and an invalid one
+    good = write_scene(tmp_path)
+    bad = bad_scene(tmp_path)
+    # When each is run as `python -m cases run`
+    ok = _python_m_cases(["run", str(good), "--out", str(tmp_path / "run")], tmp_path)
+    ko = _python_m_cases(["run", str(bad), "--out", str(tmp_path / "bad")], tmp_path)
+    # Then the valid one exits 0 with its files and no traceback
+    assert ok.returncode == 0, ok.stderr
+    assert "Traceback" not in ok.stderr
+    assert (tmp_path / "run" / "farfield.nc").is_file()
+    assert json.loads((tmp_path / "run" / "summary.json").read_text())["status"] == "completed"
+    # and the invalid one exits 2 with one message naming the key, no traceback
+    assert ko.returncode == 2
+    assert ko.stderr.startswith("wavecouple: error:")
+    assert "farfield.cells" in ko.stderr
+    assert "Traceback" not in ko.stderr
+    assert ko.stderr.count("\n") == 1

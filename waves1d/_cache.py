@@ -1,0 +1,40 @@
+"""Keep numba's on-disk cache consistent across modules.
+
+numba's ``cache=True`` keys a compiled function on its own source file only: a
+kernel in ``kernels.py`` that inlines a helper of ``riemann.py`` or calls one
+of ``dispersion.py`` keeps running the old helper after that file changes.
+At import we hash every kernel source file of the package and, when the hash
+differs from the one recorded beside the cache, drop the package's cache
+files so that everything recompiles together.
+"""
+import hashlib
+import os
+from pathlib import Path
+
+KERNEL_FILES = ("layout.py", "riemann.py", "dispersion.py", "kernels.py")
+
+
+def refresh_stale_cache(package_dir):
+    package_dir = Path(package_dir)
+    digest = hashlib.sha256()
+    for name in KERNEL_FILES:
+        p = package_dir / name
+        if p.exists():
+            digest.update(p.read_bytes())
+    stamp = digest.hexdigest()
+    cache_dir = Path(os.environ.get("NUMBA_CACHE_DIR", "")) if os.environ.get("NUMBA_CACHE_DIR") \
+        else package_dir / "__pycache__"
+    stamp_file = cache_dir / "wavecouple_kernels.stamp"
+    try:
+        if stamp_file.exists() and stamp_file.read_text() == stamp:
+            return False
+        if cache_dir.is_dir():
+            stems = tuple(Path(n).stem for n in KERNEL_FILES)
+            for f in cache_dir.rglob("*"):
+                if f.suffix in (".nbi", ".nbc") and f.name.split(".")[0] in stems:
+                    f.unlink(missing_ok=True)
+        cache_dir.mkdir(parents=True, exist_ok=True)
+        stamp_file.write_text(stamp)
+    except OSError:
+        return False  # a read-only install: numba falls back to its own checks
+    return True
