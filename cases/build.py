@@ -3,8 +3,8 @@ import math
 
 import numpy as np
 
-from waves1d import (Discharge, FrictionManning, Level, Open, ShallowWater1D, Wall,
-                     Wave)
+from waves1d import (BreakingEtaOverH, Discharge, DispersionSGN, FrictionManning, Level,
+                     Open, ShallowWater1D, Wall, Wave)
 
 from .scene import SceneError
 
@@ -53,16 +53,20 @@ def _boundary(spec):
 
 def build_farfield(scene):
     far = scene.farfield
+    dispersion = breaking = None
     if far.dispersion is not None:
-        raise SceneError("farfield.dispersion: the Serre-Green-Naghdi dispersive term is not "
-                         "available in this version; remove the table for plain shallow water")
+        dispersion = DispersionSGN(far.dispersion["alpha"])
+    if far.breaking is not None:
+        level = scene.initial.level if scene.initial.level is not None else 0.0
+        breaking = BreakingEtaOverH(far.breaking["eta_over_h"], far.breaking["slope"], level)
     friction = None
     if far.friction is not None:
         friction = FrictionManning(far.friction["n"])
     model = ShallowWater1D(far.x[0], far.x[1], far.cells, bed=scene.bed, gravity=scene.gravity,
                            cfl=far.cfl, left=_boundary(far.left), right=_boundary(far.right),
                            friction=friction, limiter=far.limiter, flux=far.flux,
-                           order=far.order, dry_depth=far.dry_depth)
+                           order=far.order, dry_depth=far.dry_depth, dispersion=dispersion,
+                           breaking=breaking)
     h, u = initial_depth(scene, model.x)
     sol = scene.initial.solitary
     if sol is not None:

@@ -1,6 +1,6 @@
 """The ``wavecouple`` command line (also ``python -m cases``).
 
-    wavecouple run SCENE [--out DIR] [--set KEY=VALUE ...] [--no-progress]
+    wavecouple run SCENE [--out DIR] [--set KEY=VALUE ...] [--unset KEY ...] [--no-progress]
     wavecouple check SCENE [--set KEY=VALUE ...]
     wavecouple plot DIR
     wavecouple scenes
@@ -14,11 +14,12 @@ import json
 import sys
 from pathlib import Path
 
-from .scene import SceneError, load_scene, parse_override, shipped_scenes, SCENES_DIR
+from .scene import UNSET, SceneError, load_scene, parse_override, shipped_scenes, SCENES_DIR
 
 
 def _load(args):
     overrides = [parse_override(s) for s in (args.set or [])]
+    overrides += [(k, UNSET) for k in (getattr(args, "unset", None) or [])]
     return load_scene(args.scene, overrides)
 
 
@@ -71,7 +72,8 @@ def cmd_check(args):
     if scene.output.gauges:
         print(f"  gauges at x = {', '.join(f'{g:g}' for g in scene.output.gauges)} m")
     if scene.reference:
-        print(f"  reference: {scene.reference['analytic']} ({scene.reference['norm']})")
+        ref = scene.reference.get("analytic") or scene.reference.get("data")
+        print(f"  reference: {ref} ({scene.reference['norm']})")
     print()
     for line in report(scene, model):
         print(line)
@@ -103,11 +105,14 @@ def parser():
     r.add_argument("--out", help="run folder (default runs/NAME)")
     r.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a scene key, e.g. --set farfield.cells=1000")
+    r.add_argument("--unset", action="append", metavar="KEY",
+                   help="remove a scene key, e.g. --unset farfield.dispersion")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.set_defaults(func=cmd_run)
     c = sub.add_parser("check", help="validate a scene and print what would run, without running")
     c.add_argument("scene")
     c.add_argument("--set", action="append", metavar="KEY=VALUE")
+    c.add_argument("--unset", action="append", metavar="KEY")
     c.set_defaults(func=cmd_check)
     pl = sub.add_parser("plot", help="write PNGs of a run folder")
     pl.add_argument("dir")

@@ -555,3 +555,44 @@ def l1_error(x_or_dx, numeric, exact, length=None):
     if length is None:
         length = widths.sum()
     return float(np.sum(np.abs(numeric - exact) * widths) / length)
+
+
+def data_file(relative):
+    """Path of a reference-data file, relative to the shared data folder.
+
+    Looks under $WAVECOUPLE_DATA (if set), then under <repo>/../shared/data.
+    """
+    candidates = []
+    if os.environ.get("WAVECOUPLE_DATA"):
+        candidates.append(Path(os.environ["WAVECOUPLE_DATA"]) / relative)
+    candidates.append(Path(__file__).resolve().parents[2] / "shared" / "data" / relative)
+    for c in candidates:
+        if c.is_file():
+            return c
+    raise FileNotFoundError(f"reference data {relative!r} not found (tried "
+                            f"{', '.join(map(str, candidates))}); set WAVECOUPLE_DATA")
+
+
+def load_lab_runup():
+    """Synolakis (1987) laboratory maximum runup on a 1:19.85 beach: array of (H/d, R/d, d_cm).
+
+    77 runs; breaking for H/d > 0.045 (NTHMP benchmark 4 data).
+    """
+    return np.loadtxt(data_file("solitary_runup_synolakis_1987/lab_runup.txt"), comments="#")
+
+
+BEJI_BATTJES_GAUGES = {"WG4": 10.5, "WG5": 12.5, "WG6": 13.5, "WG7": 14.5,
+                       "WG8": 15.7, "WG9": 17.3, "WG10": 19.0, "WG11": 21.0}
+
+
+def load_beji_battjes():
+    """Beji & Battjes (1993) gauges over the submerged bar (non-breaking case, T = 2.02 s).
+
+    Returns {name: {"x": m, "t": s (lab clock 33..39), "eta": m}}; the files give eta in cm.
+    Beji & Battjes (1993), Coastal Eng. 19, doi:10.1016/0378-3839(93)90022-Z.
+    """
+    out = {}
+    for name, x in BEJI_BATTJES_GAUGES.items():
+        d = np.loadtxt(data_file(f"bar_beji_battjes_1993/gauge-{name[2:]}.txt"))
+        out[name] = {"x": x, "t": d[:, 0], "eta": d[:, 1] / 100.0}
+    return out

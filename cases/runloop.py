@@ -177,7 +177,10 @@ def run_scene(scene, out_dir, progress=None, model=None):
             summary["runup_wet_depth"] = wet_depth
         if scene.reference is not None and status == "completed":
             from .validation import evaluate
-            summary["error"] = evaluate(scene, model, summary)
+            series = None
+            if gauges is not None:
+                series = (gauges.xs,) + gauges.series(scene.output.gauge_every)
+            summary["error"] = evaluate(scene, model, summary, series)
         write_summary(out / "summary.json", summary)
     return summary
 

@@ -12,9 +12,16 @@ Keys this project adds to the contract (all optional):
   ``flux`` ("hll", "hllc", "central-upwind", "rusanov"; default "hll"),
   ``order`` (SSP Runge-Kutta order 1, 2, 3; default 2), ``dry_depth``
   (m, default 1e-10: cells at or below it are dry, with zero velocity).
+- ``[farfield.breaking]``: ``eta_over_h`` (default 0.8) and ``slope`` (default
+  0.577): the dispersive terms are dropped where (eta - level)/h or |d eta/dx|
+  exceeds them (``waves1d.dispersion.BreakingEtaOverH``).
 - ``[reference]``: what the run is compared with, written to ``summary.json``:
   ``analytic`` one of ``bump``, ``ritter``, ``stoker``, ``lake_at_rest``,
-  ``runup_synolakis``; ``norm`` "L1" (default) or "max".
+  ``runup_synolakis``, ``solitary`` (the exact SGN solitary wave translated),
+  ``airy`` (phase speed and amplitude of a sine wave between the first two
+  gauges); or ``data`` one of ``beji_battjes_1993`` (gauges over the bar),
+  ``synolakis_1987_runup`` (laboratory maximum runup); ``norm`` "L1"
+  (default) or "max".
 """
 import copy
 import math
@@ -224,7 +231,8 @@ FARFIELD_KEYS = {"x", "cells", "dx", "cfl", "dispersion", "friction", "breaking"
 BOUNDARY_TYPES = ("wall", "open", "discharge", "level", "wave", "farfield", "nearfield")
 LIMITERS = ("minmod", "vanleer", "mc", "superbee")
 FLUXES = ("hll", "hllc", "central-upwind", "rusanov")
-ANALYTIC = ("bump", "ritter", "stoker", "lake_at_rest", "runup_synolakis")
+ANALYTIC = ("bump", "ritter", "stoker", "lake_at_rest", "runup_synolakis", "solitary", "airy")
+DATA = ("beji_battjes_1993", "synolakis_1987_runup")
 
 
 def _bed(d, x_min):
@@ -351,7 +359,7 @@ def _farfield(d):
         x=x, cells=cells, cfl=cfl,
         left=_boundary(d.get("left"), "farfield.left.", "farfield"),
         right=_boundary(d.get("right"), "farfield.right.", "farfield"),
-        limiter=d.get("limiter") and _choice(d, "limiter", "farfield.", LIMITERS),
+        limiter=_choice(d, "limiter", "farfield.", LIMITERS) if "limiter" in d else None,
         flux=_choice(d, "flux", "farfield.", FLUXES, default="hll"),
         order=order,
         dry_depth=_number(d, "dry_depth", "farfield.", default=1e-10, positive=True),
@@ -371,7 +379,11 @@ def _farfield(d):
         if "dispersion" not in d:
             raise SceneError("farfield.breaking: needs farfield.dispersion (breaking switches the "
                              "dispersive terms off; plain shallow water breaks as a bore by itself)")
-        spec.breaking = _table(d["breaking"], "farfield.breaking.", set(), "farfield.breaking")
+        b = _table(d["breaking"], "farfield.breaking.", {"eta_over_h", "slope"}, "farfield.breaking")
+        spec.breaking = {"eta_over_h": _number(b, "eta_over_h", "farfield.breaking.", default=0.8,
+                                               positive=True),
+                         "slope": _number(b, "slope", "farfield.breaking.", default=0.577,
+                                          positive=True)}
     return spec
 
 
@@ -399,9 +411,16 @@ def _output(d, duration, extent):
 def _reference(d):
     if d is None:
         return None
-    _table(d, "reference.", {"analytic", "norm"}, "reference")
-    return {"analytic": _choice(d, "analytic", "reference.", ANALYTIC),
-            "norm": _choice(d, "norm", "reference.", ("L1", "max"), default="L1")}
+    _table(d, "reference.", {"analytic", "data", "norm"}, "reference")
+    if ("analytic" in d) == ("data" in d):
+        raise SceneError("reference: give exactly one of `analytic` (one of "
+                         f"{', '.join(ANALYTIC)}) or `data` (one of {', '.join(DATA)})")
+    out = {"norm": _choice(d, "norm", "reference.", ("L1", "max"), default="L1")}
+    if "analytic" in d:
+        out["analytic"] = _choice(d, "analytic", "reference.", ANALYTIC)
+    else:
+        out["data"] = _choice(d, "data", "reference.", DATA)
+    return out
 
 
 def validate(raw, name="scene", source=None):
@@ -493,10 +512,21 @@ def parse_override(text):
     return key, parsed
 
 
+UNSET = object()  # an override value that removes the key (``--unset KEY``)
+
+
 def apply_overrides(raw, overrides):
     raw = copy.deepcopy(raw)
     for key, value in overrides:
         parts = key.split(".")
+        if value is UNSET:
+            d = raw
+            for p in parts[:-1]:
+                d = d.get(p, {}) if isinstance(d, dict) else {}
+            if not isinstance(d, dict) or parts[-1] not in d:
+                raise SceneError(f"--unset {key}: the scene has no such key")
+            del d[parts[-1]]
+            continue
         d = raw
         for p in parts[:-1]:
             if p not in d:

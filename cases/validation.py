@@ -9,6 +9,16 @@
 - ``ritter`` / ``stoker``: the dam-break solutions at the final time from [initial.dam].
 - ``lake_at_rest``: max |u| and max |eta - level| over wet cells.
 - ``runup_synolakis``: the run's maximum runup against 2.831 sqrt(cot) (H/d)^(5/4) d.
+- ``solitary``: max |eta - eta_exact| / a for the initial SGN solitary wave
+  translated at its speed sqrt(g (d + a)) (exact for SGN with alpha = 1).
+- ``airy``: for a sine wave boundary and two gauges, the phase speed from the
+  phase difference of the forcing harmonic between the gauges over the last
+  periods, against Airy's omega^2 = g k tanh(kh), and the amplitude at each gauge.
+- data ``beji_battjes_1993``: per-gauge RMS error over the laboratory window
+  (t = 33..39 s), normalised by the incident wave height, after one time shift
+  fitted on WG4 and applied to all gauges.
+- data ``synolakis_1987_runup``: the maximum runup against the laboratory R/d
+  of the runs nearest the scene's H/d.
 
 L1 is the mean absolute error over the channel, sum |e| dx / length (m).
 """
@@ -41,7 +51,10 @@ def bump_reference(scene, x):
                            half_width=b.half_width, height=b.height, x_end=far.x[1]), q, h_out, b
 
 
-def evaluate(scene, model, summary):
+def evaluate(scene, model, summary, series=None):
+    """Error against the scene's reference; ``series`` = (xs, t, eta) of the gauges or None."""
+    if "data" in scene.reference:
+        return evaluate_data(scene, model, summary, series)
     kind = scene.reference["analytic"]
     norm = scene.reference["norm"]
     far = scene.farfield
@@ -81,6 +94,8 @@ def evaluate(scene, model, summary):
         out["max_abs_u"] = float(np.max(np.abs(model.u)))
         out["max_abs_eta_minus_level"] = float(np.max(np.abs(np.where(
             wet, model.eta - scene.initial.level, 0.0))))
+    elif kind in ("solitary", "airy"):
+        out.update(evaluate_analytic_extra(scene, model, kind, series))
     elif kind == "runup_synolakis":
         sol = scene.initial.solitary
         d = scene.initial.level - float(scene.bed(sol.crest))
@@ -93,3 +108,101 @@ def evaluate(scene, model, summary):
             out["runup_max"] = summary["runup_max"]
             out["runup_relative_error"] = summary["runup_max"] / r_ex - 1.0
     return out
+
+
+def _harmonic(t, eta, omega):
+    """Complex amplitude of the component at omega over the window t (least squares)."""
+    a = np.column_stack([np.cos(omega * t), np.sin(omega * t), np.ones_like(t)])
+    coef, *_ = np.linalg.lstsq(a, eta, rcond=None)
+    return complex(coef[0], -coef[1])
+
+
+def airy_phase_speed(scene, series, periods=6):
+    """Phase speed and amplitudes of the forcing harmonic between the first two gauges."""
+    from .effects import airy_kh
+    far = scene.farfield
+    spec = far.left if far.left.type == "wave" else far.right
+    if spec.type != "wave" or spec.wave["kind"] != "sine":
+        raise ValueError("reference 'airy' needs a sine wave boundary")
+    xs, t, eta = series
+    if len(xs) < 2:
+        raise ValueError("reference 'airy' needs two gauges")
+    period = spec.wave["period"]
+    omega = 2 * math.pi / period
+    xb = far.x[0] if spec is far.left else far.x[1]
+    d = scene.initial.level - float(scene.bed(xb))
+    kh = airy_kh(period, d, scene.gravity)
+    k = kh / d
+    sel = t >= t[-1] - periods * period
+    z = [_harmonic(t[sel], eta[sel, j] - scene.initial.level, omega) for j in range(2)]
+    dist = abs(xs[1] - xs[0])
+    dphi = (np.angle(z[0]) - np.angle(z[1])) * (1 if xs[1] > xs[0] else -1)
+    if spec is far.right:
+        dphi = -dphi
+    m = round((k * dist - dphi) / (2 * math.pi))
+    k_num = (dphi + 2 * math.pi * m) / dist
+    c_num = omega / k_num
+    c_airy = omega / k
+    a = spec.wave["amplitude"]
+    return {"kh": kh, "phase_speed": c_num, "phase_speed_airy": c_airy,
+            "phase_speed_error": c_num / c_airy - 1.0,
+            "amplitude_ratio": [abs(zz) / a for zz in z]}
+
+
+def evaluate_analytic_extra(scene, model, kind, series):
+    if kind == "solitary":
+        sol = scene.initial.solitary
+        d = scene.initial.level - float(scene.bed(sol.crest))
+        eta_ex, _ = ref.sgn_solitary(model.x, sol.amplitude, d, sol.crest, t=model.time,
+                                     g=scene.gravity)
+        err = model.eta - scene.initial.level - eta_ex
+        return {"max_error_over_a": float(np.max(np.abs(err))) / sol.amplitude,
+                "L1_eta": float(np.mean(np.abs(err)))}
+    if kind == "airy":
+        return airy_phase_speed(scene, series)
+    raise ValueError(kind)
+
+
+def evaluate_data(scene, model, summary, series):
+    kind = scene.reference["data"]
+    out = {"reference": kind}
+    if kind == "synolakis_1987_runup":
+        sol = scene.initial.solitary
+        d = scene.initial.level - float(scene.bed(sol.crest))
+        lab = ref.load_lab_runup()
+        hd = sol.amplitude / d
+        near = np.argsort(np.abs(lab[:, 0] - hd))[:3]
+        r_lab = float(np.mean(lab[near, 1]))
+        out.update({"H_over_d": hd, "R_over_d_lab": r_lab,
+                    "R_over_d_lab_runs": lab[near, :2].tolist()})
+        if "runup_max" in summary:
+            out["R_over_d"] = summary["runup_max"] / d
+            out["relative_error"] = summary["runup_max"] / d / r_lab - 1.0
+        return out
+    if kind == "beji_battjes_1993":
+        xs, t, eta = series
+        data = ref.load_beji_battjes()
+        level = scene.initial.level
+        far = scene.farfield
+        spec = far.left if far.left.type == "wave" else far.right
+        height = 2.0 * spec.wave["amplitude"]
+        names = sorted(data, key=lambda n: data[n]["x"])
+        # one time shift for all gauges, fitted on the first (WG4)
+        g4 = names[0]
+        j4 = int(np.argmin(np.abs(np.asarray(xs) - data[g4]["x"])))
+        t4, e4 = data[g4]["t"], data[g4]["eta"]
+
+        def rms(shift, j, td, ed):
+            m = np.interp(td - shift, t, eta[:, j] - level)
+            return float(np.sqrt(np.mean((m - ed) ** 2)))
+
+        shifts = np.linspace(-1.0, 1.0, 2001)
+        best = shifts[int(np.argmin([rms(s, j4, t4, e4) for s in shifts]))]
+        table = {}
+        for n in names:
+            j = int(np.argmin(np.abs(np.asarray(xs) - data[n]["x"])))
+            table[n] = {"x": data[n]["x"],
+                        "rms_over_H": rms(best, j, data[n]["t"], data[n]["eta"]) / height}
+        out.update({"time_shift": float(best), "incident_height": height, "gauges": table})
+        return out
+    raise ValueError(kind)

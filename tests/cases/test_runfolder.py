@@ -444,8 +444,9 @@ def test_sigint_ends_the_run_with_valid_files(tmp_path):
     check_interrupted_folder(out, "SIGINT", min_snapshots=3)
 
 
-def test_sigterm_ends_a_cli_run_with_exit_status_1(tmp_path):
-    # Given `python -m cases run` of the long scene, its farfield.nc open for a second
+def test_sigterm_ends_a_cli_run_with_exit_status_1(tmp_path, basin):
+    # Given numba's cache warm (the `basin` run compiled the same kernels), and
+    # `python -m cases run` of the long scene, its farfield.nc open for 1.5 s
     out = tmp_path / "run"
     proc = subprocess.Popen([sys.executable, "-m", "cases", "run", str(long_scene(tmp_path)),
                              "--out", str(out), "--no-progress"], cwd=tmp_path,

@@ -1,0 +1,581 @@
+"""Numba kernels of the near field: 2D vertical-plane weakly-compressible SPH (WCSPH).
+
+Equations (x along the channel, z up; a = particle, b = neighbour; x_ab = x_a - x_b,
+v_ab = v_a - v_b, r = |x_ab|, every particle has the same mass m = rho0 dx^2):
+
+- Kernel: Wendland C2 in 2D (Wendland 1995, Adv. Comput. Math. 4,
+  doi:10.1007/BF02123482), support 2h:
+  W(q) = 7/(4 pi h^2) (1 - q/2)^4 (2 q + 1), q = r/h < 2. Its gradient is
+  grad_a W_ab = -x_ab F_ab with F_ab = -(1/r) dW/dr = 35/(4 pi h^4) (1 - q/2)^3 >= 0
+  (``kernel_f``), so no division by r is needed.
+- Equation of state: Tait, p = B ((rho/rho0)^7 - 1), B = rho0 c0^2 / 7
+  (Monaghan 1994, J. Comput. Phys. 110, doi:10.1006/jcph.1994.1034).
+- Continuity: d rho_a/dt = sum_b m v_ab . grad_a W_ab = -m sum_b F_ab (v_ab . x_ab).
+- Density diffusion (delta-SPH, optional): + 2 delta h c0 m sum_b (rho_b - rho_a - rho^H_ba) F_ab / rho_b
+  over fluid neighbours (Molteni & Colagrossi 2009, Comput. Phys. Commun. 180,
+  doi:10.1016/j.cpc.2008.12.004). rho^H_ba = rho0 g (z_a - z_b) / c0^2 is the
+  hydrostatic density difference of the pair (Fourtakas, Vacondio, Rogers 2019,
+  Int. J. Numer. Meth. Fluids 92?, and Fourtakas et al. 2019 Comput. Fluids 190,
+  doi:10.1016/j.compfluid.2019.06.009), linearised in rho0 g dz / B (error below
+  1e-4 of the term at h = 1.3 dx); 0 for the plain Molteni term.
+- Momentum: dv_a/dt = m sum_b (p_a/rho_a^2 + p_b/rho_b^2) F_ab L_ab x_ab + g
+  + viscous terms, L_ab = (L_a + L_b)/2 the optional kernel-gradient
+  correction (Bonet & Lok 1999, Comput. Methods Appl. Mech. Engrg. 180,
+  doi:10.1016/S0045-7825(99)00051-1), L_a = (sum_b V_b F_ab x_ab x_ab^T)^-1,
+  evaluated in the previous step's pair loop (one pair loop per step).
+- Artificial viscosity (optional; Monaghan 1992, Annu. Rev. Astron. Astrophys. 30,
+  doi:10.1146/annurev.aa.30.090192.002551): Pi_ab = -alpha c0 h mu_ab / rho_bar,
+  mu_ab = v_ab.x_ab / (r^2 + 0.01 h^2) where v_ab.x_ab < 0; adds m Pi_ab F_ab x_ab.
+- Laminar viscosity (optional; Morris, Fox & Zhu 1997, J. Comput. Phys. 136,
+  doi:10.1006/jcph.1997.5776): adds -m nu (1/rho_a + 1/rho_b) r^2 F_ab / (r^2 + 0.01 h^2) v_ab.
+- Walls and bed: boundary particles with the pressure extrapolated from the fluid
+  (Adami, Hu & Adams 2012, J. Comput. Phys. 231, doi:10.1016/j.jcp.2012.05.005),
+  p_w = (sum_f p_f W_wf + sum_f rho_f (g . x_wf) W_wf) / sum_f W_wf, g = (0, -g),
+  clipped at 0 (a wall never pulls the fluid), and rho_w from the inverse EOS.
+  Walls are at rest: the viscous terms see their zero velocity (no-slip) unless
+  ``wall_viscosity`` is False (free slip).
+
+Time integration: the three-level Verlet / leapfrog scheme used by SPHysics
+(Gomez-Gesteira et al. 2012, Comput. Geosci. 48, doi:10.1016/j.cageo.2012.02.029)
+with ONE pair loop per step:
+  v^{n+1} = v^{n-1} + (dt_{n-1} + dt_n) (A_c^n + A_d^{n-1}),
+  rho^{n+1} = rho^{n-1} + (dt_{n-1} + dt_n) (D_c^n + D_d^{n-1}),
+  x^{n+1} = x^n + dt v^n + dt^2/2 A^n,
+where _c are the conservative terms (pressure, gravity, velocity divergence)
+at level n and _d the dissipative ones (viscosity, density diffusion) lagged to
+level n-1. A leapfrog with the dissipative terms at level n is unstable
+(the DuFort-Frankel trap: this blew up at Courant 0.25 here); lagged, they
+act as a forward-Euler step over 2 dt on each branch, which is stable. Every
+``euler_every`` steps (and whenever dt changes by more than 20 %) an Euler step
+v^{n+1} = v^n + dt A^n couples the two leapfrog branches (its computational mode).
+
+Neighbours: a cell-linked list of cells of side 2h, rebuilt each step by a
+stable counting sort; all particle arrays are kept sorted by cell (row-major,
+x fastest), so the three cells of a row are one contiguous index range. Pair
+loops are in gather form (each particle writes only its own sums) and run with
+``prange``. No fastmath: the conservation tests compare sums to round-off.
+
+Layout: state ``S[NV_STATE, capacity]`` (rows below, sorted), work
+``SW[NV_WORK, capacity]`` (the next state, unsorted), ``kind`` and ``pid``
+(persistent particle number) for both.
+"""
+import math
+
+import numpy as np
+from numba import njit, prange
+
+# particle kinds (one int8 per slot)
+FLUID, WALL, BUFFER, FREE = 0, 1, 2, 3
+KIND_NAMES = ("fluid", "wall", "buffer", "free")
+
+# state rows; the first NV_WORK are carried from step to step
+X, Z, U, W, RHO, U1, W1, RHO1, ADX, ADZ, DD, LXX, LXZ, LZZ = range(14)
+NV_WORK = 14
+P, PR = 14, 15  # pressure and p/rho^2, derived each step
+NV_STATE = 16
+
+# check() codes
+OK, NOT_FINITE, LEFT_WALL, RIGHT_WALL, BED, DENSITY = 0, 1, 2, 3, 4, 5
+CHECK_NAMES = ("ok", "not finite", "crossed the left wall", "crossed the right wall",
+               "crossed the bed", "density out of range")
+
+GAMMA = 7.0
+
+
+# ---------------------------------------------------------------- pointwise helpers
+@njit(cache=True)
+def kernel_w(r, h):
+    """Wendland C2 kernel in 2D, W(r) = 7/(4 pi h^2) (1 - q/2)^4 (2q + 1), q = r/h < 2 (1/m^2)."""
+    q = r / h
+    if q >= 2.0:
+        return 0.0
+    t = 1.0 - 0.5 * q
+    t2 = t * t
+    return 7.0 / (4.0 * math.pi * h * h) * t2 * t2 * (2.0 * q + 1.0)
+
+
+@njit(cache=True)
+def kernel_f(r, h):
+    """F(r) = -(1/r) dW/dr = 35/(4 pi h^4) (1 - q/2)^3 >= 0, so grad_a W_ab = -x_ab F (1/m^4)."""
+    q = r / h
+    if q >= 2.0:
+        return 0.0
+    t = 1.0 - 0.5 * q
+    return 35.0 / (4.0 * math.pi * h ** 4) * t * t * t
+
+
+@njit(cache=True)
+def tait_pressure(rho, rho0, b):
+    """Tait equation of state p = B ((rho/rho0)^7 - 1) (Pa)."""
+    s = rho / rho0
+    s2 = s * s
+    s3 = s2 * s
+    return b * (s3 * s3 * s - 1.0)
+
+
+@njit(cache=True)
+def tait_density(p, rho0, b):
+    """Inverse of ``tait_pressure``: rho = rho0 (p/B + 1)^(1/7) (kg/m^3)."""
+    return rho0 * (p / b + 1.0) ** (1.0 / GAMMA)
+
+
+@njit(cache=True)
+def cell_of(x, z, gx0, gz0, inv_cs, ncx, ncz):
+    """Cell (ix, iz) of a point, clamped to the grid (clamping only adds candidates)."""
+    ix = int(math.floor((x - gx0) * inv_cs))
+    iz = int(math.floor((z - gz0) * inv_cs))
+    ix = 0 if ix < 0 else (ncx - 1 if ix >= ncx else ix)
+    iz = 0 if iz < 0 else (ncz - 1 if iz >= ncz else iz)
+    return ix, iz
+
+
+@njit(cache=True)
+def invert_moment(mxx, mxz, mzz, det_min):
+    """Inverse (lxx, lxz, lzz) of the symmetric 2x2 moment matrix, or identity when det < det_min."""
+    det = mxx * mzz - mxz * mxz
+    if not det > det_min:
+        return 1.0, 0.0, 1.0
+    inv = 1.0 / det
+    return mzz * inv, -mxz * inv, mxx * inv
+
+
+# ---------------------------------------------------------------- neighbour list
+@njit(cache=True)
+def sort_by_cell(SW, kind_w, pid_w, n_slots, S, kind, pid, cell_start, perm, cellw,
+                 fluid_idx, wall_idx, gx0, gz0, inv_cs, ncx, ncz, rho0, b_eos):
+    """Counting-sort the work arrays by cell into the state arrays; return (n_used, n_fluid, n_wall).
+
+    Free slots go to a last, virtual cell and so end up after every particle
+    in use: the free-slot list is the tail [n_used, capacity). ``cell_start``
+    (ncx*ncz + 2) receives the start of each cell; fluid and buffer particles
+    get their pressure from the EOS; ``fluid_idx`` lists fluid and buffer
+    particles (the ones that move), ``wall_idx`` the wall particles, both in
+    sorted order.
+    """
+    ncell = ncx * ncz
+    for c in range(ncell + 2):
+        cell_start[c] = 0
+    for i in range(n_slots):
+        if kind_w[i] == FREE:
+            c = ncell
+        else:
+            ix, iz = cell_of(SW[X, i], SW[Z, i], gx0, gz0, inv_cs, ncx, ncz)
+            c = iz * ncx + ix
+        cellw[i] = c
+        cell_start[c + 1] += 1
+    for c in range(ncell + 1):
+        cell_start[c + 1] += cell_start[c]
+    # scatter positions (stable): use perm as the destination index of i
+    for i in range(n_slots):
+        c = cellw[i]
+        perm[i] = cell_start[c]
+        cell_start[c] += 1
+    # restore the starts
+    for c in range(ncell, 0, -1):
+        cell_start[c] = cell_start[c - 1]
+    cell_start[0] = 0
+    nv = SW.shape[0]
+    for v in range(nv):
+        src = SW[v]
+        dst = S[v]
+        for i in range(n_slots):
+            dst[perm[i]] = src[i]
+    for i in range(n_slots):
+        k = perm[i]
+        kind[k] = kind_w[i]
+        pid[k] = pid_w[i]
+    n_used = cell_start[ncell]
+    nf = 0
+    nw = 0
+    for k in range(n_used):
+        kk = kind[k]
+        if kk == WALL:
+            wall_idx[nw] = k
+            nw += 1
+        else:
+            fluid_idx[nf] = k
+            nf += 1
+            p = tait_pressure(S[RHO, k], rho0, b_eos)
+            S[P, k] = p
+            S[PR, k] = p / (S[RHO, k] * S[RHO, k])
+    cell_start[ncell + 1] = n_slots
+    return n_used, nf, nw
+
+
+# ---------------------------------------------------------------- walls (Adami et al. 2012)
+@njit(cache=True, parallel=True)
+def wall_pressure(S, kind, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx, ncz, h, g,
+                  rho0, b_eos):
+    """Pressure and density of every wall particle, extrapolated from the fluid (Adami et al. 2012)."""
+    supp2 = 4.0 * h * h
+    x = S[X]
+    z = S[Z]
+    for t in prange(nw):
+        a = wall_idx[t]
+        xa = x[a]
+        za = z[a]
+        ix, iz = cell_of(xa, za, gx0, gz0, inv_cs, ncx, ncz)
+        sw = 0.0
+        sp = 0.0
+        for jz in range(max(iz - 1, 0), min(iz + 2, ncz)):
+            row = jz * ncx
+            b0 = cell_start[row + max(ix - 1, 0)]
+            b1 = cell_start[row + min(ix + 1, ncx - 1) + 1]
+            for b in range(b0, b1):
+                if kind[b] == WALL:
+                    continue
+                dx = xa - x[b]
+                dz = za - z[b]
+                r2 = dx * dx + dz * dz
+                if r2 >= supp2:
+                    continue
+                wk = kernel_w(math.sqrt(r2), h)
+                sw += wk
+                sp += (S[P, b] + S[RHO, b] * g * (z[b] - za)) * wk
+        pw = sp / sw if sw > 0.0 else 0.0
+        if pw < 0.0:
+            pw = 0.0
+        rw = tait_density(pw, rho0, b_eos)
+        S[P, a] = pw
+        S[RHO, a] = rw
+        S[PR, a] = pw / (rw * rw)
+
+
+# ---------------------------------------------------------------- the pair loop and the update
+@njit(cache=True, parallel=True)
+def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, kind_w, pid_w,
+                     stats, gx0, gz0, inv_cs, ncx, ncz, h, m, g, c0, dt, dt_span, euler,
+                     alpha, nu, delta, hydro_dg, kgc_det_min, wall_viscosity):
+    """One pair loop over the fluid (gather form) and the Verlet update, written to the work arrays.
+
+    Optional terms are None (absent: compiled out) or their parameter:
+    ``alpha`` artificial viscosity, ``nu`` laminar kinematic viscosity (m^2/s),
+    ``delta`` density diffusion, ``hydro_dg`` = rho0 g / c0^2 for the
+    hydrostatic correction of the diffusion, ``kgc_det_min`` the kernel-gradient
+    correction (its determinant threshold). ``euler`` selects the Euler step,
+    ``dt_span`` = dt_{n-1} + dt_n the leapfrog span. Wall particles are copied
+    unchanged. ``stats[0, t]``, ``stats[1, t]`` receive |v|^2 and |dv/dt|^2 of
+    the t-th fluid particle after the update.
+    """
+    supp2 = 4.0 * h * h
+    eta2 = 0.01 * h * h
+    fc = 35.0 / (4.0 * math.pi * h ** 4)
+    inv_h = 1.0 / h
+    x = S[X]
+    z = S[Z]
+    u = S[U]
+    w = S[W]
+    rho = S[RHO]
+    pr = S[PR]
+    lxx = S[LXX]
+    lxz = S[LXZ]
+    lzz = S[LZZ]
+    diff_coef = 0.0
+    if delta is not None:
+        diff_coef = 2.0 * delta * h * c0 * m
+    for t in prange(nf):
+        a = fluid_idx[t]
+        xa = x[a]
+        za = z[a]
+        ua = u[a]
+        wa = w[a]
+        rhoa = rho[a]
+        pra = pr[a]
+        axx = lxx[a]
+        axz = lxz[a]
+        azz = lzz[a]
+        ix, iz = cell_of(xa, za, gx0, gz0, inv_cs, ncx, ncz)
+        acx = 0.0
+        acz = 0.0
+        dc = 0.0
+        adx = 0.0
+        adz = 0.0
+        dd = 0.0
+        mxx = 0.0
+        mxz = 0.0
+        mzz = 0.0
+        for jz in range(max(iz - 1, 0), min(iz + 2, ncz)):
+            row = jz * ncx
+            b0 = cell_start[row + max(ix - 1, 0)]
+            b1 = cell_start[row + min(ix + 1, ncx - 1) + 1]
+            for b in range(b0, b1):
+                dx = xa - x[b]
+                dz = za - z[b]
+                r2 = dx * dx + dz * dz
+                if r2 >= supp2:
+                    continue
+                tq = 1.0 - 0.5 * math.sqrt(r2) * inv_h
+                f = fc * tq * tq * tq
+                kb = kind[b]
+                fp = (pra + pr[b]) * f
+                if kgc_det_min is not None:
+                    rb = rho[b]
+                    mxx += f * dx * dx / rb
+                    mxz += f * dx * dz / rb
+                    mzz += f * dz * dz / rb
+                    if kb == WALL:
+                        gx = axx * dx + axz * dz
+                        gz = axz * dx + azz * dz
+                    else:
+                        gx = 0.5 * ((axx + lxx[b]) * dx + (axz + lxz[b]) * dz)
+                        gz = 0.5 * ((axz + lxz[b]) * dx + (azz + lzz[b]) * dz)
+                    acx += fp * gx
+                    acz += fp * gz
+                else:
+                    acx += fp * dx
+                    acz += fp * dz
+                dvx = ua - u[b]
+                dvz = wa - w[b]
+                vx = dvx * dx + dvz * dz
+                dc -= f * vx
+                if alpha is not None:
+                    if vx < 0.0 and (wall_viscosity or kb != WALL):
+                        pi_ab = -alpha * c0 * h * vx / ((r2 + eta2) * 0.5 * (rhoa + rho[b]))
+                        adx += pi_ab * f * dx
+                        adz += pi_ab * f * dz
+                if nu is not None:
+                    if wall_viscosity or kb != WALL:
+                        lam = -nu * (1.0 / rhoa + 1.0 / rho[b]) * r2 * f / (r2 + eta2)
+                        adx += lam * dvx
+                        adz += lam * dvz
+                if delta is not None:
+                    if kb != WALL:
+                        dr = rho[b] - rhoa
+                        if hydro_dg is not None:
+                            dr -= hydro_dg * dz
+                        dd += dr * f / rho[b]
+        # totals
+        acx = m * acx
+        acz = m * acz - g
+        dc = m * dc
+        adx = m * adx
+        adz = m * adz
+        dd = diff_coef * dd
+        if euler:
+            ax_t = acx + adx
+            az_t = acz + adz
+            dr_t = dc + dd
+            un = ua + dt * ax_t
+            wn = wa + dt * az_t
+            rn = rhoa + dt * dr_t
+        else:
+            ax_t = acx + S[ADX, a]
+            az_t = acz + S[ADZ, a]
+            dr_t = dc + S[DD, a]
+            un = S[U1, a] + dt_span * ax_t
+            wn = S[W1, a] + dt_span * az_t
+            rn = S[RHO1, a] + dt_span * dr_t
+        SW[X, a] = xa + dt * ua + 0.5 * dt * dt * ax_t
+        SW[Z, a] = za + dt * wa + 0.5 * dt * dt * az_t
+        SW[U, a] = un
+        SW[W, a] = wn
+        SW[RHO, a] = rn
+        SW[U1, a] = ua
+        SW[W1, a] = wa
+        SW[RHO1, a] = rhoa
+        SW[ADX, a] = adx
+        SW[ADZ, a] = adz
+        SW[DD, a] = dd
+        if kgc_det_min is not None:
+            l1, l2, l3 = invert_moment(mxx * m, mxz * m, mzz * m, kgc_det_min)
+            SW[LXX, a] = l1
+            SW[LXZ, a] = l2
+            SW[LZZ, a] = l3
+        else:
+            SW[LXX, a] = 1.0
+            SW[LXZ, a] = 0.0
+            SW[LZZ, a] = 1.0
+        kind_w[a] = kind[a]
+        pid_w[a] = pid[a]
+        stats[0, t] = un * un + wn * wn
+        stats[1, t] = ax_t * ax_t + az_t * az_t
+    for t in prange(nw):
+        a = wall_idx[t]
+        for v in range(NV_WORK):
+            SW[v, a] = S[v, a]
+        kind_w[a] = kind[a]
+        pid_w[a] = pid[a]
+
+
+@njit(cache=True)
+def max_stats(stats, nf):
+    """(max |v|, max |dv/dt|) over the fluid particles of the last step."""
+    v2 = 0.0
+    a2 = 0.0
+    for t in range(nf):
+        if stats[0, t] > v2:
+            v2 = stats[0, t]
+        if stats[1, t] > a2:
+            a2 = stats[1, t]
+    return math.sqrt(v2), math.sqrt(a2)
+
+
+# ---------------------------------------------------------------- checks
+@njit(cache=True)
+def bed_at(x, bed_x0, bed_dx, bed_z):
+    """Bed elevation z_b(x), linear between the tabulated points, constant beyond."""
+    r = (x - bed_x0) / bed_dx
+    n = bed_z.shape[0]
+    if r <= 0.0:
+        return bed_z[0]
+    if r >= n - 1:
+        return bed_z[n - 1]
+    i = int(r)
+    f = r - i
+    return (1.0 - f) * bed_z[i] + f * bed_z[i + 1]
+
+
+@njit(cache=True)
+def check_state(S, kind, n_used, x_left, x_right, wall_left, wall_right, bed_x0, bed_dx, bed_z,
+                tol, rho_lo, rho_hi):
+    """First fluid particle that is not finite, beyond a wall or the bed, or out of density range.
+
+    Returns (index, code) with code in OK, NOT_FINITE, LEFT_WALL, RIGHT_WALL,
+    BED, DENSITY; (-1, OK) when all is well. A particle counts as beyond a
+    wall when its centre lies more than ``tol`` past the wall surface.
+    """
+    for a in range(n_used):
+        if kind[a] == WALL:
+            continue
+        xa = S[X, a]
+        za = S[Z, a]
+        if not (math.isfinite(xa) and math.isfinite(za) and math.isfinite(S[U, a])
+                and math.isfinite(S[W, a]) and math.isfinite(S[RHO, a])):
+            return a, NOT_FINITE
+        if wall_left and xa < x_left - tol:
+            return a, LEFT_WALL
+        if wall_right and xa > x_right + tol:
+            return a, RIGHT_WALL
+        if za < bed_at(xa, bed_x0, bed_dx, bed_z) - tol:
+            return a, BED
+        r = S[RHO, a]
+        if r < rho_lo or r > rho_hi:
+            return a, DENSITY
+    return -1, OK
+
+
+# ---------------------------------------------------------------- columns (free surface, depth, velocity)
+@njit(cache=True)
+def _column_point(xc, zc, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, h, m,
+                  x_left, x_right, mirror_left, mirror_right):
+    """SPH density sum_b m W and Shepard sums (sum V W, sum V u W) of the fluid at (xc, zc).
+
+    Fluid particles within 2h of a side wall are mirrored across it (a vertical
+    wall is a plane of symmetry), so the sum is complete up to the wall.
+    """
+    supp2 = 4.0 * h * h
+    srho = 0.0
+    sv = 0.0
+    su = 0.0
+    x = S[X]
+    z = S[Z]
+    near_l = mirror_left and xc - x_left < 2.0 * h
+    near_r = mirror_right and x_right - xc < 2.0 * h
+    ix, iz = cell_of(xc, zc, gx0, gz0, inv_cs, ncx, ncz)
+    for jz in range(max(iz - 1, 0), min(iz + 2, ncz)):
+        row = jz * ncx
+        b0 = cell_start[row + max(ix - 1, 0)]
+        b1 = cell_start[row + min(ix + 1, ncx - 1) + 1]
+        for b in range(b0, b1):
+            if kind[b] == WALL:
+                continue
+            dz = zc - z[b]
+            for img in range(3):
+                if img == 0:
+                    dx = xc - x[b]
+                elif img == 1:
+                    if not near_l:
+                        continue
+                    dx = xc - (2.0 * x_left - x[b])
+                else:
+                    if not near_r:
+                        continue
+                    dx = xc - (2.0 * x_right - x[b])
+                r2 = dx * dx + dz * dz
+                if r2 >= supp2:
+                    continue
+                wk = kernel_w(math.sqrt(r2), h)
+                srho += m * wk
+                vb = m / S[RHO, b] * wk
+                sv += vb
+                su += vb * S[U, b]
+    return srho, sv, su
+
+
+@njit(cache=True, parallel=True)
+def sample_columns(xs, zb, z_top, dz, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, h, m,
+                   rho0, x_left, x_right, mirror_left, mirror_right, out_eta, out_depth, out_u):
+    """Free surface, depth and depth-mean velocity on vertical lines x = xs[k].
+
+    Along each line from the bed zb[k] to z_top the SPH density
+    rho(z) = sum_b m W(x - x_b) of the fluid is sampled every dz; water is where
+    rho > 0.5 rho0 (the founding talk's rule: at a flat free surface the kernel
+    sum is half the bulk value), each wet/dry crossing located by linear
+    interpolation between samples. eta is the highest crossing, depth the total
+    wet length (the lowest wet segment extended down to the bed when it starts
+    within h of it), u the wet-length average of the Shepard-interpolated
+    velocity. A dry line gives eta = zb, depth 0, u = 0.
+    """
+    thr = 0.5 * rho0
+    for k in prange(xs.shape[0]):
+        xc = xs[k]
+        z0 = zb[k]
+        n = int(math.ceil((z_top - z0) / dz)) + 1
+        if n < 2:
+            n = 2
+        depth = 0.0
+        integ = 0.0
+        eta = math.nan
+        seg_lo = math.nan
+        u_lo = 0.0
+        first_seg = True
+        r_prev, sv, su = _column_point(xc, z0, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz,
+                                       h, m, x_left, x_right, mirror_left, mirror_right)
+        u_prev = su / sv if sv > 0.0 else 0.0
+        if r_prev > thr:
+            seg_lo = z0
+            u_lo = u_prev
+        for j in range(1, n):
+            zc = z0 + j * dz
+            rr, sv, su = _column_point(xc, zc, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz,
+                                       h, m, x_left, x_right, mirror_left, mirror_right)
+            uu = su / sv if sv > 0.0 else 0.0
+            wet0 = r_prev > thr
+            wet1 = rr > thr
+            zl = zc - dz
+            if wet0 and wet1:
+                integ += 0.5 * (u_prev + uu) * dz
+            elif wet0 != wet1:
+                f = (thr - r_prev) / (rr - r_prev)
+                zx = zl + f * dz
+                ux = u_prev + f * (uu - u_prev)
+                if wet0:  # wet -> dry going up: a surface
+                    integ += 0.5 * (u_prev + ux) * (zx - zl)
+                    lo = seg_lo
+                    if first_seg and lo - z0 < h:
+                        integ += u_lo * (lo - z0)
+                        lo = z0
+                    depth += zx - lo
+                    first_seg = False
+                    eta = zx
+                else:  # dry -> wet: the bottom of a segment
+                    integ += 0.5 * (ux + uu) * (zc - zx)
+                    seg_lo = zx
+                    u_lo = ux
+            r_prev = rr
+            u_prev = uu
+        if r_prev > thr:  # wet up to the top of the line
+            lo = seg_lo
+            if first_seg and lo - z0 < h:
+                integ += u_lo * (lo - z0)
+                lo = z0
+            depth += z0 + (n - 1) * dz - lo
+            eta = z0 + (n - 1) * dz
+        if math.isnan(eta):
+            out_eta[k] = z0
+            out_depth[k] = 0.0
+            out_u[k] = 0.0
+        else:
+            out_eta[k] = eta
+            out_depth[k] = depth
+            out_u[k] = integ / depth if depth > 0.0 else 0.0
