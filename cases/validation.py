@@ -185,8 +185,9 @@ def evaluate_data(scene, model, summary, series):
         level = scene.initial.level
         far = scene.farfield
         spec = far.left if far.left.type == "wave" else far.right
-        height = 2.0 * spec.wave["amplitude"]
         names = sorted(data, key=lambda n: data[n]["x"])
+        # incident height: that of a sine with the measured RMS at WG4
+        height = 2.0 * math.sqrt(2.0) * float(np.std(data[names[0]]["eta"]))
         # one time shift for all gauges, fitted on the first (WG4)
         g4 = names[0]
         j4 = int(np.argmin(np.abs(np.asarray(xs) - data[g4]["x"])))

@@ -10,6 +10,7 @@ import copy
 
 import pytest
 
+from cases.build import build
 from cases.scene import (SceneError, apply_overrides, load_scene, parse_override,
                          shipped_scenes, validate)
 
@@ -70,7 +71,10 @@ def test_minimal_scene_is_valid_with_documented_defaults():
     assert scene.initial.velocity == 0.0
     assert scene.initial.dam is None and scene.initial.solitary is None
     assert scene.farfield.cells == 50 and scene.farfield.dx == pytest.approx(0.2)
-    assert scene.farfield.limiter == "vanleer" and scene.farfield.flux == "hll"
+    assert scene.farfield.flux == "hll"
+    # the limiter left to the model is van Leer's for plain shallow water
+    assert scene.farfield.limiter in (None, "vanleer")
+    assert build(scene).limiter == "vanleer"
     assert scene.farfield.order == 2 and 0.0 < scene.farfield.cfl <= 0.5
     assert scene.farfield.dispersion is None and scene.farfield.friction is None
     assert scene.farfield.breaking is None and scene.reference is None

@@ -126,6 +126,23 @@ def test_left_and_right_boundaries_are_mirror_images(kind):
     assert np.max(np.abs(left.u[::-1] + right.u)) <= 1e-12
 
 
+@pytest.mark.parametrize("u0", [0.5, -0.5, 5.0, -5.0])
+def test_open_boundaries_pass_a_uniform_current(u0):
+    # Given a uniform current (Fr = 0.16 or 1.6, either direction) between two open
+    # boundaries, whose still state is the state at t = 0, i.e. that current. (A wave
+    # boundary is not tested here: its incident wave is defined on still water, and
+    # on a current it pulls the flow towards rest, as its docstring's "still depth" says.)
+    model = ShallowWater1D(0.0, 10.0, 50, bed=0.0, left=Open(), right=Open())
+    model.set_state(H0, u0)
+    # When it runs 5 s
+    while model.time < 5.0:
+        model.step(model.max_dt())
+    # Then nothing changes: the boundary states are the current itself, whatever the side
+    # and the regime (inflow on one side, outflow on the other). Round-off only: 1e-12.
+    assert np.max(np.abs(model.h - H0)) <= 1e-12
+    assert np.max(np.abs(model.u - u0)) <= 1e-12
+
+
 # ---------------------------------------------------------------------------
 # Steady channel flow through discharge inlet and level outlet
 # ---------------------------------------------------------------------------

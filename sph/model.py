@@ -1,0 +1,486 @@
+"""The near-field model: 2D vertical-plane weakly-compressible SPH in a tank with a bed.
+
+Implements the model protocol of DESIGN.md (``name``, ``time``, ``max_dt()``,
+``step(dt)``, ``diagnostics()``, ``to_dataset()``, ``describe()``, ``check()``)
+plus ``eta_at(xs, out)`` for gauges and ``columns(xs)`` (free surface, depth and
+depth-mean velocity on vertical lines: what the coupling measures). Numerics
+and references are in ``kernels.py``; storage in ``particles.py``; optional
+terms in ``terms.py``.
+
+Geometry. The fluid region is ``x_start <= x <= x_end`` above the bed z_b(x).
+Particles start on a lattice of spacing dx: column i at x_i = x_start + (i + 1/2) dx,
+fluid at z_b(x_i) + (j + 1/2) dx below the initial surface, bed particles at
+z_b(x_i) - (k + 1/2) dx, k < layers, under the fluid region and under the side
+walls, and ``layers`` columns of wall particles at x_start - (k + 1/2) dx and
+x_end + (k + 1/2) dx up to the ceiling (``top`` above the highest bed point).
+``layers`` = ceil(2h/dx) fills the kernel support behind every wall. Bed
+particles are stacked vertically under each column, so a bed of slope s has
+boundary layers (layers dx)/sqrt(1 + s^2) thick normal to it: enough up to
+slopes of about 1:2.
+"""
+import math
+from collections import namedtuple
+
+import numpy as np
+
+from . import kernels as K
+from .particles import Particles
+from .terms import (DensityDiffusionFourtakas, DensityDiffusionMolteni, KernelGradientCorrection,
+                    ViscosityArtificial, ViscosityLaminar, Wall)
+
+Columns = namedtuple("Columns", "x eta depth u")
+
+
+class BlowUp(RuntimeError):
+    """A numerical failure, with the time, place and quantity that went wrong."""
+
+    def __init__(self, message, time=None, x=None, quantity=None, z=None):
+        super().__init__(message)
+        self.time = time
+        self.x = x
+        self.z = z
+        self.quantity = quantity
+
+
+class WCSPH2D:
+    """Weakly-compressible SPH in the vertical (x, z) plane, walls and a bed of boundary particles.
+
+    Parameters
+    ----------
+    x_start, x_end : float
+        Fluid region (m); ``(x_end - x_start) / particle_spacing`` must be whole.
+    particle_spacing : float
+        dx (m); every particle has mass rho0 dx^2 (per unit width).
+    bed : callable or float
+        z_b(x) (m), vectorised.
+    surface : callable or float or None
+        Initial surface elevation eta_0(x) (m), vectorised: fluid fills
+        z_b < z < eta_0 (whole rows of dx); NaN or below the bed is dry.
+    velocity : float
+        Initial horizontal velocity of the fluid (m/s).
+    gravity, density : float
+        g (m/s^2) and the reference density rho0 (kg/m^3).
+    sound_speed : float or None
+        c0 (m/s); default 10 sqrt(2 g H_max), H_max the largest initial depth:
+        no particle can move faster than free fall from the highest surface,
+        so the Mach number stays <= 0.1 and density varies by ~1 %.
+    smoothing_ratio : float
+        h / dx (Wendland C2 support is 2h); default 1.3.
+    cfl : float
+        dt <= cfl h / (c0 + max|v|); default 0.2. Also dt <= 0.25 sqrt(h / max|a|)
+        and, with laminar viscosity, dt <= 0.125 h^2 / nu (Monaghan 1992;
+        Morris et al. 1997).
+    viscosity : ViscosityArtificial, ViscosityLaminar or None
+    density_diffusion : DensityDiffusionFourtakas, DensityDiffusionMolteni or None
+    kernel_gradient_correction : KernelGradientCorrection or None
+    left, right : Wall
+        Side boundaries (open boundaries come with issue 5).
+    top : float or None
+        Ceiling above the highest bed point (m): height of the side walls;
+        default twice the largest initial depth plus the wall layers.
+    layers : int or None
+        Rows of boundary particles; default ceil(2 h / dx).
+    wall_viscosity : bool
+        True: walls are at rest in the viscous terms (no slip); False: free slip.
+    density_range : (float, float)
+        ``check()`` fails when a fluid density leaves [lo rho0, hi rho0];
+        default (0.8, 1.25): a run with c0 >= 10 u_max stays within a few %.
+    euler_every : int
+        An Euler step every this many steps couples the leapfrog branches (40, as SPHysics).
+    spare_capacity : int
+        Extra free slots beyond the initial particles (for open boundaries).
+    column_spacing : float or None
+        Spacing of the surface-sampling columns ``xs`` of ``to_dataset`` (default dx).
+    """
+
+    name = "nearfield"
+
+    def __init__(self, x_start, x_end, particle_spacing, bed=0.0, surface=None, velocity=0.0,
+                 gravity=9.81, density=1000.0, sound_speed=None, smoothing_ratio=1.3, cfl=0.2,
+                 viscosity=None, density_diffusion=None, kernel_gradient_correction=None,
+                 left=None, right=None, top=None, layers=None, wall_viscosity=True,
+                 density_range=(0.8, 1.25), euler_every=40, spare_capacity=0,
+                 column_spacing=None):
+        x_start, x_end, dx = float(x_start), float(x_end), float(particle_spacing)
+        if not x_end > x_start:
+            raise ValueError(f"x = [{x_start}, {x_end}]: x_end must exceed x_start")
+        if not dx > 0.0:
+            raise ValueError(f"particle_spacing = {dx}: must be > 0")
+        ncol = int(round((x_end - x_start) / dx))
+        if ncol < 1 or abs(ncol * dx - (x_end - x_start)) > 1e-6 * dx:
+            raise ValueError(f"particle_spacing = {dx:g} does not divide the length "
+                             f"{x_end - x_start:g} m into whole columns")
+        if viscosity is not None and not isinstance(viscosity, (ViscosityArtificial, ViscosityLaminar)):
+            raise TypeError("viscosity must be ViscosityArtificial, ViscosityLaminar or None")
+        if density_diffusion is not None and not isinstance(
+                density_diffusion, (DensityDiffusionMolteni, DensityDiffusionFourtakas)):
+            raise TypeError("density_diffusion must be DensityDiffusionFourtakas, "
+                            "DensityDiffusionMolteni or None")
+        if kernel_gradient_correction is not None and not isinstance(
+                kernel_gradient_correction, KernelGradientCorrection):
+            raise TypeError("kernel_gradient_correction must be KernelGradientCorrection or None")
+        if not smoothing_ratio > 0.0:
+            raise ValueError(f"smoothing_ratio = {smoothing_ratio}: must be > 0")
+        if not 0.0 < cfl <= 1.0:
+            raise ValueError(f"cfl = {cfl}: must be in (0, 1]")
+        self.left = left if left is not None else Wall()
+        self.right = right if right is not None else Wall()
+        for side, b in (("left", self.left), ("right", self.right)):
+            if not isinstance(b, Wall):
+                raise TypeError(f"{side}: only Wall sides are available (open boundaries come later)")
+        self.x_start, self.x_end, self.dx = x_start, x_end, dx
+        self.g = float(gravity)
+        self.rho0 = float(density)
+        self.h = float(smoothing_ratio) * dx
+        self.smoothing_ratio = float(smoothing_ratio)
+        self.cfl = float(cfl)
+        self.viscosity = viscosity
+        self.density_diffusion = density_diffusion
+        self.kgc = kernel_gradient_correction
+        self.wall_viscosity = bool(wall_viscosity)
+        self.density_range = (float(density_range[0]), float(density_range[1]))
+        self.euler_every = int(euler_every)
+        self.layers = int(layers) if layers is not None else int(math.ceil(2.0 * self.h / dx - 1e-9))
+        self.mass = self.rho0 * dx * dx
+        bed_fn = bed if callable(bed) else (lambda x, _b=float(bed): np.full_like(np.asarray(x, float), _b))
+        self._bed_fn = bed_fn
+
+        # ---------------------------------------------------------- lattice
+        L = self.layers
+        xc = x_start + (np.arange(ncol) + 0.5) * dx
+        zb_c = np.asarray(bed_fn(xc), float)
+        if surface is None:
+            eta0 = np.full(ncol, -np.inf)
+        elif callable(surface):
+            eta0 = np.asarray(surface(xc), float)
+        else:
+            eta0 = np.full(ncol, float(surface))
+        eta0 = np.where(np.isfinite(eta0), eta0, -np.inf)
+        nrow = np.floor((eta0 - zb_c) / dx + 1e-9)
+        nrow = np.where(nrow > 0, nrow, 0).astype(np.int64)
+        fx = np.repeat(xc, nrow)
+        fz = np.concatenate([zb_c[i] + (np.arange(nrow[i]) + 0.5) * dx for i in range(ncol)]) \
+            if ncol else np.zeros(0)
+        feta = np.repeat(eta0, nrow)
+        depth_max = float(np.max(np.where(nrow > 0, eta0 - zb_c, 0.0))) if np.any(nrow > 0) else 0.0
+        self.depth_max = depth_max
+        zb_top = float(np.max(zb_c))
+        zb_all = np.asarray(bed_fn(np.array([x_start, x_end])), float)
+        zb_top = max(zb_top, float(np.max(zb_all)))
+        self.top = float(top) if top is not None else max(2.0 * depth_max, 4.0 * self.h) + L * dx
+        self.z_ceiling = zb_top + self.top
+        # bed particles under the region and the side walls
+        ib = np.arange(-L, ncol + L)
+        bx = x_start + (ib + 0.5) * dx
+        bzb = np.asarray(bed_fn(np.clip(bx, x_start, x_end)), float)
+        wx = np.repeat(bx, L)
+        wz = (bzb[:, None] - (np.arange(L)[None, :] + 0.5) * dx).ravel()
+        walls_x = [wx]
+        walls_z = [wz]
+        for side_x, sgn, zb_side in ((x_start, -1.0, float(bzb[L])), (x_end, 1.0, float(bzb[L + ncol - 1]))):
+            nz = int(math.floor((self.z_ceiling - zb_side) / dx))
+            zz = zb_side + (np.arange(nz) + 0.5) * dx
+            for k in range(L):
+                walls_x.append(np.full(nz, side_x + sgn * (k + 0.5) * dx))
+                walls_z.append(zz)
+        wx = np.concatenate(walls_x)
+        wz = np.concatenate(walls_z)
+        # bed table for check() and columns: the bed at the bed-particle columns
+        self._bed_x0 = float(bx[0])
+        self._bed_dx = dx
+        self._bed_z = np.ascontiguousarray(bzb)
+
+        # ---------------------------------------------------------- sound speed, EOS
+        if sound_speed is None:
+            if depth_max <= 0.0:
+                raise ValueError("sound_speed: no water at t = 0 to derive it from; give it")
+            sound_speed = 10.0 * math.sqrt(2.0 * self.g * depth_max)
+        self.c0 = float(sound_speed)
+        if not self.c0 > 0.0:
+            raise ValueError(f"sound_speed = {sound_speed}: must be > 0")
+        self.b_eos = self.rho0 * self.c0 ** 2 / K.GAMMA
+
+        # ---------------------------------------------------------- storage
+        n_f, n_w = fx.size, wx.size
+        self.particles = Particles(n_f + n_w + int(spare_capacity))
+        P = self.particles
+        rho_f = K.tait_density(0.0, self.rho0, self.b_eos) * np.ones(n_f)
+        p_h = self.rho0 * self.g * (feta - fz)
+        rho_f = self.rho0 * (p_h / self.b_eos + 1.0) ** (1.0 / K.GAMMA)
+        P.add(K.FLUID, fx, fz, u=float(velocity), w=0.0, rho=rho_f)
+        P.add(K.WALL, wx, wz, u=0.0, w=0.0, rho=self.rho0)
+        self.n_fluid0 = n_f
+
+        # ---------------------------------------------------------- cell grid (cells of side 2h)
+        cs = 2.0 * self.h
+        gx0 = x_start - L * dx - cs
+        gx1 = x_end + L * dx + cs
+        gz0 = float(np.min(wz)) - cs
+        gz1 = self.z_ceiling + cs
+        self._gx0, self._gz0, self._inv_cs = gx0, gz0, 1.0 / cs
+        self._ncx = int(math.ceil((gx1 - gx0) / cs))
+        self._ncz = int(math.ceil((gz1 - gz0) / cs))
+        cap = P.capacity
+        self._cell_start = np.zeros(self._ncx * self._ncz + 2, dtype=np.int64)
+        self._perm = np.zeros(cap, dtype=np.int64)
+        self._cellw = np.zeros(cap, dtype=np.int64)
+        self._fluid_idx = np.zeros(cap, dtype=np.int64)
+        self._wall_idx = np.zeros(cap, dtype=np.int64)
+        self._stats = np.zeros((2, cap))
+        self.n_fluid = 0
+        self.n_wall = 0
+
+        # ---------------------------------------------------------- term arguments (None = absent)
+        self._alpha = viscosity.alpha if isinstance(viscosity, ViscosityArtificial) else None
+        self._nu = viscosity.nu if isinstance(viscosity, ViscosityLaminar) else None
+        self._delta = density_diffusion.delta if density_diffusion is not None else None
+        self._hydro_dg = (self.rho0 * self.g / self.c0 ** 2
+                          if density_diffusion is not None and density_diffusion.hydrostatic else None)
+        self._kgc = self.kgc.det_min if self.kgc is not None else None
+
+        # ---------------------------------------------------------- columns for the output
+        spacing = float(column_spacing) if column_spacing is not None else dx
+        ncs = max(int(round((x_end - x_start) / spacing)), 1)
+        self.xs = x_start + (np.arange(ncs) + 0.5) * (x_end - x_start) / ncs
+        self.column_dz = 0.25 * dx
+
+        self.time = 0.0
+        self.steps = 0
+        self._dt_prev = None
+        self._since_euler = 0
+        self._vmax = abs(float(velocity))
+        self._amax = self.g
+        self._sort_from_state()
+
+    # ------------------------------------------------------------------ internals
+    def _grid(self):
+        return self._gx0, self._gz0, self._inv_cs, self._ncx, self._ncz
+
+    def _sort(self, n_slots):
+        P = self.particles
+        n_used, nf, nw = K.sort_by_cell(P.SW, P.kind_w, P.pid_w, n_slots, P.S, P.kind, P.pid,
+                                        self._cell_start, self._perm, self._cellw,
+                                        self._fluid_idx, self._wall_idx, *self._grid(),
+                                        self.rho0, self.b_eos)
+        P.n_used = n_used
+        P.dirty = False
+        self.n_fluid, self.n_wall = nf, nw
+
+    def _sort_from_state(self):
+        """Sort after particles were added or removed between steps."""
+        P = self.particles
+        n = P.n_used
+        P.SW[:, :n] = P.S[:K.NV_WORK, :n]
+        P.kind_w[:n] = P.kind[:n]
+        P.pid_w[:n] = P.pid[:n]
+        P.kind[:n] = K.FREE
+        self._sort(n)
+        self._wall_pressure()
+
+    def _wall_pressure(self):
+        P = self.particles
+        K.wall_pressure(P.S, P.kind, self._cell_start, self._wall_idx, self.n_wall, *self._grid(),
+                        self.h, self.g, self.rho0, self.b_eos)
+
+    # ------------------------------------------------------------------ protocol
+    def max_dt(self):
+        """Largest stable step: CFL, force and viscous limits (see the class docstring)."""
+        dt = self.cfl * self.h / (self.c0 + self._vmax)
+        if self._amax > 0.0:
+            dt = min(dt, 0.25 * math.sqrt(self.h / self._amax))
+        if self._nu is not None and self._nu > 0.0:
+            dt = min(dt, 0.125 * self.h * self.h / self._nu)
+        return dt
+
+    def step(self, dt):
+        """Advance by dt (s): one wall pass, one pair loop with the update, one sort."""
+        P = self.particles
+        if P.dirty:
+            self._sort_from_state()
+        else:
+            self._wall_pressure()
+        dt = float(dt)
+        prev = self._dt_prev
+        euler = (prev is None or self._since_euler >= self.euler_every - 1
+                 or not 0.8 <= dt / prev <= 1.25)
+        span = dt if euler else prev + dt
+        K.force_and_update(P.S, P.kind, P.pid, self._cell_start, self._fluid_idx, self.n_fluid,
+                           self._wall_idx, self.n_wall, P.SW, P.kind_w, P.pid_w, self._stats,
+                           *self._grid(), self.h, self.mass, self.g, self.c0, dt, span, euler,
+                           self._alpha, self._nu, self._delta, self._hydro_dg, self._kgc,
+                           self.wall_viscosity)
+        self._sort(P.n_used)
+        self._vmax, self._amax = K.max_stats(self._stats, self.n_fluid)
+        self._since_euler = 0 if euler else self._since_euler + 1
+        self._dt_prev = dt
+        self.time += dt
+        self.steps += 1
+
+    def check(self):
+        """Raise BlowUp naming time, place and quantity: NaN, a particle through a wall or the bed, density out of range."""
+        P = self.particles
+        lo, hi = self.density_range
+        i, code = K.check_state(P.S, P.kind, P.n_used, self.x_start, self.x_end, True, True,
+                                self._bed_x0, self._bed_dx, self._bed_z, 0.5 * self.dx,
+                                lo * self.rho0, hi * self.rho0)
+        if code == K.OK:
+            return
+        x, z = float(P.S[K.X, i]), float(P.S[K.Z, i])
+        quantity = {K.NOT_FINITE: "state", K.LEFT_WALL: "x", K.RIGHT_WALL: "x", K.BED: "z",
+                    K.DENSITY: "rho"}[code]
+        detail = {
+            K.NOT_FINITE: f"x = {x!r}, z = {z!r}, u = {P.S[K.U, i]!r}, w = {P.S[K.W, i]!r}, "
+                          f"rho = {P.S[K.RHO, i]!r}",
+            K.LEFT_WALL: f"x = {x:.6g} m < x_start = {self.x_start:g} m",
+            K.RIGHT_WALL: f"x = {x:.6g} m > x_end = {self.x_end:g} m",
+            K.BED: f"z = {z:.6g} m below the bed z_b = "
+                   f"{K.bed_at(x, self._bed_x0, self._bed_dx, self._bed_z):.6g} m",
+            K.DENSITY: f"rho = {P.S[K.RHO, i]:.6g} kg/m^3 outside [{lo * self.rho0:g}, {hi * self.rho0:g}]",
+        }[code]
+        raise BlowUp(f"near field blew up at t = {self.time:.6g} s, x = {x:.6g} m, z = {z:.6g} m: "
+                     f"particle {int(P.pid[i])} {K.CHECK_NAMES[code]} ({detail})",
+                     time=self.time, x=x, z=z, quantity=quantity)
+
+    # ------------------------------------------------------------------ views
+    def fluid(self):
+        """Slots (in the sorted state) of the fluid particles."""
+        return self._fluid_idx[:self.n_fluid][self.particles.kind[self._fluid_idx[:self.n_fluid]] == K.FLUID]
+
+    def pressure(self):
+        """Pressures of all slots in use, walls extrapolated now (Pa)."""
+        self._wall_pressure()
+        return self.particles.S[K.P, :self.particles.n_used]
+
+    def volume(self):
+        """Water volume per unit width (m^2): fluid particle count x dx^2.
+
+        Each particle carries the area dx^2 of its lattice cell at rest (its
+        mass is rho0 dx^2), so this is the volume at the reference density;
+        it is exact for the ledger (particles are counted, not measured) and
+        differs from the compressed volume sum m/rho by the ~0.1 % of weak
+        compressibility.
+        """
+        return self.particles.count(K.FLUID) * self.dx * self.dx
+
+    def diagnostics(self):
+        P = self.particles
+        f = self.fluid()
+        S = P.S
+        u, w, z = S[K.U, f], S[K.W, f], S[K.Z, f]
+        a = self.dx * self.dx  # m / rho0
+        return {
+            "volume": self.volume(),
+            "momentum": float(np.sum(u) * a),
+            "momentum_z": float(np.sum(w) * a),
+            "energy": float(np.sum(0.5 * (u * u + w * w) + self.g * z) * a),
+            "energy_kinetic": float(np.sum(0.5 * (u * u + w * w)) * a),
+            "inflow_left": 0.0,
+            "inflow_right": 0.0,
+            "particles_fluid": P.count(K.FLUID),
+            "particles_wall": P.count(K.WALL),
+            "particles_buffer": P.count(K.BUFFER),
+            "particles_free": P.capacity - P.n_used + int(np.count_nonzero(P.kind[:P.n_used] == K.FREE)),
+            "particles_created": P.created,
+            "particles_deleted": P.deleted,
+        }
+
+    def columns(self, xs, dz=None):
+        """Free surface eta, depth and depth-mean velocity on vertical lines at xs (see ``kernels.sample_columns``)."""
+        xs = np.ascontiguousarray(np.atleast_1d(np.asarray(xs, float)))
+        eta = np.empty(xs.shape)
+        depth = np.empty(xs.shape)
+        u = np.empty(xs.shape)
+        self._columns_into(xs, eta, depth, u, dz)
+        return Columns(xs, eta, depth, u)
+
+    def _columns_into(self, xs, eta, depth, u, dz=None):
+        P = self.particles
+        zb = np.array([K.bed_at(x, self._bed_x0, self._bed_dx, self._bed_z) for x in xs]) \
+            if xs.size < 8 else np.interp(xs, self._bed_x0 + self._bed_dx * np.arange(self._bed_z.size),
+                                          self._bed_z)
+        K.sample_columns(xs, zb, self.z_ceiling, self.column_dz if dz is None else float(dz),
+                         P.S, P.kind, self._cell_start, *self._grid(), self.h, self.mass, self.rho0,
+                         self.x_start, self.x_end, isinstance(self.left, Wall),
+                         isinstance(self.right, Wall), eta, depth, u)
+
+    def eta_at(self, xs, out=None):
+        """Free-surface elevation at xs (m), from the particles (gauges)."""
+        xs = np.ascontiguousarray(np.atleast_1d(np.asarray(xs, float)))
+        if out is None:
+            out = np.empty(xs.shape)
+        depth = np.empty(xs.shape)
+        u = np.empty(xs.shape)
+        self._columns_into(xs, out, depth, u)
+        return out
+
+    def bed_at(self, xs):
+        return np.interp(xs, self._bed_x0 + self._bed_dx * np.arange(self._bed_z.size), self._bed_z)
+
+    def to_dataset(self):
+        import xarray as xr
+        P = self.particles
+        n = P.n_used
+        cap = P.capacity
+        self._wall_pressure()
+        col = self.columns(self.xs)
+        used = P.kind[:n] != K.FREE
+        ids = P.pid[:n][used]
+
+        def per_particle(row):
+            out = np.full(cap, np.nan)
+            out[ids] = P.S[row, :n][used]
+            return out
+
+        kind = np.full(cap, np.nan)
+        kind[ids] = P.kind[:n][used]
+        xs = xr.DataArray(self.xs, dims="xs", attrs={"units": "m", "axis": "X",
+                                                     "long_name": "surface sampling column"})
+        part = xr.DataArray(np.arange(cap), dims="particle",
+                            attrs={"long_name": "particle number (slot identity; NaN where unused)"})
+        return xr.Dataset(
+            {
+                "eta": ("xs", col.eta, {"units": "m", "long_name": "free-surface elevation from the particles "
+                                                                   "(SPH density > 0.5 rho0)"}),
+                "h": ("xs", col.depth, {"units": "m", "long_name": "water depth on the column"}),
+                "u": ("xs", col.u, {"units": "m s-1", "long_name": "depth-mean horizontal velocity on the column"}),
+                "zb": ("xs", self.bed_at(self.xs), {"units": "m", "long_name": "bed elevation",
+                                                    "varies_with": "space"}),
+                "px": ("particle", per_particle(K.X), {"units": "m", "long_name": "particle x position"}),
+                "pz": ("particle", per_particle(K.Z), {"units": "m", "long_name": "particle z position"}),
+                "pu": ("particle", per_particle(K.U), {"units": "m s-1", "long_name": "particle x velocity"}),
+                "pw": ("particle", per_particle(K.W), {"units": "m s-1", "long_name": "particle z velocity"}),
+                "pp": ("particle", per_particle(K.P), {"units": "Pa", "long_name": "particle pressure"}),
+                "pkind": ("particle", kind, {"units": "1", "long_name": "particle kind",
+                                             "flag_values": "0 1 2", "flag_meanings": "fluid wall buffer"}),
+            },
+            coords={"xs": xs, "particle": part, "time": self.time},
+        )
+
+    def describe(self):
+        terms = ["WCSPH: Wendland C2, Tait EOS, continuity, gravity"]
+        for t in (self.viscosity, self.density_diffusion, self.kgc):
+            if t is not None:
+                terms.append(t.describe())
+        return {
+            "dx": self.dx,
+            "h": self.h,
+            "smoothing_ratio": self.smoothing_ratio,
+            "sound_speed": self.c0,
+            "cfl": self.cfl,
+            "integrator": f"Verlet leapfrog, dissipative terms lagged, Euler step every {self.euler_every}",
+            "particles": {"fluid": self.n_fluid0, "wall": self.n_wall, "capacity": self.particles.capacity},
+            "layers": self.layers,
+            "terms": terms,
+            "left": self.left.describe(),
+            "right": self.right.describe(),
+        }
+
+
+def column_state(model, xs, dz=None):
+    """Free surface, depth and depth-mean velocity of ``model`` on vertical lines at xs.
+
+    The measurement of DESIGN.md (the founding talk's rule): SPH density on the
+    line, water where rho > 0.5 rho0, crossings interpolated, velocity averaged
+    over the water column. Returns ``Columns(x, eta, depth, u)``.
+    """
+    return model.columns(xs, dz)

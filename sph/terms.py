@@ -1,0 +1,128 @@
+"""Optional physics terms of the near field, and its side boundaries.
+
+A term is a small frozen class holding its parameters. A model built with a
+term set to ``None`` never evaluates it: the pair loop receives ``None`` for
+that argument and numba compiles a specialisation without the branch
+(DESIGN.md, "only the effects a scene calls for"). Each costs a few flops per
+pair when present; ``benchmarks/sph_throughput.py`` measures it.
+
+| term | what | reference | cost | suits |
+| --- | --- | --- | --- | --- |
+| ``ViscosityArtificial(alpha)`` | Pi_ab = -alpha c0 h mu_ab / rho_bar on approaching pairs | Monaghan 1992 | ~10 flops/pair | violent flows (dam break): stabilises, alpha 0.01-0.1 |
+| ``ViscosityLaminar(nu)`` | Morris et al. 1997 laminar stress, nu in m^2/s | Morris, Fox & Zhu 1997 | ~12 flops/pair, adds the limit dt <= 0.125 h^2/nu | physical viscosity, low Reynolds numbers |
+| ``DensityDiffusionMolteni(delta)`` | delta-SPH, 2 delta h c0 sum (rho_b - rho_a) F V_b | Molteni & Colagrossi 2009 | ~6 flops/pair | smooth pressure; biased at rest (diffuses the hydrostatic density gradient) |
+| ``DensityDiffusionFourtakas(delta)`` | the same minus the hydrostatic density difference of the pair | Fourtakas et al. 2019 | ~8 flops/pair | the default: unbiased in hydrostatics |
+| ``KernelGradientCorrection()`` | pressure gradient with grad W corrected by the lattice moment matrix, lagged one step | Bonet & Lok 1999 | ~15 flops/pair | removes the ~2.5 % hydrostatic bias of Wendland C2 at h = 1.3 dx |
+"""
+import math
+from dataclasses import dataclass
+
+
+def _check(name, value, lo=0.0, strict=False):
+    ok = math.isfinite(value) and (value > lo if strict else value >= lo)
+    if not ok:
+        raise ValueError(f"{name} = {value!r}: must be a finite number {'>' if strict else '>='} {lo:g}")
+
+
+@dataclass(frozen=True)
+class ViscosityArtificial:
+    """Monaghan (1992) artificial viscosity, doi:10.1146/annurev.aa.30.090192.002551.
+
+    Pi_ab = -alpha c0 h mu_ab / rho_bar_ab, mu_ab = v_ab.x_ab / (r^2 + 0.01 h^2),
+    on approaching pairs only (v_ab.x_ab < 0); dimensionless alpha. Equivalent
+    to a kinematic viscosity nu ~ alpha h c0 / 8 in 2D.
+    """
+
+    alpha: float = 0.01
+
+    def __post_init__(self):
+        _check("viscosity.alpha", self.alpha)
+
+    def describe(self):
+        return f"artificial viscosity (Monaghan 1992), alpha = {self.alpha:g}"
+
+
+@dataclass(frozen=True)
+class ViscosityLaminar:
+    """Laminar viscosity of Morris, Fox & Zhu (1997), doi:10.1006/jcph.1997.5776.
+
+    dv_a/dt += sum_b m (mu_a + mu_b) x_ab.grad_a W_ab / (rho_a rho_b (r^2 + 0.01 h^2)) v_ab,
+    mu = rho nu; nu in m^2/s (water: 1e-6).
+    """
+
+    nu: float = 1e-6
+
+    def __post_init__(self):
+        _check("viscosity.nu", self.nu)
+
+    def describe(self):
+        return f"laminar viscosity (Morris et al. 1997), nu = {self.nu:g} m^2/s"
+
+
+@dataclass(frozen=True)
+class DensityDiffusionMolteni:
+    """delta-SPH density diffusion of Molteni & Colagrossi (2009), doi:10.1016/j.cpc.2008.12.004.
+
+    d rho_a/dt += 2 delta h c0 sum_b (rho_b - rho_a) F_ab V_b (fluid neighbours),
+    delta ~ 0.1. At rest it diffuses the hydrostatic density gradient (a small
+    spurious flow near the surface); prefer ``DensityDiffusionFourtakas``.
+    """
+
+    delta: float = 0.1
+    hydrostatic = False
+
+    def __post_init__(self):
+        _check("density_diffusion.delta", self.delta)
+
+    def describe(self):
+        return f"density diffusion (Molteni & Colagrossi 2009), delta = {self.delta:g}"
+
+
+@dataclass(frozen=True)
+class DensityDiffusionFourtakas:
+    """delta-SPH with the hydrostatic part removed (Fourtakas et al. 2019, doi:10.1016/j.compfluid.2019.06.009).
+
+    d rho_a/dt += 2 delta h c0 sum_b (rho_b - rho_a - rho0 g (z_a - z_b)/c0^2) F_ab V_b:
+    the term vanishes on the hydrostatic state, so a tank at rest stays at rest.
+    """
+
+    delta: float = 0.1
+    hydrostatic = True
+
+    def __post_init__(self):
+        _check("density_diffusion.delta", self.delta)
+
+    def describe(self):
+        return f"density diffusion (Fourtakas et al. 2019, hydrostatic-corrected), delta = {self.delta:g}"
+
+
+@dataclass(frozen=True)
+class KernelGradientCorrection:
+    """Kernel-gradient correction of the pressure gradient (Bonet & Lok 1999, doi:10.1016/S0045-7825(99)00051-1).
+
+    grad W is replaced by L_ab grad W with L_ab = (L_a + L_b)/2 (antisymmetric
+    pair force, momentum conserved), L_a = (sum_b V_b F_ab x_ab x_ab^T)^-1 the
+    inverse of the discrete first moment, which is the identity for exact
+    integration and about 0.975 I on a square lattice at h = 1.3 dx: that
+    deficit is the +2.5 % hydrostatic bias it removes. L_a comes from the
+    previous step's pair loop (positions move < 0.05 dx per step), so the
+    correction costs no extra pair loop. Where det(sum) < ``det_min`` (a particle
+    with a badly truncated support, e.g. a spray particle) L = I.
+    """
+
+    det_min: float = 0.3
+
+    def __post_init__(self):
+        _check("kernel_gradient_correction.det_min", self.det_min, strict=True)
+
+    def describe(self):
+        return f"kernel-gradient correction (Bonet & Lok 1999), det_min = {self.det_min:g}"
+
+
+class Wall:
+    """A solid side: ``layers`` rows of boundary particles behind the fluid region's end."""
+
+    name = "wall"
+
+    def describe(self):
+        return "wall"
