@@ -95,10 +95,13 @@ class Case:
         step, dt = self.model.step, self.dt
         gc.disable()
         try:
+            c0 = time.thread_time()
             t0 = time.perf_counter()
             for _ in range(nsteps):
                 step(dt)
-            return time.perf_counter() - t0
+            wall = time.perf_counter() - t0
+            self.last_cpu = time.thread_time() - c0
+            return wall
         finally:
             gc.enable()
 
@@ -118,7 +121,7 @@ def measure(cases, nsteps, repeats):
     out = [[] for _ in cases]
     for _ in range(repeats):
         for k, c in enumerate(cases):
-            out[k].append(c.time_steps(nsteps))
+            out[k].append((c.time_steps(nsteps), c.last_cpu))
     return out
 
 
@@ -127,9 +130,11 @@ class Result:
         self.case = case
         self.cells = case.cells
         self.nsteps = nsteps
-        self.seconds = seconds
-        self.best_s = min(seconds)
-        self.median_s = statistics.median(seconds)
+        self.seconds = [w for w, _ in seconds]
+        self.best_s, best_cpu = min(seconds)
+        self.median_s = statistics.median(self.seconds)
+        # CPU time / wall time of the best repeat: below ~97% the process was preempted
+        self.cpu_share = best_cpu / self.best_s
 
     @property
     def best_rate(self):  # cell-updates per second
@@ -154,12 +159,12 @@ class Result:
     def line(self):
         return (f"{self.case.label:>16s} {self.nsteps:>8d} {self.best_rate / 1e6:>9.2f} "
                 f"{self.median_rate / 1e6:>9.2f} {self.best_step_us:>12.2f} "
-                f"{self.median_step_us:>12.2f} {self.best_ns_per_cell:>8.2f}")
+                f"{self.median_step_us:>12.2f} {self.best_ns_per_cell:>8.2f} {self.cpu_share:>5.0%}")
 
 
 HEADER = (f"{'case':>16s} {'steps':>8s} {'best':>9s} {'median':>9s} {'best':>12s} "
-          f"{'median':>12s} {'best':>8s}\n"
-          f"{'':>16s} {'':>8s} {'Mcell-updates/s':>19s} {'us/step':>25s} {'ns/cell':>8s}")
+          f"{'median':>12s} {'best':>8s} {'cpu/':>5s}\n"
+          f"{'':>16s} {'':>8s} {'Mcell-updates/s':>19s} {'us/step':>25s} {'ns/cell':>8s} {'wall':>5s}")
 
 
 def check_runs(cases):
@@ -184,8 +189,8 @@ def load_line(when):
     except OSError:
         return f"load average {when}: unknown"
     cores = os.cpu_count() or 1
-    warn = ("  WARNING: other processes compete for the cores; medians (and maybe bests) are "
-            "inflated" if one > cores - 0.5 else "")
+    warn = ("  (busy: other processes share the cores; the cpu/wall column tells whether a "
+            "measurement was preempted)" if one > cores - 0.5 else "")
     return f"load average {when}: {one:.2f} (1 min), {five:.2f} (5 min) on {cores} cores{warn}"
 
 
@@ -310,7 +315,7 @@ def variants(cells, target, repeats):
 def fixed_cost(sizes, target, repeats):
     print("\n== 3. fixed cost of one step (SSP-RK2) ==")
     print(f"{'cells':>8s} {'steps':>8s} {'best us/step':>13s} {'median us/step':>15s} "
-          f"{'fit us/step':>12s} {'resid':>7s}")
+          f"{'fit us/step':>12s} {'resid':>7s} {'cpu/wall':>8s}")
     rows = []
     for n in sizes:
         c = Case(n, label=f"{n}")
@@ -326,7 +331,7 @@ def fixed_cost(sizes, target, repeats):
     fit = fixed_us + per_cell_us * x
     for r, f in zip(rows, fit):
         print(f"{r.cells:>8d} {r.nsteps:>8d} {r.best_step_us:>13.3f} {r.median_step_us:>15.3f} "
-              f"{f:>12.3f} {(r.best_step_us - f) / f:>+7.1%}")
+              f"{f:>12.3f} {(r.best_step_us - f) / f:>+7.1%} {r.cpu_share:>8.0%}")
     # where the fixed cost goes: the numba kernel called directly vs through model.step.
     # The arguments are those model.step passes, caught once by a stand-in, so this
     # follows any change of the kernel's signature.
@@ -481,6 +486,10 @@ def main(argv=None):
     n1, tot1, _, stp1, oth1, _ = rl_best[rl_d[1]]
     print(f"run loop, 1000 cells  : {1e6 * tot1 / n1:.2f} us/step total, {1e6 * stp1 / n1:.2f} in "
           f"model.step, marginal loop overhead {rl_marginal:.2f} us/step")
+    shares = [r.cpu_share for r in thr + var + fc_rows]
+    print(f"cpu/wall of the best repeats: {min(shares):.0%}..{max(shares):.0%}"
+          + ("  WARNING: below 95%: the process was preempted, figures are pessimistic"
+             if min(shares) < 0.95 else " (not preempted)"))
     print(f"benchmark wall time   : {time.perf_counter() - T_START:.1f} s "
           f"(process CPU {time.process_time():.1f} s)")
     print(load_line("at end"))

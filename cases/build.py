@@ -55,7 +55,7 @@ def build_farfield(scene):
     far = scene.farfield
     dispersion = breaking = None
     if far.dispersion is not None:
-        dispersion = DispersionSGN(far.dispersion["alpha"])
+        dispersion = DispersionSGN(far.dispersion["alpha"], far.dispersion["solver"])
     if far.breaking is not None:
         level = scene.initial.level if scene.initial.level is not None else 0.0
         breaking = BreakingEtaOverH(far.breaking["eta_over_h"], far.breaking["slope"], level)

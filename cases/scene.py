@@ -12,6 +12,8 @@ Keys this project adds to the contract (all optional):
   ``flux`` ("hll", "hllc", "central-upwind", "rusanov"; default "hll"),
   ``order`` (SSP Runge-Kutta order 1, 2, 3; default 2), ``dry_depth``
   (m, default 1e-10: cells at or below it are dry, with zero velocity).
+- ``[farfield.dispersion]``: ``solver`` "banded" (default) or "fipy" (the same
+  elliptic operator assembled with FiPy: an independent check, slow).
 - ``[farfield.breaking]``: ``eta_over_h`` (default 0.8) and ``slope`` (default
   0.577): the dispersive terms are dropped where (eta - level)/h or |d eta/dx|
   exceeds them (``waves1d.dispersion.BreakingEtaOverH``).
@@ -370,11 +372,14 @@ def _farfield(d):
         spec.friction = {"model": "manning",
                          "n": _number(f, "n", "farfield.friction.", required=True, nonnegative=True)}
     if "dispersion" in d:
-        f = _table(d["dispersion"], "farfield.dispersion.", {"model", "alpha"}, "farfield.dispersion")
+        f = _table(d["dispersion"], "farfield.dispersion.", {"model", "alpha", "solver"},
+                   "farfield.dispersion")
         model = _choice(f, "model", "farfield.dispersion.", ("sgn",), default="sgn")
         spec.dispersion = {"model": model,
                            "alpha": _number(f, "alpha", "farfield.dispersion.", default=1.153,
-                                            positive=True)}
+                                            positive=True),
+                           "solver": _choice(f, "solver", "farfield.dispersion.",
+                                             ("banded", "fipy"), default="banded")}
     if "breaking" in d:
         if "dispersion" not in d:
             raise SceneError("farfield.breaking: needs farfield.dispersion (breaking switches the "

@@ -48,13 +48,19 @@ class DispersionSGN:
 
     alpha: 1 for the classical equations (exact solitary waves), 1.153 (default)
     for phase speeds within 1 % of Airy up to kh ~ 4 (Bonneton et al. 2011).
+    solver: "banded" (default: tridiagonal Thomas solve inside the numba step)
+    or "fipy" (the same operator assembled with FiPy, ``dispersion_fipy.py``:
+    an independent check, much slower).
     """
 
     alpha: float = 1.153
+    solver: str = "banded"
 
     def __post_init__(self):
         if not (self.alpha > 0 and math.isfinite(self.alpha)):
             raise ValueError(f"dispersion alpha = {self.alpha!r}: must be a finite number > 0")
+        if self.solver not in ("banded", "fipy"):
+            raise ValueError(f"dispersion solver = {self.solver!r}: allowed 'banded', 'fipy'")
 
 
 @dataclass(frozen=True)
@@ -89,13 +95,14 @@ def _extrapolate_ghosts(v, side_kind, n_tot):
 
 
 @njit(cache=True)
-def sgn_source(h, hu, zb, dx, g, h_dry, kinds, alpha, breaking, level, slope_max,
-               scratch, src):
-    """Dispersive momentum source src[i] = h (g/alpha d_x eta - D) (m^2/s^2).
+def sgn_assemble(h, hu, zb, dx, g, h_dry, kinds, alpha, scratch):
+    """Assemble the tridiagonal system of D and its right-hand side b in ``scratch``.
 
-    ``breaking`` is None (no switch) or the eta/h ratio; ``level`` the still
-    level and ``slope_max`` the slope limit of the switch. ``scratch`` is a
-    (N_DISP_SCRATCH, n_tot) array. Ghost cells of h, hu, zb must be filled.
+    Rows 6..9 of ``scratch`` receive rhs, diag, off_l, off_r; rows 0..3 the
+    depth, surface, velocity and bed with the ghosts of open sides
+    extrapolated. Rows of cells without two wet neighbours read D = 0. The
+    boundary images of D (odd at walls, D_g = -D_1; linear extrapolation
+    elsewhere, D_g = 2 D_1 - D_2) are folded into the first and last rows.
     """
     n_tot = h.shape[0]
     hh = scratch[0]
@@ -112,7 +119,6 @@ def sgn_source(h, hu, zb, dx, g, h_dry, kinds, alpha, breaking, level, slope_max
         hi = h[i]
         hh[i] = hi
         zz[i] = zb[i]
-        ee[i] = hi + zb[i]
         uu[i] = hu[i] / hi if hi > h_dry else 0.0
     _extrapolate_ghosts(hh, kinds, n_tot)
     _extrapolate_ghosts(zz, kinds, n_tot)
@@ -154,8 +160,6 @@ def sgn_source(h, hu, zb, dx, g, h_dry, kinds, alpha, breaking, level, slope_max
         off_l[i] = -a3 * hl3
         off_r[i] = -a3 * hr3
         diag[i] = a3 * (hl3 + hr3) + hc * (alpha * (ex * zx + 0.5 * hc * zxx) + 1.0)
-    # boundary images of D: odd at walls (D_g = -D_1), linear extrapolation
-    # elsewhere (D_g = 2 D_1 - D_2), both folded into the tridiagonal rows
     if kinds[0] == WALL:
         diag[first] -= off_l[first]
     else:
@@ -168,16 +172,34 @@ def sgn_source(h, hu, zb, dx, g, h_dry, kinds, alpha, breaking, level, slope_max
         diag[last] += 2.0 * off_r[last]
         off_l[last] -= off_r[last]
     off_r[last] = 0.0
-    # Thomas algorithm (forward sweep into off_r / rhs, back substitution into src)
+
+
+@njit(cache=True)
+def thomas(off_l, diag, off_r, rhs, out, first, last):
+    """Solve the tridiagonal system on rows first..last (Thomas algorithm; diag and rhs are overwritten)."""
     for i in range(first + 1, last + 1):
         m = off_l[i] / diag[i - 1]
         diag[i] -= m * off_r[i - 1]
         rhs[i] -= m * rhs[i - 1]
-    src[last] = rhs[last] / diag[last]
+    out[last] = rhs[last] / diag[last]
     for i in range(last - 1, first - 1, -1):
-        src[i] = (rhs[i] - off_r[i] * src[i + 1]) / diag[i]
-    # source h (g/alpha eta_x - D) where wet and not breaking
+        out[i] = (rhs[i] - off_r[i] * out[i + 1]) / diag[i]
+
+
+@njit(cache=True)
+def sgn_apply(h, dx, g, h_dry, alpha, breaking, level, slope_max, scratch, d, src):
+    """Source src = h (g/alpha d_x eta - D) from the solved D, where wet and not breaking.
+
+    ``d`` may be the same array as ``src`` (each cell reads its own D first).
+    """
+    n_tot = h.shape[0]
+    hh = scratch[0]
+    ee = scratch[1]
+    inv2 = 0.5 / dx
+    first = NG
+    last = n_tot - NG - 1
     for i in range(first, last + 1):
+        di = d[i]
         wet3 = h[i - 1] > h_dry and h[i] > h_dry and h[i + 1] > h_dry
         if not wet3:
             src[i] = 0.0
@@ -191,10 +213,25 @@ def sgn_source(h, hu, zb, dx, g, h_dry, kinds, alpha, breaking, level, slope_max
                 ek = (ee[min(k + 1, n_tot - 1)] - ee[max(k - 1, 0)]) * inv2
                 if abs(ek) > slope_max:
                     on = False
-        src[i] = hh[i] * (g / alpha * ex - src[i]) if on else 0.0
+        src[i] = hh[i] * (g / alpha * ex - di) if on else 0.0
     for i in range(first):
         src[i] = 0.0
         src[n_tot - 1 - i] = 0.0
+
+
+@njit(cache=True)
+def sgn_source(h, hu, zb, dx, g, h_dry, kinds, alpha, breaking, level, slope_max,
+               scratch, src):
+    """Dispersive momentum source src[i] = h (g/alpha d_x eta - D) (m^2/s^2).
+
+    ``breaking`` is None (no switch) or the eta/h ratio; ``level`` the still
+    level and ``slope_max`` the slope limit of the switch. ``scratch`` is a
+    (N_DISP_SCRATCH, n_tot) array. Ghost cells of h, hu, zb must be filled.
+    """
+    sgn_assemble(h, hu, zb, dx, g, h_dry, kinds, alpha, scratch)
+    n_tot = h.shape[0]
+    thomas(scratch[8], scratch[7], scratch[9], scratch[6], src, NG, n_tot - NG - 1)
+    sgn_apply(h, dx, g, h_dry, alpha, breaking, level, slope_max, scratch, src, src)
 
 
 def dispersion_relation(kh, alpha):

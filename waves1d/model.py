@@ -126,6 +126,8 @@ class ShallowWater1D:
         self._breaking = None if breaking is None else float(breaking.ratio)
         self._break_level = 0.0 if breaking is None else float(breaking.level)
         self._break_slope = np.inf if breaking is None else float(breaking.slope)
+        self._fipy_backend = dispersion is not None and dispersion.solver == "fipy"
+        self._fipy = None
         n_d = n_tot if dispersion is not None else 1
         self._dscratch = np.zeros((N_DISP_SCRATCH, n_d))
         self._dsrc = np.zeros(n_d)
@@ -203,14 +205,63 @@ class ShallowWater1D:
             return math.inf
         return self.cfl * self.dx / self._speed
 
+    def _ssp_step_fipy(self, dt):
+        """The SSP-RK step of ``kernels.ssp_step`` driven from Python, with FiPy solving for D."""
+        from . import dispersion as Dm
+        if self._fipy is None:
+            from .dispersion_fipy import FiPyOperator
+            self._fipy = FiPyOperator(self.cells, self.dx, self._alpha, self._kinds)
+        a_c, b_c, c_c, w_c = K.ssp_coefficients(self.order)
+        work, q = self._work, self.q
+        work[0] = q
+        regimes = np.zeros(2, dtype=np.int64)
+        face_flux = np.zeros(6)
+        acc = np.zeros(K.N_LEDGER)
+        s_max, src = 0.0, 0
+        for st in range(self.order):
+            hh, qq = work[src, 0], work[src, 1]
+            K.fill_ghosts(hh, qq, self.zb, self._kinds, self._params, self.time + c_c[st] * dt,
+                          self.g, self.dry_depth, regimes)
+            for side in range(2):
+                if regimes[side] >= 0:
+                    self.regime_counts[side, regimes[side]] += 1
+            ds = self._dscratch
+            Dm.sgn_assemble(hh, qq, self.zb, self.dx, self.g, self.dry_depth, self._kinds,
+                            self._alpha, ds)
+            d = self._fipy.solve(ds[0], ds[3], ds[6], self.dry_depth)
+            Dm.sgn_apply(hh, self.dx, self.g, self.dry_depth, self._alpha, self._breaking,
+                         self._break_level, self._break_slope, ds, d, self._dsrc)
+            dst = 1 + (st % 2)
+            last = st == self.order - 1
+            out = q if last else work[dst]
+            sp = K.stage(hh, qq, self.zb, work[0, 0], work[0, 1], out[0], out[1], a_c[st],
+                         b_c[st], dt, self.dx, self.g, self.dry_depth, self._limiter,
+                         self._flux, self._manning, face_flux, self._scratch, self._dsrc)
+            s_max = max(s_max, sp)
+            if face_flux[5] < -self.negative_tolerance:
+                q[:] = work[0]
+                return -1.0
+            for slot, f, sign in ((K.L_IN_LEFT, 0, 1), (K.L_IN_RIGHT, 1, -1),
+                                  (K.L_MOM_LEFT, 2, 1), (K.L_MOM_RIGHT, 3, -1)):
+                acc[slot] += sign * dt * w_c[st] * face_flux[f]
+            acc[K.L_CLIPPED] += face_flux[4]
+            src = dst
+        K.fill_ghosts(q[0], q[1], self.zb, self._kinds, self._params, self.time + dt, self.g,
+                      self.dry_depth, regimes)
+        self.ledger[:K.N_LEDGER - 1] += acc[:K.N_LEDGER - 1]
+        return s_max
+
     def step(self, dt, _depth=0):
         """Advance by dt (s). A step that would break positivity is split in halves."""
-        s = K.ssp_step(self.q, self.zb, self._work, self._scratch, dt, self.time, self.dx, self.g,
-                       self.dry_depth, self.order, self._limiter, self._flux,
-                       self._kinds, self._params, self._manning, self.ledger,
-                       self.regime_counts, self.negative_tolerance, self._alpha,
-                       self._breaking, self._break_level, self._break_slope,
-                       self._dscratch, self._dsrc)
+        if self._fipy_backend:
+            s = self._ssp_step_fipy(dt)
+        else:
+            s = K.ssp_step(self.q, self.zb, self._work, self._scratch, dt, self.time, self.dx,
+                           self.g, self.dry_depth, self.order, self._limiter, self._flux,
+                           self._kinds, self._params, self._manning, self.ledger,
+                           self.regime_counts, self.negative_tolerance, self._alpha,
+                           self._breaking, self._break_level, self._break_slope,
+                           self._dscratch, self._dsrc)
         if s < 0.0:
             if _depth >= 20:
                 raise BlowUp(f"far field: depth negative at t = {self.time:.6g} s even with "

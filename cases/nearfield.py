@@ -1,0 +1,228 @@
+"""The ``[nearfield]`` table of a scene: validation and building of the SPH model.
+
+Keys of the contract (../shared/CASE_FORMAT.md):
+
+| key | meaning |
+| --- | --- |
+| ``x`` | ``[x_start, x_end]`` of the fluid region (m) |
+| ``dx`` | particle spacing (m, > 0, dividing the length into whole columns) |
+| ``top`` | optional ceiling above the highest bed point (m): the height of the side walls; default twice the largest initial depth plus the wall layers |
+| ``density`` | optional reference density rho0, default 1000 kg/m^3 |
+| ``viscosity`` | optional ``{model = "artificial", alpha = 0.01}`` (Monaghan 1992; the default model) or ``{model = "laminar", nu = 1e-6}`` (Morris et al. 1997, m^2/s); absent: no viscous term |
+| ``density_diffusion`` | optional ``{model = "fourtakas", delta = 0.1}`` (delta-SPH without its hydrostatic part, Fourtakas et al. 2019; the default model) or ``{model = "molteni", delta = 0.1}`` (Molteni & Colagrossi 2009); absent: none |
+| ``left``, ``right`` | ``{type = "wall"}``; the open types come with the open-boundary issue |
+
+Keys this project adds (all optional):
+
+| key | meaning |
+| --- | --- |
+| ``smoothing_ratio`` | h / dx of the Wendland C2 kernel (support 2h), default 1.3, allowed [1, 3] |
+| ``kernel_gradient_correction`` | ``{}`` or ``{det_min = 0.3}``: Bonet & Lok (1999) correction of the pressure gradient; removes the +2.5 % hydrostatic bias of h = 1.3 dx; absent: none |
+| ``sound_speed`` | c0 (m/s); default 10 sqrt(2 g H_max), H_max the largest initial depth |
+| ``cfl`` | Courant number of dt <= cfl h / (c0 + max abs v), default 0.2, allowed (0, 0.3] (the leapfrog's acoustic limit is about 0.25) |
+| ``layers`` | rows of boundary particles behind walls and under the bed, default ceil(2h/dx) |
+| ``slip`` | ``"no-slip"`` (default: walls at rest in the viscous term) or ``"free-slip"`` |
+| ``column_spacing`` | spacing of the surface-sampling columns ``xs`` in ``nearfield.nc`` (m), default dx |
+
+The scene's ``[bed]`` gives z_b(x), ``[initial]`` the water: ``level`` or a
+``dam`` (``left_level`` for x < x_dam, ``right_level`` beyond; at or below the
+bed is dry) and ``velocity``; ``gravity`` is g. ``initial.solitary`` is not
+available in the near field yet.
+"""
+import math
+
+import numpy as np
+
+from .scene import SceneError
+
+ALLOWED = {"x", "dx", "top", "density", "viscosity", "density_diffusion", "left", "right",
+           "smoothing_ratio", "kernel_gradient_correction", "sound_speed", "cfl", "layers",
+           "slip", "column_spacing"}
+OPEN_TYPES = ("open", "discharge", "level", "wave", "farfield", "nearfield")
+MAX_PARTICLES = 5_000_000
+
+
+def _num(d, key, default=None, positive=False, lo=None, hi=None, integer=False):
+    path = f"nearfield.{key}"
+    if key not in d:
+        return default
+    v = d[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise SceneError(f"{path} = {v!r}: must be a number")
+    if integer and not isinstance(v, int):
+        raise SceneError(f"{path} = {v!r}: must be an integer")
+    if not math.isfinite(v):
+        raise SceneError(f"{path} = {v!r}: must be finite")
+    if positive and not v > 0:
+        raise SceneError(f"{path} = {v!r}: must be > 0")
+    if lo is not None and not v >= lo:
+        raise SceneError(f"{path} = {v!r}: must be >= {lo:g}")
+    if hi is not None and not v <= hi:
+        raise SceneError(f"{path} = {v!r}: must be <= {hi:g}")
+    return int(v) if integer else float(v)
+
+
+def _subtable(d, key, allowed):
+    t = d[key]
+    if not isinstance(t, dict):
+        raise SceneError(f"nearfield.{key} = {t!r}: must be a table (an empty table {{}} turns "
+                         f"the term on with its defaults)")
+    unknown = sorted(set(t) - set(allowed))
+    if unknown:
+        raise SceneError(f"nearfield.{key}.{unknown[0]}: unknown key; allowed in "
+                         f"[nearfield.{key}]: {', '.join(sorted(allowed))}")
+    return t
+
+
+def _term_number(t, path, key, default, positive=False):
+    if key not in t:
+        return default
+    v = t[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise SceneError(f"{path}.{key} = {v!r}: must be a finite number")
+    if v < 0 or (positive and v == 0):
+        raise SceneError(f"{path}.{key} = {v!r}: must be {'> 0' if positive else '>= 0'}")
+    return float(v)
+
+
+def validate_nearfield(d):
+    """Check the raw ``[nearfield]`` table; return a plain dict of validated settings.
+
+    Every error is a ``SceneError`` naming the dotted key and what is allowed.
+    """
+    if not isinstance(d, dict):
+        raise SceneError(f"nearfield: must be a table, got {d!r}")
+    unknown = sorted(set(d) - ALLOWED)
+    if unknown:
+        raise SceneError(f"nearfield.{unknown[0]}: unknown key; allowed in [nearfield]: "
+                         f"{', '.join(sorted(ALLOWED))}")
+    x = d.get("x")
+    if (not isinstance(x, list) or len(x) != 2
+            or not all(isinstance(a, (int, float)) and not isinstance(a, bool) and math.isfinite(a)
+                       for a in x)):
+        raise SceneError(f"nearfield.x = {x!r}: required, [x_start, x_end], two numbers")
+    if not x[1] > x[0]:
+        raise SceneError(f"nearfield.x = {x!r}: x_end must be greater than x_start")
+    if "dx" not in d:
+        raise SceneError("nearfield.dx: required, the particle spacing (m, > 0)")
+    dx = _num(d, "dx", positive=True)
+    length = x[1] - x[0]
+    ncol = int(round(length / dx))
+    if ncol < 1 or abs(ncol * dx - length) > 1e-6 * dx:
+        raise SceneError(f"nearfield.dx = {dx:g}: does not divide the length {length:g} m into "
+                         f"whole columns (nearest: {length / max(ncol, 1):g} m)")
+    spec = {
+        "x": (float(x[0]), float(x[1])),
+        "dx": dx,
+        "top": _num(d, "top", positive=True),
+        "density": _num(d, "density", 1000.0, positive=True),
+        "smoothing_ratio": _num(d, "smoothing_ratio", 1.3, lo=1.0, hi=3.0),
+        "sound_speed": _num(d, "sound_speed", positive=True),
+        "cfl": _num(d, "cfl", 0.2, positive=True, hi=0.3),
+        "layers": _num(d, "layers", integer=True, lo=1, hi=10),
+        "column_spacing": _num(d, "column_spacing", positive=True),
+        "viscosity": None,
+        "density_diffusion": None,
+        "kernel_gradient_correction": None,
+        "slip": "no-slip",
+    }
+    if "slip" in d:
+        if d["slip"] not in ("no-slip", "free-slip"):
+            raise SceneError(f"nearfield.slip = {d['slip']!r}: allowed 'no-slip', 'free-slip'")
+        spec["slip"] = d["slip"]
+    if "viscosity" in d:
+        t = _subtable(d, "viscosity", {"model", "alpha", "nu"})
+        model = t.get("model", "artificial")
+        if model == "artificial":
+            if "nu" in t:
+                raise SceneError("nearfield.viscosity.nu: belongs to model = \"laminar\"; "
+                                 "the artificial viscosity takes alpha")
+            spec["viscosity"] = {"model": "artificial",
+                                 "alpha": _term_number(t, "nearfield.viscosity", "alpha", 0.01)}
+        elif model == "laminar":
+            if "alpha" in t:
+                raise SceneError("nearfield.viscosity.alpha: belongs to model = \"artificial\"; "
+                                 "the laminar viscosity takes nu (m^2/s)")
+            spec["viscosity"] = {"model": "laminar",
+                                 "nu": _term_number(t, "nearfield.viscosity", "nu", 1e-6)}
+        else:
+            raise SceneError(f"nearfield.viscosity.model = {model!r}: allowed 'artificial', 'laminar'")
+    if "density_diffusion" in d:
+        t = _subtable(d, "density_diffusion", {"model", "delta"})
+        model = t.get("model", "fourtakas")
+        if model not in ("fourtakas", "molteni"):
+            raise SceneError(f"nearfield.density_diffusion.model = {model!r}: allowed 'fourtakas', "
+                             f"'molteni'")
+        spec["density_diffusion"] = {"model": model, "delta": _term_number(
+            t, "nearfield.density_diffusion", "delta", 0.1)}
+    if "kernel_gradient_correction" in d:
+        t = _subtable(d, "kernel_gradient_correction", {"det_min"})
+        spec["kernel_gradient_correction"] = {"det_min": _term_number(
+            t, "nearfield.kernel_gradient_correction", "det_min", 0.3, positive=True)}
+    for side in ("left", "right"):
+        b = d.get(side)
+        path = f"nearfield.{side}"
+        if b is None:
+            raise SceneError(f"{path}: required boundary table, {{type = \"wall\"}}")
+        if not isinstance(b, dict):
+            raise SceneError(f"{path} = {b!r}: must be a table such as {{type = \"wall\"}}")
+        kind = b.get("type")
+        if kind in OPEN_TYPES:
+            raise SceneError(f"{path}.type = {kind!r}: open boundaries come later (the open-boundary "
+                             f"issue); the near field has only type = \"wall\" for now")
+        if kind != "wall":
+            raise SceneError(f"{path}.type = {kind!r}: allowed 'wall' (open boundaries come later)")
+        extra = sorted(set(b) - {"type"})
+        if extra:
+            raise SceneError(f"{path}.{extra[0]}: unknown key; a wall has only `type`")
+        spec[side] = "wall"
+    return spec
+
+
+def _surface(scene):
+    """Initial surface elevation eta_0(x) from [initial] (level, or the dam's two levels)."""
+    ini = scene.initial
+    if ini.dam is not None:
+        dam = ini.dam
+        return lambda x: np.where(np.asarray(x) < dam.x, dam.left_level, dam.right_level)
+    level = ini.level
+    return lambda x: np.full(np.shape(x), level, dtype=float)
+
+
+def build_nearfield(scene):
+    """The SPH near field of a validated scene, in its initial state."""
+    from sph import (DensityDiffusionFourtakas, DensityDiffusionMolteni, KernelGradientCorrection,
+                     ViscosityArtificial, ViscosityLaminar, WCSPH2D)
+
+    spec = validate_nearfield(scene.nearfield)
+    if scene.initial.solitary is not None:
+        raise SceneError("initial.solitary: not available with [nearfield] yet; use level or dam")
+    x0, x1 = spec["x"]
+    dx = spec["dx"]
+    surface = _surface(scene)
+    xc = x0 + (np.arange(int(round((x1 - x0) / dx))) + 0.5) * dx
+    depth = np.maximum(surface(xc) - scene.bed(xc), 0.0)
+    n_est = int(np.sum(np.floor(depth / dx + 1e-9)))
+    if n_est == 0 and spec["sound_speed"] is None:
+        raise SceneError("nearfield: no water in the region at t = 0 (check initial.level / initial.dam "
+                         "against the bed); give nearfield.sound_speed to run a dry tank")
+    if n_est > MAX_PARTICLES:
+        raise SceneError(f"nearfield.dx = {dx:g}: about {n_est:,} fluid particles; at most "
+                         f"{MAX_PARTICLES:,} are supported")
+    visc = None
+    v = spec["viscosity"]
+    if v is not None:
+        visc = ViscosityArtificial(v["alpha"]) if v["model"] == "artificial" else ViscosityLaminar(v["nu"])
+    diff = None
+    dd = spec["density_diffusion"]
+    if dd is not None:
+        diff = (DensityDiffusionFourtakas if dd["model"] == "fourtakas" else DensityDiffusionMolteni)(dd["delta"])
+    kgc = None
+    if spec["kernel_gradient_correction"] is not None:
+        kgc = KernelGradientCorrection(spec["kernel_gradient_correction"]["det_min"])
+    return WCSPH2D(x0, x1, dx, bed=scene.bed, surface=surface, velocity=scene.initial.velocity,
+                   gravity=scene.gravity, density=spec["density"], sound_speed=spec["sound_speed"],
+                   smoothing_ratio=spec["smoothing_ratio"], cfl=spec["cfl"], viscosity=visc,
+                   density_diffusion=diff, kernel_gradient_correction=kgc, top=spec["top"],
+                   layers=spec["layers"], wall_viscosity=spec["slip"] == "no-slip",
+                   column_spacing=spec["column_spacing"])
