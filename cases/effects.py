@@ -87,16 +87,23 @@ def report(scene, model):
     if not waves:
         lines.append("  no waves are generated (no solitary wave, no wave boundary): "
                      "dispersion would change nothing")
-    h_min = float(h[wet].min()) if np.any(wet) else 0.0
+    slope = _beach_slope(scene, model)
+    # shallowest point on the waves' path: over a bar or shelf, not in the swash
+    h_min = float(h[wet].min()) if np.any(wet) and slope is None else None
+    breaks = False
     for label, a, kh, d, lam in waves:
         err = swe_phase_error(kh)
         ursell = a * lam ** 2 / d ** 3
         lines.append(f"  {label}: a = {a:g} m on h = {d:g} m: a/h = {a / d:.3g}, kh = {kh:.3g}, "
                      f"wavelength {lam:.3g} m, Ursell {ursell:.3g}")
-        if h_min > 0 and h_min < d:
+        if h_min is not None and h_min < d:
             kh_s = kh * (h_min / d) ** 0.5  # shallow-water scaling of k h at fixed period
-            lines.append(f"    at the shallowest wet point (h = {h_min:.3g} m): kh ~ {kh_s:.3g}, "
-                         f"a/h ~ {a * (d / h_min) ** 0.25 / h_min:.3g} (Green's law)")
+            a_s = a * (d / h_min) ** 0.25  # Green's law
+            lines.append(f"    at the shallowest point (h = {h_min:.3g} m): kh ~ {kh_s:.3g}, "
+                         f"a/h ~ {a_s / h_min:.3g} (Green's law)")
+            if a_s / h_min > 0.78:
+                breaks = True
+                lines.append("    breaks there: a/h > 0.78 (McCowan 1894)")
         if err > 0.01:
             needs_disp = True
             lines.append(f"    dispersion matters: shallow water makes the phase speed "
@@ -107,15 +114,24 @@ def report(scene, model):
             lines.append("    strongly nonlinear (Ursell > 26): the wave steepens; "
                          "a nonlinear model is required")
         if a / d > 0.78:
+            breaks = True
             lines.append(f"    a/h = {a / d:.3g} > 0.78: the wave breaks at once (McCowan 1894)")
-    slope = _beach_slope(scene, model)
-    for label, a, kh, d, lam in waves:
-        if slope is not None and "solitary" in label:
-            crit = 0.8183 * slope ** (-10.0 / 9.0)
-            verdict = "breaks" if a / d > crit else "does not break"
-            lines.append(f"  beach 1:{slope:.4g}: a solitary wave with H/d = {a / d:.3g} {verdict} "
-                         f"(threshold H/d = {crit:.3g}, Synolakis 1987); analytic runup "
-                         f"R/d = {2.831 * math.sqrt(slope) * (a / d) ** 1.25:.3g}")
+        if slope is not None:
+            if "solitary" in label:
+                crit = 0.8183 * slope ** (-10.0 / 9.0)
+                if a / d > crit:
+                    breaks = True
+                    lines.append(f"    beach 1:{slope:.4g}: breaks on the beach (H/d = {a / d:.3g} > "
+                                 f"{crit:.3g}, Synolakis 1987)")
+                else:
+                    lines.append(f"    beach 1:{slope:.4g}: does not break (H/d = {a / d:.3g} <= "
+                                 f"{crit:.3g}, Synolakis 1987); analytic runup R/d = "
+                                 f"{2.831 * math.sqrt(slope) * (a / d) ** 1.25:.3g}")
+            else:
+                xi = (1.0 / slope) / math.sqrt(2 * a / lam)  # surf similarity (Battjes 1974)
+                breaks = breaks or xi < 2.3
+                lines.append(f"    beach 1:{slope:.4g}: surf similarity {xi:.3g} "
+                             f"({'breaks' if xi < 2.3 else 'surges without breaking'}, Battjes 1974)")
     fr = _froude(scene, model)
     if fr is not None:
         lines.append(f"  imposed flow: Froude number {fr:.3g} at the boundary "
@@ -133,8 +149,15 @@ def report(scene, model):
                         if far.friction["n"] == 0 else ""))
     else:
         lines.append("  friction: absent (never evaluated); add [farfield.friction] for bed losses")
-    lines.append("  breaking: " + ("switch present" if far.breaking is not None else
-                 "no switch (plain shallow water breaks as a bore by itself)"))
+    if far.breaking is not None:
+        lines.append("  breaking: switch present" + ("" if breaks else
+                     " but no wave breaks here: it could be dropped"))
+    elif has_disp and breaks:
+        lines.append("  breaking: LACKING - the wave breaks and the dispersive terms will keep "
+                     "acting in the breaker; add [farfield.breaking]")
+    else:
+        lines.append("  breaking: no switch" + (" (plain shallow water breaks as a bore by itself)"
+                                                 if breaks else " (no wave breaks)"))
     return lines
 
 

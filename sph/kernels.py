@@ -71,8 +71,8 @@ KIND_NAMES = ("fluid", "wall", "buffer", "free")
 # state rows; the first NV_WORK are carried from step to step
 X, Z, U, W, RHO, U1, W1, RHO1, ADX, ADZ, DD, LXX, LXZ, LZZ = range(14)
 NV_WORK = 14
-P, PR = 14, 15  # pressure and p/rho^2, derived each step
-NV_STATE = 16
+P, PR, IRHO = 14, 15, 16  # pressure, p/rho^2 and 1/rho, derived each step
+NV_STATE = 17
 
 # check() codes
 OK, NOT_FINITE, LEFT_WALL, RIGHT_WALL, BED, DENSITY = 0, 1, 2, 3, 4, 5
@@ -196,15 +196,17 @@ def sort_by_cell(SW, kind_w, pid_w, n_slots, S, kind, pid, cell_start, perm, cel
             fluid_idx[nf] = k
             nf += 1
             p = tait_pressure(S[RHO, k], rho0, b_eos)
+            ir = 1.0 / S[RHO, k]
             S[P, k] = p
-            S[PR, k] = p / (S[RHO, k] * S[RHO, k])
+            S[PR, k] = p * ir * ir
+            S[IRHO, k] = ir
     cell_start[ncell + 1] = n_slots
     return n_used, nf, nw
 
 
 # ---------------------------------------------------------------- walls (Adami et al. 2012)
 @njit(cache=True, parallel=True)
-def wall_pressure(S, kind, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx, ncz, h, g,
+def wall_pressure(S, kind, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx, ncz, reach, h, g,
                   rho0, b_eos):
     """Pressure and density of every wall particle, extrapolated from the fluid (Adami et al. 2012)."""
     supp2 = 4.0 * h * h
@@ -217,10 +219,10 @@ def wall_pressure(S, kind, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx, ncz,
         ix, iz = cell_of(xa, za, gx0, gz0, inv_cs, ncx, ncz)
         sw = 0.0
         sp = 0.0
-        for jz in range(max(iz - 1, 0), min(iz + 2, ncz)):
+        for jz in range(max(iz - reach, 0), min(iz + reach + 1, ncz)):
             row = jz * ncx
-            b0 = cell_start[row + max(ix - 1, 0)]
-            b1 = cell_start[row + min(ix + 1, ncx - 1) + 1]
+            b0 = cell_start[row + max(ix - reach, 0)]
+            b1 = cell_start[row + min(ix + reach, ncx - 1) + 1]
             for b in range(b0, b1):
                 if kind[b] == WALL:
                     continue
@@ -239,12 +241,13 @@ def wall_pressure(S, kind, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx, ncz,
         S[P, a] = pw
         S[RHO, a] = rw
         S[PR, a] = pw / (rw * rw)
+        S[IRHO, a] = 1.0 / rw
 
 
 # ---------------------------------------------------------------- the pair loop and the update
 @njit(cache=True, parallel=True)
 def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, kind_w, pid_w,
-                     stats, gx0, gz0, inv_cs, ncx, ncz, h, m, g, c0, dt, dt_span, euler,
+                     stats, gx0, gz0, inv_cs, ncx, ncz, reach, h, m, g, c0, dt, dt_span, euler,
                      alpha, nu, delta, hydro_dg, kgc_det_min, wall_viscosity):
     """One pair loop over the fluid (gather form) and the Verlet update, written to the work arrays.
 
@@ -267,6 +270,7 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
     w = S[W]
     rho = S[RHO]
     pr = S[PR]
+    irho = S[IRHO]
     lxx = S[LXX]
     lxz = S[LXZ]
     lzz = S[LZZ]
@@ -280,6 +284,7 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
         ua = u[a]
         wa = w[a]
         rhoa = rho[a]
+        irhoa = irho[a]
         pra = pr[a]
         axx = lxx[a]
         axz = lxz[a]
@@ -294,10 +299,10 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
         mxx = 0.0
         mxz = 0.0
         mzz = 0.0
-        for jz in range(max(iz - 1, 0), min(iz + 2, ncz)):
+        for jz in range(max(iz - reach, 0), min(iz + reach + 1, ncz)):
             row = jz * ncx
-            b0 = cell_start[row + max(ix - 1, 0)]
-            b1 = cell_start[row + min(ix + 1, ncx - 1) + 1]
+            b0 = cell_start[row + max(ix - reach, 0)]
+            b1 = cell_start[row + min(ix + reach, ncx - 1) + 1]
             for b in range(b0, b1):
                 dx = xa - x[b]
                 dz = za - z[b]
@@ -309,10 +314,10 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
                 kb = kind[b]
                 fp = (pra + pr[b]) * f
                 if kgc_det_min is not None:
-                    rb = rho[b]
-                    mxx += f * dx * dx / rb
-                    mxz += f * dx * dz / rb
-                    mzz += f * dz * dz / rb
+                    fv = f * irho[b]
+                    mxx += fv * dx * dx
+                    mxz += fv * dx * dz
+                    mzz += fv * dz * dz
                     if kb == WALL:
                         gx = axx * dx + axz * dz
                         gz = axz * dx + azz * dz
@@ -335,7 +340,7 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
                         adz += pi_ab * f * dz
                 if nu is not None:
                     if wall_viscosity or kb != WALL:
-                        lam = -nu * (1.0 / rhoa + 1.0 / rho[b]) * r2 * f / (r2 + eta2)
+                        lam = -nu * (irhoa + irho[b]) * r2 * f / (r2 + eta2)
                         adx += lam * dvx
                         adz += lam * dvz
                 if delta is not None:
@@ -343,7 +348,7 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
                         dr = rho[b] - rhoa
                         if hydro_dg is not None:
                             dr -= hydro_dg * dz
-                        dd += dr * f / rho[b]
+                        dd += dr * f * irho[b]
         # totals
         acx = m * acx
         acz = m * acz - g
@@ -456,7 +461,7 @@ def check_state(S, kind, n_used, x_left, x_right, wall_left, wall_right, bed_x0,
 
 # ---------------------------------------------------------------- columns (free surface, depth, velocity)
 @njit(cache=True)
-def _column_point(xc, zc, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, h, m,
+def _column_point(xc, zc, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, reach, h, m,
                   x_left, x_right, mirror_left, mirror_right):
     """SPH density sum_b m W and Shepard sums (sum V W, sum V u W) of the fluid at (xc, zc).
 
@@ -472,10 +477,10 @@ def _column_point(xc, zc, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, h, m,
     near_l = mirror_left and xc - x_left < 2.0 * h
     near_r = mirror_right and x_right - xc < 2.0 * h
     ix, iz = cell_of(xc, zc, gx0, gz0, inv_cs, ncx, ncz)
-    for jz in range(max(iz - 1, 0), min(iz + 2, ncz)):
+    for jz in range(max(iz - reach, 0), min(iz + reach + 1, ncz)):
         row = jz * ncx
-        b0 = cell_start[row + max(ix - 1, 0)]
-        b1 = cell_start[row + min(ix + 1, ncx - 1) + 1]
+        b0 = cell_start[row + max(ix - reach, 0)]
+        b1 = cell_start[row + min(ix + reach, ncx - 1) + 1]
         for b in range(b0, b1):
             if kind[b] == WALL:
                 continue
@@ -496,14 +501,14 @@ def _column_point(xc, zc, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, h, m,
                     continue
                 wk = kernel_w(math.sqrt(r2), h)
                 srho += m * wk
-                vb = m / S[RHO, b] * wk
+                vb = m * S[IRHO, b] * wk
                 sv += vb
                 su += vb * S[U, b]
     return srho, sv, su
 
 
 @njit(cache=True, parallel=True)
-def sample_columns(xs, zb, z_top, dz, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, h, m,
+def sample_columns(xs, zb, z_top, dz, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, reach, h, m,
                    rho0, x_left, x_right, mirror_left, mirror_right, out_eta, out_depth, out_u):
     """Free surface, depth and depth-mean velocity on vertical lines x = xs[k].
 
@@ -530,7 +535,7 @@ def sample_columns(xs, zb, z_top, dz, S, kind, cell_start, gx0, gz0, inv_cs, ncx
         u_lo = 0.0
         first_seg = True
         r_prev, sv, su = _column_point(xc, z0, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz,
-                                       h, m, x_left, x_right, mirror_left, mirror_right)
+                                       reach, h, m, x_left, x_right, mirror_left, mirror_right)
         u_prev = su / sv if sv > 0.0 else 0.0
         if r_prev > thr:
             seg_lo = z0
@@ -538,7 +543,7 @@ def sample_columns(xs, zb, z_top, dz, S, kind, cell_start, gx0, gz0, inv_cs, ncx
         for j in range(1, n):
             zc = z0 + j * dz
             rr, sv, su = _column_point(xc, zc, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz,
-                                       h, m, x_left, x_right, mirror_left, mirror_right)
+                                       reach, h, m, x_left, x_right, mirror_left, mirror_right)
             uu = su / sv if sv > 0.0 else 0.0
             wet0 = r_prev > thr
             wet1 = rr > thr

@@ -164,3 +164,59 @@ def test_every_shipped_scene_runs_coarse(tmp_path, name):
     assert abs(s["ledger"]["farfield"]["defect_relative"]) <= 1e-10
     assert (tmp_path / name / "summary.json").exists()
     json.loads((tmp_path / name / "summary.json").read_text())
+
+
+def test_bar_dispersive_model_follows_the_gauges_where_shallow_water_fails(tmp_path):
+    # Given the Beji & Battjes bar with SGN (alpha = 1.153) and without dispersion
+    _, sgn = run(tmp_path, "bar_beji_battjes")
+    from cases.scene import UNSET
+    scene = load_scene("bar_beji_battjes", [("farfield.dispersion", UNSET)])
+    swe = run_scene(scene, tmp_path / "bar_swe", progress=False)
+    a = sgn["error"]["gauges"]
+    b = swe["error"]["gauges"]
+    table = {n: (round(a[n]["rms_over_H"], 3), round(b[n]["rms_over_H"], 3)) for n in a}
+    print("RMS / H (SGN, SWE):", table)
+    # Then behind the bar (WG8-WG11), where the released higher harmonics travel at
+    # their own phase speeds, SGN's error is below shallow water's at every gauge,
+    # and at most 20 % of the incident height everywhere (measured SGN 0.04-0.19,
+    # SWE 0.13-0.34 of H)
+    for n in ("WG8", "WG9", "WG10", "WG11"):
+        assert a[n]["rms_over_H"] < b[n]["rms_over_H"]
+    assert max(v["rms_over_H"] for v in a.values()) <= 0.20
+    assert sum(b[n]["rms_over_H"] for n in ("WG8", "WG9", "WG10")) > \
+        1.8 * sum(a[n]["rms_over_H"] for n in ("WG8", "WG9", "WG10"))
+
+
+def test_breaking_solitary_runup_is_stable(tmp_path):
+    # Given a solitary wave H/d = 0.3 breaking on the 1:19.85 beach (SGN + switch)
+    _, s = run(tmp_path, "solitary_runup_breaking")
+    led = s["ledger"]["farfield"]
+    # Then the run completes with h >= 0 in every stage (no depth below round-off
+    # before clipping), a closed volume ledger and finite output
+    assert led["most_negative_stage_depth"] >= -1e-12
+    assert abs(led["defect_relative"]) <= 1e-10
+    import xarray as xr
+    with xr.open_dataset(tmp_path / "solitary_runup_breaking" / "farfield.nc") as ds:
+        assert np.all(np.isfinite(ds["h"].values)) and float(ds["h"].min()) >= 0.0
+    # and with Manning n = 0.01 the maximum runup is near the laboratory R/d
+    # (0.535 for the three nearest runs; measured 0.535; without friction a thin
+    # frictionless swash tongue climbs to R/d = 1.2, reported in the summary)
+    _, f = run(tmp_path, "solitary_runup_breaking", **{"farfield.friction": {"n": 0.01}})
+    assert abs(f["error"]["relative_error"]) <= 0.2
+    assert s["error"]["R_over_d"] > f["error"]["R_over_d"]
+
+
+def test_effects_report_names_what_a_scene_lacks(tmp_path):
+    # Given the kh = 1 dispersion scene without its dispersive term
+    from cases.effects import report
+    from cases.scene import UNSET
+    scene = load_scene("dispersion_kh1", [("farfield.dispersion", UNSET)])
+    text = "\n".join(report(scene, build(scene)))
+    # Then the report gives kh and the shallow-water phase error (14.6 % at kh = 1)
+    # and says the term is lacking
+    assert "kh = 1" in text and "14.6 % too fast" in text
+    assert "LACKING" in text
+    # and for the breaking beach it sees breaking and the switch
+    scene = load_scene("solitary_runup_breaking")
+    text = "\n".join(report(scene, build(scene)))
+    assert "breaks on the beach" in text and "switch present" in text
