@@ -91,6 +91,11 @@ class WCSPH2D:
         Extra free slots beyond the initial particles (for open boundaries).
     column_spacing : float or None
         Spacing of the surface-sampling columns ``xs`` of ``to_dataset`` (default dx).
+    cell_reach : int
+        Cells of the neighbour list have side 2h / cell_reach and a particle
+        looks ``cell_reach`` cells each way: 2 (cells of side h, 25 cells, about
+        42 candidates for 21 neighbours at h = 1.3 dx) visits a third fewer
+        candidates than 1 (cells of side 2h, 9 cells, about 61).
     """
 
     name = "nearfield"
@@ -100,7 +105,7 @@ class WCSPH2D:
                  viscosity=None, density_diffusion=None, kernel_gradient_correction=None,
                  left=None, right=None, top=None, layers=None, wall_viscosity=True,
                  density_range=(0.8, 1.25), euler_every=40, spare_capacity=0,
-                 column_spacing=None):
+                 column_spacing=None, cell_reach=2):
         x_start, x_end, dx = float(x_start), float(x_end), float(particle_spacing)
         if not x_end > x_start:
             raise ValueError(f"x = [{x_start}, {x_end}]: x_end must exceed x_start")
@@ -211,8 +216,9 @@ class WCSPH2D:
         P.add(K.WALL, wx, wz, u=0.0, w=0.0, rho=self.rho0)
         self.n_fluid0 = n_f
 
-        # ---------------------------------------------------------- cell grid (cells of side 2h)
-        cs = 2.0 * self.h
+        # ---------------------------------------------------------- cell grid (cells of side 2h / reach)
+        self._reach = int(cell_reach)
+        cs = 2.0 * self.h / self._reach
         gx0 = x_start - L * dx - cs
         gx1 = x_end + L * dx + cs
         gz0 = float(np.min(wz)) - cs
@@ -254,14 +260,14 @@ class WCSPH2D:
 
     # ------------------------------------------------------------------ internals
     def _grid(self):
-        return self._gx0, self._gz0, self._inv_cs, self._ncx, self._ncz
+        return self._gx0, self._gz0, self._inv_cs, self._ncx, self._ncz, self._reach
 
     def _sort(self, n_slots):
         P = self.particles
         n_used, nf, nw = K.sort_by_cell(P.SW, P.kind_w, P.pid_w, n_slots, P.S, P.kind, P.pid,
                                         self._cell_start, self._perm, self._cellw,
-                                        self._fluid_idx, self._wall_idx, *self._grid(),
-                                        self.rho0, self.b_eos)
+                                        self._fluid_idx, self._wall_idx, self._gx0, self._gz0,
+                                        self._inv_cs, self._ncx, self._ncz, self.rho0, self.b_eos)
         P.n_used = n_used
         P.dirty = False
         self.n_fluid, self.n_wall = nf, nw

@@ -68,6 +68,8 @@ class Particles:
         """Create particles of one kind (arrays or scalars); return their slots. Never reallocates."""
         x = np.atleast_1d(np.asarray(x, float))
         n = x.size
+        if self.n_used + n > self.capacity and n <= self.n_free_ids:
+            self.compact()
         if self.n_used + n > self.capacity or n > self.n_free_ids:
             raise CapacityError(f"cannot create {n} particles: {self.n_used} of {self.capacity} "
                                 f"slots in use")
@@ -89,6 +91,7 @@ class Particles:
         S[K.LZZ, sl] = 1.0
         S[K.P, sl] = 0.0
         S[K.PR, sl] = 0.0
+        S[K.IRHO, sl] = 1.0 / S[K.RHO, sl]
         self.kind[sl] = kind
         top = self.n_free_ids
         self.pid[sl] = self.free_ids[top - n:top][::-1]
@@ -110,6 +113,19 @@ class Particles:
         self.kind[slots] = K.FREE
         self.pid[slots] = -1
         self.deleted += n
+        self.dirty = True
+
+    def compact(self):
+        """Move the slots freed since the last sort to the tail (stable; the model re-sorts anyway)."""
+        n = self.n_used
+        keep = np.flatnonzero(self.kind[:n] != K.FREE)
+        m = keep.size
+        self.S[:, :m] = self.S[:, keep]
+        self.kind[:m] = self.kind[keep]
+        self.pid[:m] = self.pid[keep]
+        self.kind[m:n] = K.FREE
+        self.pid[m:n] = -1
+        self.n_used = m
         self.dirty = True
 
     # ---------------------------------------------------------------- views
