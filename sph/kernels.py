@@ -248,7 +248,7 @@ def wall_pressure(S, kind, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx, ncz,
 @njit(cache=True, parallel=True)
 def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, kind_w, pid_w,
                      stats, gx0, gz0, inv_cs, ncx, ncz, reach, h, m, g, c0, dt, dt_span, euler,
-                     alpha, nu, delta, hydro_dg, kgc_det_min, wall_viscosity):
+                     alpha, nu, delta, hydro_dg, kgc_det_min, wall_viscosity, max_candidates):
     """One pair loop over the fluid (gather form) and the Verlet update, written to the work arrays.
 
     Optional terms are None (absent: compiled out) or their parameter:
@@ -259,6 +259,13 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
     ``dt_span`` = dt_{n-1} + dt_n the leapfrog span. Wall particles are copied
     unchanged. ``stats[0, t]``, ``stats[1, t]`` receive |v|^2 and |dv/dt|^2 of
     the t-th fluid particle after the update.
+
+    The fluid is cut into chunks run in parallel; per particle, a first pass
+    compacts the candidates of the neighbouring cells that lie inside the
+    support into a chunk-local list (branch-free: write always, advance by
+    the test), and the physics runs over that list with selects instead of
+    branches. ``max_candidates`` bounds the candidates of one particle
+    (the cells' largest occupancy times their number).
     """
     supp2 = 4.0 * h * h
     eta2 = 0.01 * h * h
@@ -277,55 +284,64 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
     diff_coef = 0.0
     if delta is not None:
         diff_coef = 2.0 * delta * h * c0 * m
-    for t in prange(nf):
-        a = fluid_idx[t]
-        xa = x[a]
-        za = z[a]
-        ua = u[a]
-        wa = w[a]
-        rhoa = rho[a]
-        irhoa = irho[a]
-        pra = pr[a]
-        axx = lxx[a]
-        axz = lxz[a]
-        azz = lzz[a]
-        ix, iz = cell_of(xa, za, gx0, gz0, inv_cs, ncx, ncz)
-        acx = 0.0
-        acz = 0.0
-        dc = 0.0
-        adx = 0.0
-        adz = 0.0
-        dd = 0.0
-        mxx = 0.0
-        mxz = 0.0
-        mzz = 0.0
-        for jz in range(max(iz - reach, 0), min(iz + reach + 1, ncz)):
-            row = jz * ncx
-            b0 = cell_start[row + max(ix - reach, 0)]
-            b1 = cell_start[row + min(ix + reach, ncx - 1) + 1]
-            for b in range(b0, b1):
+    visc_coef = 0.0
+    if alpha is not None:
+        visc_coef = -alpha * c0 * h * 2.0
+    chunk = 64
+    n_chunks = (nf + chunk - 1) // chunk
+    for ch in prange(n_chunks):
+        nb = np.empty(max_candidates, dtype=np.int64)
+        for t in range(ch * chunk, min(nf, (ch + 1) * chunk)):
+            a = fluid_idx[t]
+            xa = x[a]
+            za = z[a]
+            ua = u[a]
+            wa = w[a]
+            rhoa = rho[a]
+            irhoa = irho[a]
+            pra = pr[a]
+            axx = lxx[a]
+            axz = lxz[a]
+            azz = lzz[a]
+            ix, iz = cell_of(xa, za, gx0, gz0, inv_cs, ncx, ncz)
+            cnt = 0
+            for jz in range(max(iz - reach, 0), min(iz + reach + 1, ncz)):
+                row = jz * ncx
+                b0 = cell_start[row + max(ix - reach, 0)]
+                b1 = cell_start[row + min(ix + reach, ncx - 1) + 1]
+                for b in range(b0, b1):
+                    dx = xa - x[b]
+                    dz = za - z[b]
+                    nb[cnt] = b
+                    cnt += 1 if dx * dx + dz * dz < supp2 else 0
+            acx = 0.0
+            acz = 0.0
+            dc = 0.0
+            adx = 0.0
+            adz = 0.0
+            dd = 0.0
+            mxx = 0.0
+            mxz = 0.0
+            mzz = 0.0
+            for k in range(cnt):
+                b = nb[k]
                 dx = xa - x[b]
                 dz = za - z[b]
                 r2 = dx * dx + dz * dz
-                if r2 >= supp2:
-                    continue
                 tq = 1.0 - 0.5 * math.sqrt(r2) * inv_h
                 f = fc * tq * tq * tq
-                kb = kind[b]
+                is_wall = kind[b] == WALL
                 fp = (pra + pr[b]) * f
                 if kgc_det_min is not None:
                     fv = f * irho[b]
                     mxx += fv * dx * dx
                     mxz += fv * dx * dz
                     mzz += fv * dz * dz
-                    if kb == WALL:
-                        gx = axx * dx + axz * dz
-                        gz = axz * dx + azz * dz
-                    else:
-                        gx = 0.5 * ((axx + lxx[b]) * dx + (axz + lxz[b]) * dz)
-                        gz = 0.5 * ((axz + lxz[b]) * dx + (azz + lzz[b]) * dz)
-                    acx += fp * gx
-                    acz += fp * gz
+                    bxx = axx if is_wall else lxx[b]
+                    bxz = axz if is_wall else lxz[b]
+                    bzz = azz if is_wall else lzz[b]
+                    acx += fp * 0.5 * ((axx + bxx) * dx + (axz + bxz) * dz)
+                    acz += fp * 0.5 * ((axz + bxz) * dx + (azz + bzz) * dz)
                 else:
                     acx += fp * dx
                     acz += fp * dz
@@ -334,72 +350,85 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
                 vx = dvx * dx + dvz * dz
                 dc -= f * vx
                 if alpha is not None:
-                    if vx < 0.0 and (wall_viscosity or kb != WALL):
-                        pi_ab = -alpha * c0 * h * vx / ((r2 + eta2) * 0.5 * (rhoa + rho[b]))
-                        adx += pi_ab * f * dx
-                        adz += pi_ab * f * dz
+                    vneg = vx if vx < 0.0 else 0.0
+                    if not wall_viscosity:
+                        vneg = 0.0 if is_wall else vneg
+                    pi_ab = visc_coef * vneg / ((r2 + eta2) * (rhoa + rho[b]))
+                    adx += pi_ab * f * dx
+                    adz += pi_ab * f * dz
                 if nu is not None:
-                    if wall_viscosity or kb != WALL:
-                        lam = -nu * (irhoa + irho[b]) * r2 * f / (r2 + eta2)
-                        adx += lam * dvx
-                        adz += lam * dvz
+                    lam = -nu * (irhoa + irho[b]) * r2 * f / (r2 + eta2)
+                    if not wall_viscosity:
+                        lam = 0.0 if is_wall else lam
+                    adx += lam * dvx
+                    adz += lam * dvz
                 if delta is not None:
-                    if kb != WALL:
-                        dr = rho[b] - rhoa
-                        if hydro_dg is not None:
-                            dr -= hydro_dg * dz
-                        dd += dr * f * irho[b]
-        # totals
-        acx = m * acx
-        acz = m * acz - g
-        dc = m * dc
-        adx = m * adx
-        adz = m * adz
-        dd = diff_coef * dd
-        if euler:
-            ax_t = acx + adx
-            az_t = acz + adz
-            dr_t = dc + dd
-            un = ua + dt * ax_t
-            wn = wa + dt * az_t
-            rn = rhoa + dt * dr_t
-        else:
-            ax_t = acx + S[ADX, a]
-            az_t = acz + S[ADZ, a]
-            dr_t = dc + S[DD, a]
-            un = S[U1, a] + dt_span * ax_t
-            wn = S[W1, a] + dt_span * az_t
-            rn = S[RHO1, a] + dt_span * dr_t
-        SW[X, a] = xa + dt * ua + 0.5 * dt * dt * ax_t
-        SW[Z, a] = za + dt * wa + 0.5 * dt * dt * az_t
-        SW[U, a] = un
-        SW[W, a] = wn
-        SW[RHO, a] = rn
-        SW[U1, a] = ua
-        SW[W1, a] = wa
-        SW[RHO1, a] = rhoa
-        SW[ADX, a] = adx
-        SW[ADZ, a] = adz
-        SW[DD, a] = dd
-        if kgc_det_min is not None:
-            l1, l2, l3 = invert_moment(mxx * m, mxz * m, mzz * m, kgc_det_min)
-            SW[LXX, a] = l1
-            SW[LXZ, a] = l2
-            SW[LZZ, a] = l3
-        else:
-            SW[LXX, a] = 1.0
-            SW[LXZ, a] = 0.0
-            SW[LZZ, a] = 1.0
-        kind_w[a] = kind[a]
-        pid_w[a] = pid[a]
-        stats[0, t] = un * un + wn * wn
-        stats[1, t] = ax_t * ax_t + az_t * az_t
+                    dr = rho[b] - rhoa
+                    if hydro_dg is not None:
+                        dr -= hydro_dg * dz
+                    dd += (0.0 if is_wall else dr) * f * irho[b]
+            # totals
+            acx = m * acx
+            acz = m * acz - g
+            dc = m * dc
+            adx = m * adx
+            adz = m * adz
+            dd = diff_coef * dd
+            if euler:
+                ax_t = acx + adx
+                az_t = acz + adz
+                dr_t = dc + dd
+                un = ua + dt * ax_t
+                wn = wa + dt * az_t
+                rn = rhoa + dt * dr_t
+            else:
+                ax_t = acx + S[ADX, a]
+                az_t = acz + S[ADZ, a]
+                dr_t = dc + S[DD, a]
+                un = S[U1, a] + dt_span * ax_t
+                wn = S[W1, a] + dt_span * az_t
+                rn = S[RHO1, a] + dt_span * dr_t
+            SW[X, a] = xa + dt * ua + 0.5 * dt * dt * ax_t
+            SW[Z, a] = za + dt * wa + 0.5 * dt * dt * az_t
+            SW[U, a] = un
+            SW[W, a] = wn
+            SW[RHO, a] = rn
+            SW[U1, a] = ua
+            SW[W1, a] = wa
+            SW[RHO1, a] = rhoa
+            SW[ADX, a] = adx
+            SW[ADZ, a] = adz
+            SW[DD, a] = dd
+            if kgc_det_min is not None:
+                l1, l2, l3 = invert_moment(mxx * m, mxz * m, mzz * m, kgc_det_min)
+                SW[LXX, a] = l1
+                SW[LXZ, a] = l2
+                SW[LZZ, a] = l3
+            else:
+                SW[LXX, a] = 1.0
+                SW[LXZ, a] = 0.0
+                SW[LZZ, a] = 1.0
+            kind_w[a] = kind[a]
+            pid_w[a] = pid[a]
+            stats[0, t] = un * un + wn * wn
+            stats[1, t] = ax_t * ax_t + az_t * az_t
     for t in prange(nw):
         a = wall_idx[t]
         for v in range(NV_WORK):
             SW[v, a] = S[v, a]
         kind_w[a] = kind[a]
         pid_w[a] = pid[a]
+
+
+@njit(cache=True)
+def max_candidates(cell_start, ncell, reach):
+    """Largest number of neighbour candidates of one particle: the fullest cell times (2 reach + 1)^2."""
+    occ = 0
+    for c in range(ncell):
+        n = cell_start[c + 1] - cell_start[c]
+        if n > occ:
+            occ = n
+    return occ * (2 * reach + 1) ** 2 + 1
 
 
 @njit(cache=True)

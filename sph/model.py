@@ -314,7 +314,8 @@ class WCSPH2D:
                            self._wall_idx, self.n_wall, P.SW, P.kind_w, P.pid_w, self._stats,
                            *self._grid(), self.h, self.mass, self.g, self.c0, dt, span, euler,
                            self._alpha, self._nu, self._delta, self._hydro_dg, self._kgc,
-                           self.wall_viscosity)
+                           self.wall_viscosity,
+                           K.max_candidates(self._cell_start, self._ncx * self._ncz, self._reach))
         self._sort(P.n_used)
         self._vmax, self._amax = K.max_stats(self._stats, self.n_fluid)
         self._since_euler = 0 if euler else self._since_euler + 1

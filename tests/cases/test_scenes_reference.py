@@ -188,8 +188,10 @@ def test_bar_dispersive_model_follows_the_gauges_where_shallow_water_fails(tmp_p
 
 
 def test_breaking_solitary_runup_is_stable(tmp_path):
-    # Given a solitary wave H/d = 0.3 breaking on the 1:19.85 beach (SGN + switch)
-    _, s = run(tmp_path, "solitary_runup_breaking")
+    # Given a solitary wave H/d = 0.3 breaking on the 1:19.85 beach (SGN + switch),
+    # without friction: the hardest variant (a thin swash tongue climbs the beach)
+    from cases.scene import UNSET
+    _, s = run(tmp_path, "solitary_runup_breaking", **{"farfield.friction": UNSET})
     led = s["ledger"]["farfield"]
     # Then the run completes with h >= 0 in every stage (no depth below round-off
     # before clipping), a closed volume ledger and finite output
@@ -198,10 +200,10 @@ def test_breaking_solitary_runup_is_stable(tmp_path):
     import xarray as xr
     with xr.open_dataset(tmp_path / "solitary_runup_breaking" / "farfield.nc") as ds:
         assert np.all(np.isfinite(ds["h"].values)) and float(ds["h"].min()) >= 0.0
-    # and with Manning n = 0.01 the maximum runup is near the laboratory R/d
-    # (0.535 for the three nearest runs; measured 0.535; without friction a thin
-    # frictionless swash tongue climbs to R/d = 1.2, reported in the summary)
-    _, f = run(tmp_path, "solitary_runup_breaking", **{"farfield.friction": {"n": 0.01}})
+    # and with the scene's Manning n = 0.01 the maximum runup is near the
+    # laboratory R/d (0.535 for the three nearest runs; measured 0.535; without
+    # friction the frictionless swash tongue climbs to R/d = 1.2)
+    _, f = run(tmp_path, "solitary_runup_breaking")
     assert abs(f["error"]["relative_error"]) <= 0.2
     assert s["error"]["R_over_d"] > f["error"]["R_over_d"]
 
