@@ -454,6 +454,7 @@ def _bp1_file(name, path):
         if os.environ.get("WAVECOUPLE_DATA"):
             candidates.append(Path(os.environ["WAVECOUPLE_DATA"]) / _BP1_FOLDER / name)
         candidates.append(Path(__file__).resolve().parents[2] / "shared" / "data" / _BP1_FOLDER / name)
+        candidates.append(Path(__file__).resolve().parent / "data" / _BP1_FOLDER / name)
     for candidate in candidates:
         if candidate.is_file():
             return candidate
@@ -560,12 +561,14 @@ def l1_error(x_or_dx, numeric, exact, length=None):
 def data_file(relative):
     """Path of a reference-data file, relative to the shared data folder.
 
-    Looks under $WAVECOUPLE_DATA (if set), then under <repo>/../shared/data.
+    Looks under $WAVECOUPLE_DATA (if set), then under <repo>/../shared/data,
+    then in the copies shipped in cases/data.
     """
     candidates = []
     if os.environ.get("WAVECOUPLE_DATA"):
         candidates.append(Path(os.environ["WAVECOUPLE_DATA"]) / relative)
     candidates.append(Path(__file__).resolve().parents[2] / "shared" / "data" / relative)
+    candidates.append(Path(__file__).resolve().parent / "data" / relative)
     for c in candidates:
         if c.is_file():
             return c

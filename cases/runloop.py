@@ -180,7 +180,10 @@ def run_scene(scene, out_dir, progress=None, model=None):
             series = None
             if gauges is not None:
                 series = (gauges.xs,) + gauges.series(scene.output.gauge_every)
-            summary["error"] = evaluate(scene, model, summary, series)
+            try:
+                summary["error"] = evaluate(scene, model, summary, series)
+            except (OSError, ValueError) as e:  # reference data missing or not applicable
+                summary["error"] = {"unavailable": f"{type(e).__name__}: {e}"}
         write_summary(out / "summary.json", summary)
     return summary
 

@@ -18,11 +18,12 @@ v_ab = v_a - v_b, r = |x_ab|, every particle has the same mass m = rho0 dx^2):
   Int. J. Numer. Meth. Fluids 92?, and Fourtakas et al. 2019 Comput. Fluids 190,
   doi:10.1016/j.compfluid.2019.06.009), linearised in rho0 g dz / B (error below
   1e-4 of the term at h = 1.3 dx); 0 for the plain Molteni term.
-- Momentum: dv_a/dt = m sum_b (p_a/rho_a^2 + p_b/rho_b^2) F_ab L_ab x_ab + g
-  + viscous terms, L_ab = (L_a + L_b)/2 the optional kernel-gradient
-  correction (Bonet & Lok 1999, Comput. Methods Appl. Mech. Engrg. 180,
-  doi:10.1016/S0045-7825(99)00051-1), L_a = (sum_b V_b F_ab x_ab x_ab^T)^-1,
-  evaluated in the previous step's pair loop (one pair loop per step).
+- Momentum: dv_a/dt = L_a m sum_b (p_a/rho_a^2 + p_b/rho_b^2) F_ab x_ab + g
+  + viscous terms, L_a the optional kernel-gradient correction (Bonet & Lok
+  1999, Comput. Methods Appl. Mech. Engrg. 180, doi:10.1016/S0045-7825(99)00051-1),
+  L_a = (sum_b V_b F_ab x_ab x_ab^T)^-1 (I without the correction), evaluated
+  in the previous step's pair loop (one pair loop per step) and applied to
+  the particle's sum, so it costs no flops per pair beyond the moment.
 - Artificial viscosity (optional; Monaghan 1992, Annu. Rev. Astron. Astrophys. 30,
   doi:10.1146/annurev.aa.30.090192.002551): Pi_ab = -alpha c0 h mu_ab / rho_bar,
   mu_ab = v_ab.x_ab / (r^2 + 0.01 h^2) where v_ab.x_ab < 0; adds m Pi_ab F_ab x_ab.
@@ -206,9 +207,13 @@ def sort_by_cell(SW, kind_w, pid_w, n_slots, S, kind, pid, cell_start, perm, cel
 
 # ---------------------------------------------------------------- walls (Adami et al. 2012)
 @njit(cache=True, parallel=True)
-def wall_pressure(S, kind, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx, ncz, reach, h, g,
-                  rho0, b_eos):
-    """Pressure and density of every wall particle, extrapolated from the fluid (Adami et al. 2012)."""
+def wall_pressure(S, kind, pid, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx, ncz, reach, h, g,
+                  rho0, b_eos, SW, kind_w, pid_w):
+    """Pressure and density of every wall particle, extrapolated from the fluid (Adami et al. 2012).
+
+    Walls do not move: each is also copied unchanged into the work arrays
+    (``SW``, ``kind_w``, ``pid_w``) that the pair loop fills for the fluid.
+    """
     supp2 = 4.0 * h * h
     x = S[X]
     z = S[Z]
@@ -242,13 +247,17 @@ def wall_pressure(S, kind, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx, ncz,
         S[RHO, a] = rw
         S[PR, a] = pw / (rw * rw)
         S[IRHO, a] = 1.0 / rw
+        for v in range(NV_WORK):
+            SW[v, a] = S[v, a]
+        kind_w[a] = kind[a]
+        pid_w[a] = pid[a]
 
 
 # ---------------------------------------------------------------- the pair loop and the update
 @njit(cache=True, parallel=True)
 def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, kind_w, pid_w,
                      stats, gx0, gz0, inv_cs, ncx, ncz, reach, h, m, g, c0, dt, dt_span, euler,
-                     alpha, nu, delta, hydro_dg, kgc_det_min, wall_viscosity, max_candidates):
+                     alpha, nu, delta, hydro_dg, kgc_det_min, kgc_update, wall_viscosity):
     """One pair loop over the fluid (gather form) and the Verlet update, written to the work arrays.
 
     Optional terms are None (absent: compiled out) or their parameter:
@@ -260,12 +269,11 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
     unchanged. ``stats[0, t]``, ``stats[1, t]`` receive |v|^2 and |dv/dt|^2 of
     the t-th fluid particle after the update.
 
-    The fluid is cut into chunks run in parallel; per particle, a first pass
-    compacts the candidates of the neighbouring cells that lie inside the
-    support into a chunk-local list (branch-free: write always, advance by
-    the test), and the physics runs over that list with selects instead of
-    branches. ``max_candidates`` bounds the candidates of one particle
-    (the cells' largest occupancy times their number).
+    The fluid is cut into chunks of 64 particles run in parallel; the caller
+    hands them out dynamically (``numba.set_parallel_chunksize(1)``), so a
+    thread slowed by another process does not hold the other back.
+    ``kgc_update``: recompute the correction's moment matrix in this step
+    (else carry L over).
     """
     supp2 = 4.0 * h * h
     eta2 = 0.01 * h * h
@@ -290,7 +298,6 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
     chunk = 64
     n_chunks = (nf + chunk - 1) // chunk
     for ch in prange(n_chunks):
-        nb = np.empty(max_candidates, dtype=np.int64)
         for t in range(ch * chunk, min(nf, (ch + 1) * chunk)):
             a = fluid_idx[t]
             xa = x[a]
@@ -304,16 +311,6 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
             axz = lxz[a]
             azz = lzz[a]
             ix, iz = cell_of(xa, za, gx0, gz0, inv_cs, ncx, ncz)
-            cnt = 0
-            for jz in range(max(iz - reach, 0), min(iz + reach + 1, ncz)):
-                row = jz * ncx
-                b0 = cell_start[row + max(ix - reach, 0)]
-                b1 = cell_start[row + min(ix + reach, ncx - 1) + 1]
-                for b in range(b0, b1):
-                    dx = xa - x[b]
-                    dz = za - z[b]
-                    nb[cnt] = b
-                    cnt += 1 if dx * dx + dz * dz < supp2 else 0
             acx = 0.0
             acz = 0.0
             dc = 0.0
@@ -323,50 +320,54 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
             mxx = 0.0
             mxz = 0.0
             mzz = 0.0
-            for k in range(cnt):
-                b = nb[k]
-                dx = xa - x[b]
-                dz = za - z[b]
-                r2 = dx * dx + dz * dz
-                tq = 1.0 - 0.5 * math.sqrt(r2) * inv_h
-                f = fc * tq * tq * tq
-                is_wall = kind[b] == WALL
-                fp = (pra + pr[b]) * f
-                if kgc_det_min is not None:
-                    fv = f * irho[b]
-                    mxx += fv * dx * dx
-                    mxz += fv * dx * dz
-                    mzz += fv * dz * dz
-                    bxx = axx if is_wall else lxx[b]
-                    bxz = axz if is_wall else lxz[b]
-                    bzz = azz if is_wall else lzz[b]
-                    acx += fp * 0.5 * ((axx + bxx) * dx + (axz + bxz) * dz)
-                    acz += fp * 0.5 * ((axz + bxz) * dx + (azz + bzz) * dz)
-                else:
+            for jz in range(max(iz - reach, 0), min(iz + reach + 1, ncz)):
+                row = jz * ncx
+                b0 = cell_start[row + max(ix - reach, 0)]
+                b1 = cell_start[row + min(ix + reach, ncx - 1) + 1]
+                for b in range(b0, b1):
+                    dx = xa - x[b]
+                    dz = za - z[b]
+                    r2 = dx * dx + dz * dz
+                    if r2 >= supp2:
+                        continue
+                    tq = 1.0 - 0.5 * math.sqrt(r2) * inv_h
+                    f = fc * tq * tq * tq
+                    is_wall = kind[b] == WALL
+                    fp = (pra + pr[b]) * f
                     acx += fp * dx
                     acz += fp * dz
-                dvx = ua - u[b]
-                dvz = wa - w[b]
-                vx = dvx * dx + dvz * dz
-                dc -= f * vx
-                if alpha is not None:
-                    vneg = vx if vx < 0.0 else 0.0
-                    if not wall_viscosity:
-                        vneg = 0.0 if is_wall else vneg
-                    pi_ab = visc_coef * vneg / ((r2 + eta2) * (rhoa + rho[b]))
-                    adx += pi_ab * f * dx
-                    adz += pi_ab * f * dz
-                if nu is not None:
-                    lam = -nu * (irhoa + irho[b]) * r2 * f / (r2 + eta2)
-                    if not wall_viscosity:
-                        lam = 0.0 if is_wall else lam
-                    adx += lam * dvx
-                    adz += lam * dvz
-                if delta is not None:
-                    dr = rho[b] - rhoa
-                    if hydro_dg is not None:
-                        dr -= hydro_dg * dz
-                    dd += (0.0 if is_wall else dr) * f * irho[b]
+                    if kgc_det_min is not None and kgc_update:
+                        fv = f * irho[b]
+                        mxx += fv * dx * dx
+                        mxz += fv * dx * dz
+                        mzz += fv * dz * dz
+                    dvx = ua - u[b]
+                    dvz = wa - w[b]
+                    vx = dvx * dx + dvz * dz
+                    dc -= f * vx
+                    if alpha is not None:
+                        vneg = vx if vx < 0.0 else 0.0
+                        if not wall_viscosity:
+                            vneg = 0.0 if is_wall else vneg
+                        pi_ab = visc_coef * vneg / ((r2 + eta2) * (rhoa + rho[b]))
+                        adx += pi_ab * f * dx
+                        adz += pi_ab * f * dz
+                    if nu is not None:
+                        lam = -nu * (irhoa + irho[b]) * r2 * f / (r2 + eta2)
+                        if not wall_viscosity:
+                            lam = 0.0 if is_wall else lam
+                        adx += lam * dvx
+                        adz += lam * dvz
+                    if delta is not None:
+                        dr = rho[b] - rhoa
+                        if hydro_dg is not None:
+                            dr -= hydro_dg * dz
+                        dd += (0.0 if is_wall else dr) * f * irho[b]
+            if kgc_det_min is not None:
+                # corrected pressure gradient L_a sum_b (...) F x_ab, L_a from the previous step
+                cx = axx * acx + axz * acz
+                acz = axz * acx + azz * acz
+                acx = cx
             # totals
             acx = m * acx
             acz = m * acz - g
@@ -400,10 +401,15 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
             SW[ADZ, a] = adz
             SW[DD, a] = dd
             if kgc_det_min is not None:
-                l1, l2, l3 = invert_moment(mxx * m, mxz * m, mzz * m, kgc_det_min)
-                SW[LXX, a] = l1
-                SW[LXZ, a] = l2
-                SW[LZZ, a] = l3
+                if kgc_update:
+                    l1, l2, l3 = invert_moment(mxx * m, mxz * m, mzz * m, kgc_det_min)
+                    SW[LXX, a] = l1
+                    SW[LXZ, a] = l2
+                    SW[LZZ, a] = l3
+                else:
+                    SW[LXX, a] = axx
+                    SW[LXZ, a] = axz
+                    SW[LZZ, a] = azz
             else:
                 SW[LXX, a] = 1.0
                 SW[LXZ, a] = 0.0
@@ -412,23 +418,6 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
             pid_w[a] = pid[a]
             stats[0, t] = un * un + wn * wn
             stats[1, t] = ax_t * ax_t + az_t * az_t
-    for t in prange(nw):
-        a = wall_idx[t]
-        for v in range(NV_WORK):
-            SW[v, a] = S[v, a]
-        kind_w[a] = kind[a]
-        pid_w[a] = pid[a]
-
-
-@njit(cache=True)
-def max_candidates(cell_start, ncell, reach):
-    """Largest number of neighbour candidates of one particle: the fullest cell times (2 reach + 1)^2."""
-    occ = 0
-    for c in range(ncell):
-        n = cell_start[c + 1] - cell_start[c]
-        if n > occ:
-            occ = n
-    return occ * (2 * reach + 1) ** 2 + 1
 
 
 @njit(cache=True)

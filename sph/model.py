@@ -21,6 +21,7 @@ slopes of about 1:2.
 import math
 from collections import namedtuple
 
+import numba
 import numpy as np
 
 from . import kernels as K
@@ -243,6 +244,7 @@ class WCSPH2D:
         self._hydro_dg = (self.rho0 * self.g / self.c0 ** 2
                           if density_diffusion is not None and density_diffusion.hydrostatic else None)
         self._kgc = self.kgc.det_min if self.kgc is not None else None
+        self.kgc_every = self.kgc.every if self.kgc is not None else 1
 
         # ---------------------------------------------------------- columns for the output
         spacing = float(column_spacing) if column_spacing is not None else dx
@@ -285,8 +287,8 @@ class WCSPH2D:
 
     def _wall_pressure(self):
         P = self.particles
-        K.wall_pressure(P.S, P.kind, self._cell_start, self._wall_idx, self.n_wall, *self._grid(),
-                        self.h, self.g, self.rho0, self.b_eos)
+        K.wall_pressure(P.S, P.kind, P.pid, self._cell_start, self._wall_idx, self.n_wall,
+                        *self._grid(), self.h, self.g, self.rho0, self.b_eos, P.SW, P.kind_w, P.pid_w)
 
     # ------------------------------------------------------------------ protocol
     def max_dt(self):
@@ -310,12 +312,14 @@ class WCSPH2D:
         euler = (prev is None or self._since_euler >= self.euler_every - 1
                  or not 0.8 <= dt / prev <= 1.25)
         span = dt if euler else prev + dt
+        kgc_update = self.steps % self.kgc_every == 0
+        chunksize = numba.set_parallel_chunksize(1)
         K.force_and_update(P.S, P.kind, P.pid, self._cell_start, self._fluid_idx, self.n_fluid,
                            self._wall_idx, self.n_wall, P.SW, P.kind_w, P.pid_w, self._stats,
                            *self._grid(), self.h, self.mass, self.g, self.c0, dt, span, euler,
                            self._alpha, self._nu, self._delta, self._hydro_dg, self._kgc,
-                           self.wall_viscosity,
-                           K.max_candidates(self._cell_start, self._ncx * self._ncz, self._reach))
+                           kgc_update, self.wall_viscosity)
+        numba.set_parallel_chunksize(chunksize)
         self._sort(P.n_used)
         self._vmax, self._amax = K.max_stats(self._stats, self.n_fluid)
         self._since_euler = 0 if euler else self._since_euler + 1

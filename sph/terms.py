@@ -100,20 +100,26 @@ class DensityDiffusionFourtakas:
 class KernelGradientCorrection:
     """Kernel-gradient correction of the pressure gradient (Bonet & Lok 1999, doi:10.1016/S0045-7825(99)00051-1).
 
-    grad W is replaced by L_ab grad W with L_ab = (L_a + L_b)/2 (antisymmetric
-    pair force, momentum conserved), L_a = (sum_b V_b F_ab x_ab x_ab^T)^-1 the
-    inverse of the discrete first moment, which is the identity for exact
-    integration and about 0.975 I on a square lattice at h = 1.3 dx: that
-    deficit is the +2.5 % hydrostatic bias it removes. L_a comes from the
-    previous step's pair loop (positions move < 0.05 dx per step), so the
-    correction costs no extra pair loop. Where det(sum) < ``det_min`` (a particle
-    with a badly truncated support, e.g. a spray particle) L = I.
+    The pressure-gradient sum of particle a is multiplied by
+    L_a = (sum_b V_b F_ab x_ab x_ab^T)^-1, the inverse of the discrete first
+    moment, which is the identity for exact integration and about 0.975 I on a
+    square lattice at h = 1.3 dx: that deficit is the +2.5 % hydrostatic bias it
+    removes. Applied to the particle's sum (not pair by pair) it costs no flops
+    per pair beyond the moment, but the pair forces are no longer antisymmetric:
+    total momentum is conserved only to O(L - I) (the tests check momentum
+    conservation without it). L_a comes from a previous step's pair loop and is
+    refreshed every ``every`` steps (positions move < 0.05 dx per step), so the
+    correction costs no extra pair loop. Where det(moment) < ``det_min`` (a
+    particle with a badly truncated support, e.g. spray) L = I.
     """
 
     det_min: float = 0.3
+    every: int = 8
 
     def __post_init__(self):
         _check("kernel_gradient_correction.det_min", self.det_min, strict=True)
+        if not (isinstance(self.every, int) and self.every >= 1):
+            raise ValueError(f"kernel_gradient_correction.every = {self.every!r}: must be an integer >= 1")
 
     def describe(self):
         return f"kernel-gradient correction (Bonet & Lok 1999), det_min = {self.det_min:g}"

@@ -153,8 +153,10 @@ def test_open_domain_ledger_closes(tmp_path):
 
 @pytest.mark.parametrize("name", shipped_scenes())
 def test_every_shipped_scene_runs_coarse(tmp_path, name):
-    # Given any shipped scene at a coarse resolution for a short time
+    # Given any shipped far-field scene at a coarse resolution for a short time
     scene = load_scene(name)
+    if scene.farfield is None:
+        pytest.skip("near-field scene: run by tests/sph")
     cells = max(40, scene.farfield.cells // 8)
     scene = load_scene(name, [("farfield.cells", cells), ("duration", min(scene.duration, 2.0)),
                               ("output.every", min(scene.duration, 2.0) / 4)])
