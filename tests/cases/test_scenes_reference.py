@@ -203,8 +203,8 @@ def test_breaking_solitary_runup_is_stable(tmp_path):
     with xr.open_dataset(tmp_path / "solitary_runup_breaking" / "farfield.nc") as ds:
         assert np.all(np.isfinite(ds["h"].values)) and float(ds["h"].min()) >= 0.0
     # and with the scene's Manning n = 0.01 the maximum runup is near the
-    # laboratory R/d (0.535 for the three nearest runs; measured 0.535; without
-    # friction the frictionless swash tongue climbs to R/d = 1.2)
+    # laboratory R/d (0.535 for the three nearest runs; measured 0.526 with the
+    # 1 mm wet depth; without friction the swash tongue climbs to R/d = 0.85)
     _, f = run(tmp_path, "solitary_runup_breaking")
     assert abs(f["error"]["relative_error"]) <= 0.2
     assert s["error"]["R_over_d"] > f["error"]["R_over_d"]
