@@ -1,6 +1,7 @@
 """The ``wavecouple`` command line (also ``python -m cases``).
 
     wavecouple run SCENE [--out DIR] [--set KEY=VALUE ...] [--unset KEY ...] [--no-progress]
+    wavecouple run --resume DIR
     wavecouple check SCENE [--set KEY=VALUE ...]
     wavecouple plot DIR
     wavecouple scenes
@@ -24,13 +25,25 @@ def _load(args):
 
 
 def cmd_run(args):
-    scene = _load(args)
-    from .runloop import run_scene
-    out = Path(args.out) if args.out else Path("runs") / scene.name
+    from .runloop import resume_run, run_scene
     progress = False if args.no_progress else None
-    summary = run_scene(scene, out, progress=progress)
+    if args.resume:
+        if args.scene or args.set or args.unset:
+            raise SceneError("--resume DIR continues a run folder as it was: give no SCENE, "
+                             "--set or --unset with it")
+        out = Path(args.resume)
+        summary = resume_run(out, progress=progress)
+        scene_name, duration = summary["name"], summary["duration"]
+    else:
+        if not args.scene:
+            raise SceneError("run: give a SCENE (a .toml file or a shipped scene's name), "
+                             "or --resume DIR")
+        scene = _load(args)
+        out = Path(args.out) if args.out else Path("runs") / scene.name
+        summary = run_scene(scene, out, progress=progress)
+        scene_name, duration = scene.name, scene.duration
     status = summary["status"]
-    print(f"{scene.name}: {status} at t = {summary['time_reached']:.6g} s of {scene.duration:g} s "
+    print(f"{scene_name}: {status} at t = {summary['time_reached']:.6g} s of {duration:g} s "
           f"in {summary['wall_seconds']['total']:.2f} s wall; output in {out}/")
     if summary.get("reason"):
         print(f"  reason: {summary['reason']}", file=sys.stderr)
@@ -101,7 +114,9 @@ def parser():
     p = argparse.ArgumentParser(prog="wavecouple", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="run a scene and write its run folder")
-    r.add_argument("scene", help="scene file (.toml) or the name of a shipped scene")
+    r.add_argument("scene", nargs="?", help="scene file (.toml) or the name of a shipped scene")
+    r.add_argument("--resume", metavar="DIR",
+                   help="continue an interrupted run from the checkpoint in its folder")
     r.add_argument("--out", help="run folder (default runs/NAME)")
     r.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a scene key, e.g. --set farfield.cells=1000")

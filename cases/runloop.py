@@ -8,11 +8,15 @@ and ``check()`` a blow-up test after every step.
 Snapshots fall exactly on multiples of ``output.every`` (the step is shortened
 to land on them). SIGINT and SIGTERM end the run after the current step; the
 files then hold every snapshot so far and ``summary.json`` says
-``"status": "interrupted"``. A numerical blow-up stops the run with a message
-naming time, place and quantity (``"status": "failed"``); nothing non-finite
-is written.
+``"status": "interrupted"``; ``wavecouple run --resume DIR`` continues it from
+the checkpoint written with the last snapshot, to the same final state as an
+uninterrupted run. A numerical blow-up stops the run with a message naming
+time, place and quantity (``"status": "failed"``); nothing non-finite is
+written.
 """
+import json
 import math
+import os
 import signal
 import sys
 import time as wallclock
@@ -38,8 +42,51 @@ def _has_shoreline(model, scene):
     return bool(rises and np.any(wet) and np.any(~wet))
 
 
-def run_scene(scene, out_dir, progress=None, model=None):
-    """Run a validated scene, writing the run folder; return the summary dict."""
+CHECKPOINT = "checkpoint.npz"
+SCENE_COPY = "scene.json"
+
+
+def _write_checkpoint(out, model, loop, gauges):
+    """Everything needed to continue the run exactly: model state, loop state, gauges."""
+    arrays = {f"model.{k}": np.asarray(v) for k, v in model.state_dict().items()}
+    if gauges is not None:
+        arrays.update({f"gauges.{k}": np.asarray(v) for k, v in gauges.state_dict().items()})
+    arrays["loop"] = np.array(json.dumps(loop))
+    tmp = out / (CHECKPOINT + ".tmp.npz")
+    np.savez(tmp, **arrays)
+    os.replace(tmp, out / CHECKPOINT)
+
+
+def _read_checkpoint(out):
+    with np.load(out / CHECKPOINT, allow_pickle=False) as z:
+        data = {k: z[k] for k in z.files}
+    loop = json.loads(str(data.pop("loop")))
+    model_state = {k[6:]: v for k, v in data.items() if k.startswith("model.")}
+    gauge_state = {k[7:]: v for k, v in data.items() if k.startswith("gauges.")}
+    return loop, model_state, gauge_state
+
+
+def resume_run(out_dir, progress=None):
+    """Continue the interrupted run in out_dir from its last checkpoint (``--resume``)."""
+    from .scene import SceneError, validate
+    out = Path(out_dir)
+    if not (out / CHECKPOINT).exists() or not (out / SCENE_COPY).exists():
+        raise SceneError(f"--resume {out}: no checkpoint in this folder (a run folder written "
+                         f"by `wavecouple run` holds {CHECKPOINT} and {SCENE_COPY})")
+    saved = json.loads((out / SCENE_COPY).read_text())
+    scene = validate(saved["raw"], name=saved["name"], source=saved["source"])
+    return run_scene(scene, out, progress=progress, resume=True)
+
+
+def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_after=None):
+    """Run a validated scene, writing the run folder; return the summary dict.
+
+    At every snapshot a checkpoint (model state, loop state, gauges) is written
+    beside the output; ``resume=True`` continues from it, appending to the
+    same files, so that an interrupted and resumed run ends in the same state
+    as an uninterrupted one. ``_stop_after`` (tests only) interrupts the run
+    after that many steps, as a signal would.
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t_build = wallclock.perf_counter()
@@ -52,30 +99,45 @@ def run_scene(scene, out_dir, progress=None, model=None):
     if duration - snap_times[-1] > 1e-9 * duration:
         snap_times.append(duration)
 
-    summary = {
-        "name": scene.name,
-        "scene": scene.source,
-        "status": "running",
-        "reason": None,
-        "duration": duration,
-        "models": {model.name: model.describe()},
-        "wall_seconds": {},
-        "steps": {},
-    }
-    diag0 = model.diagnostics()
-    write_summary(out / "summary.json", summary)
-
-    writer = SeriesWriter(out / f"{model.name}.nc", model.to_dataset(),
-                          title=f"wavecouple {model.name}: {scene.name}",
-                          attrs={"scene": scene.name})
     gauges = GaugeRecorder(scene.output.gauges) if scene.output.gauges else None
     shoreline = _has_shoreline(model, scene)
     wet_depth = scene.output.wet_depth
-    runup = -math.inf
-    runup_time = None
-    if shoreline:
-        runup = model.highest_wet_bed(wet_depth)
-        runup_time = model.time
+    if resume:
+        loop, model_state, gauge_state = _read_checkpoint(out)
+        model.load_state(model_state)
+        if gauges is not None:
+            gauges.load_state(gauge_state)
+        summary = json.loads((out / "summary.json").read_text())
+        summary["status"], summary["reason"] = "running", None
+        summary["resumed"] = summary.get("resumed", 0) + 1
+        diag0 = loop["diag0"]
+        shoreline = loop["shoreline"]
+        writer = SeriesWriter.reopen(out / f"{model.name}.nc", loop["snapshots"])
+    else:
+        summary = {
+            "name": scene.name,
+            "scene": scene.source,
+            "status": "running",
+            "reason": None,
+            "duration": duration,
+            "models": {model.name: model.describe()},
+            "wall_seconds": {},
+            "steps": {},
+        }
+        diag0 = model.diagnostics()
+        (out / SCENE_COPY).write_text(json.dumps(
+            {"name": scene.name, "source": scene.source, "raw": scene.raw}, indent=1))
+        (out / CHECKPOINT).unlink(missing_ok=True)
+        write_summary(out / "summary.json", summary)
+        writer = SeriesWriter(out / f"{model.name}.nc", model.to_dataset(),
+                              title=f"wavecouple {model.name}: {scene.name}",
+                              attrs={"scene": scene.name})
+        loop = {"next_snap": 0, "runup": -math.inf, "runup_time": None, "diag0": diag0,
+                "shoreline": shoreline, "snapshots": 0, "step_seconds": 0.0, "wall": 0.0}
+        if shoreline:
+            loop["runup"] = model.highest_wet_bed(wet_depth)
+            loop["runup_time"] = model.time
+    runup, runup_time = loop["runup"], loop["runup_time"]
     has_check = hasattr(model, "check")
 
     stop = {"signal": None}
@@ -93,20 +155,32 @@ def run_scene(scene, out_dir, progress=None, model=None):
     if progress is None:
         progress = sys.stderr.isatty()
     bar = None
+    shown = model.time
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=duration, unit="s", desc=scene.name, leave=True,
+        bar = tqdm(total=duration, initial=model.time, unit="s", desc=scene.name, leave=True,
                    bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} s [{elapsed}<{remaining}]")
-    shown = 0.0
 
     status, reason = "completed", None
     t0 = wallclock.perf_counter()
     step_seconds = 0.0
-    try:
+    steps_here = 0
+
+    def snapshot(next_snap):
         writer.append(model.to_dataset())
-        if gauges is not None:
-            gauges.record(model.time, model, force=True)
-        next_snap = 1
+        loop.update(next_snap=next_snap, runup=runup, runup_time=runup_time,
+                    snapshots=writer.records, wall=wall0 + wallclock.perf_counter() - t0,
+                    step_seconds=loop["step_seconds0"] + step_seconds)
+        _write_checkpoint(out, model, loop, gauges)
+
+    loop["step_seconds0"] = loop["step_seconds"]
+    wall0 = loop.get("wall", 0.0)
+    try:
+        if not resume:
+            if gauges is not None:
+                gauges.record(model.time, model, force=True)
+            snapshot(1)
+        next_snap = loop["next_snap"]
         while next_snap < len(snap_times):
             if stop["signal"] is not None:
                 raise Interrupted(f"interrupted by {stop['signal']} at t = {model.time:.6g} s")
@@ -123,6 +197,7 @@ def run_scene(scene, out_dir, progress=None, model=None):
             ts = wallclock.perf_counter()
             model.step(dt)
             step_seconds += wallclock.perf_counter() - ts
+            steps_here += 1
             if last:
                 model.time = target  # land exactly on the snapshot time
             if has_check:
@@ -134,13 +209,15 @@ def run_scene(scene, out_dir, progress=None, model=None):
                 if z > runup:
                     runup, runup_time = z, model.time
             if last:
-                writer.append(model.to_dataset())
                 next_snap += 1
+                snapshot(next_snap)
             if bar is not None and (last or model.time - shown > 0.01 * duration):
                 bar.update(model.time - shown)
                 shown = model.time
+            if _stop_after is not None and steps_here >= _stop_after:
+                stop["signal"] = "test stop"
     except Interrupted as e:
-        status, reason = "interrupted", str(e)
+        status, reason = "interrupted", str(e) + "; continue with wavecouple run --resume DIR"
     except KeyboardInterrupt:
         status, reason = "interrupted", f"interrupted at t = {model.time:.6g} s"
     except Exception as e:  # a blow-up or any other failure: keep what was written
@@ -149,7 +226,8 @@ def run_scene(scene, out_dir, progress=None, model=None):
             if getattr(e, attr, None) is not None:
                 summary.setdefault("failure", {})[attr] = getattr(e, attr)
     finally:
-        wall = wallclock.perf_counter() - t0
+        wall = wall0 + wallclock.perf_counter() - t0
+        step_total = loop["step_seconds0"] + step_seconds
         for s, h in old.items():
             signal.signal(s, h)
         if bar is not None:
@@ -163,8 +241,7 @@ def run_scene(scene, out_dir, progress=None, model=None):
         summary["time_reached"] = model.time
         summary["snapshots"] = writer.records
         summary["wall_seconds"] = {"total": wall + build_seconds, "build": build_seconds,
-                                   model.name: step_seconds,
-                                   "output": wall - step_seconds}
+                                   model.name: step_total, "output": wall - step_total}
         summary["steps"] = {model.name: getattr(model, "steps", None)}
         if hasattr(model, "retries"):
             summary["steps"][f"{model.name}_positivity_retries"] = model.retries
@@ -184,6 +261,8 @@ def run_scene(scene, out_dir, progress=None, model=None):
                 summary["error"] = evaluate(scene, model, summary, series)
             except (OSError, ValueError) as e:  # reference data missing or not applicable
                 summary["error"] = {"unavailable": f"{type(e).__name__}: {e}"}
+        if status == "completed":
+            (out / CHECKPOINT).unlink(missing_ok=True)
         write_summary(out / "summary.json", summary)
     return summary
 

@@ -55,6 +55,17 @@ class SeriesWriter:
         self.records = 0
         self.nc.sync()
 
+    @classmethod
+    def reopen(cls, path, records):
+        """Continue a series file after its first ``records`` records (a resumed run)."""
+        self = cls.__new__(cls)
+        self.path = Path(path)
+        self.nc = netCDF4.Dataset(self.path, "a")
+        self.timed = [name for name, v in self.nc.variables.items()
+                      if v.dimensions[:1] == ("time",) and name != "time"]
+        self.records = int(records)
+        return self
+
     def append(self, ds):
         k = self.records
         self.nc["time"][k] = float(ds["time"])
@@ -108,6 +119,22 @@ class GaugeRecorder:
         self.t[self.n] = t
         self.eta[self.n] = self._buf
         self.n += 1
+
+    def state_dict(self):
+        """Buffers and counters, for a checkpoint."""
+        return {"t": self.t[:self.n], "eta": self.eta[:self.n],
+                "counters": np.array([self.n, self.stride, self.calls]),
+                "pending": np.array([np.nan if self._pending is None else self._pending]),
+                "buf": self._buf}
+
+    def load_state(self, state):
+        n, self.stride, self.calls = (int(v) for v in state["counters"])
+        self.n = n
+        self.t[:n] = state["t"]
+        self.eta[:n] = state["eta"]
+        p = float(state["pending"][0])
+        self._pending = None if np.isnan(p) else p
+        self._buf[:] = state["buf"]
 
     def series(self, every=None):
         t = self.t[:self.n]

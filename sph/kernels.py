@@ -18,12 +18,13 @@ v_ab = v_a - v_b, r = |x_ab|, every particle has the same mass m = rho0 dx^2):
   Int. J. Numer. Meth. Fluids 92?, and Fourtakas et al. 2019 Comput. Fluids 190,
   doi:10.1016/j.compfluid.2019.06.009), linearised in rho0 g dz / B (error below
   1e-4 of the term at h = 1.3 dx); 0 for the plain Molteni term.
-- Momentum: dv_a/dt = L_a m sum_b (p_a/rho_a^2 + p_b/rho_b^2) F_ab x_ab + g
-  + viscous terms, L_a the optional kernel-gradient correction (Bonet & Lok
-  1999, Comput. Methods Appl. Mech. Engrg. 180, doi:10.1016/S0045-7825(99)00051-1),
-  L_a = (sum_b V_b F_ab x_ab x_ab^T)^-1 (I without the correction), evaluated
-  in the previous step's pair loop (one pair loop per step) and applied to
-  the particle's sum, so it costs no flops per pair beyond the moment.
+- Momentum: dv_a/dt = m sum_b (p_a/rho_a^2 + p_b/rho_b^2) F_ab L_ab x_ab + g
+  + viscous terms, L_ab = (L_a + L_b)/2 the optional kernel-gradient correction
+  (Bonet & Lok 1999, Comput. Methods Appl. Mech. Engrg. 180,
+  doi:10.1016/S0045-7825(99)00051-1), L_a = (sum_b V_b F_ab x_ab x_ab^T)^-1,
+  evaluated in a previous step's pair loop (one pair loop per step); wall
+  particles carry the value of a perfect lattice. The pair force stays
+  antisymmetric, so momentum is conserved and the bed carries the weight.
 - Artificial viscosity (optional; Monaghan 1992, Annu. Rev. Astron. Astrophys. 30,
   doi:10.1146/annurev.aa.30.090192.002551): Pi_ab = -alpha c0 h mu_ab / rho_bar,
   mu_ab = v_ab.x_ab / (r^2 + 0.01 h^2) where v_ab.x_ab < 0; adds m Pi_ab F_ab x_ab.
@@ -320,6 +321,8 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
             mxx = 0.0
             mxz = 0.0
             mzz = 0.0
+            scx = 0.0
+            scz = 0.0
             for jz in range(max(iz - reach, 0), min(iz + reach + 1, ncz)):
                 row = jz * ncx
                 b0 = cell_start[row + max(ix - reach, 0)]
@@ -336,11 +339,17 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
                     fp = (pra + pr[b]) * f
                     acx += fp * dx
                     acz += fp * dz
-                    if kgc_det_min is not None and kgc_update:
-                        fv = f * irho[b]
-                        mxx += fv * dx * dx
-                        mxz += fv * dx * dz
-                        mzz += fv * dz * dz
+                    if kgc_det_min is not None:
+                        bxx = lxx[b]
+                        bxz = lxz[b]
+                        bzz = lzz[b]
+                        scx += fp * (bxx * dx + bxz * dz)
+                        scz += fp * (bxz * dx + bzz * dz)
+                        if kgc_update:
+                            fv = f * irho[b]
+                            mxx += fv * dx * dx
+                            mxz += fv * dx * dz
+                            mzz += fv * dz * dz
                     dvx = ua - u[b]
                     dvz = wa - w[b]
                     vx = dvx * dx + dvz * dz
@@ -364,9 +373,9 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
                             dr -= hydro_dg * dz
                         dd += (0.0 if is_wall else dr) * f * irho[b]
             if kgc_det_min is not None:
-                # corrected pressure gradient L_a sum_b (...) F x_ab, L_a from the previous step
-                cx = axx * acx + axz * acz
-                acz = axz * acx + azz * acz
+                # sum_b (...) F (L_a + L_b)/2 x_ab = (L_a sum_b (...) F x_ab + sum_b (...) F L_b x_ab) / 2
+                cx = 0.5 * (axx * acx + axz * acz + scx)
+                acz = 0.5 * (axz * acx + azz * acz + scz)
                 acx = cx
             # totals
             acx = m * acx

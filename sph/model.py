@@ -245,6 +245,11 @@ class WCSPH2D:
                           if density_diffusion is not None and density_diffusion.hydrostatic else None)
         self._kgc = self.kgc.det_min if self.kgc is not None else None
         self.kgc_every = self.kgc.every if self.kgc is not None else 1
+        if self.kgc is not None:
+            lw = 1.0 / lattice_moment(self.h, dx)
+            walls = P.kind[:P.n_used] == K.WALL
+            P.S[K.LXX, :P.n_used][walls] = lw
+            P.S[K.LZZ, :P.n_used][walls] = lw
 
         # ---------------------------------------------------------- columns for the output
         spacing = float(column_spacing) if column_spacing is not None else dx
@@ -259,6 +264,8 @@ class WCSPH2D:
         self._vmax = abs(float(velocity))
         self._amax = self.g
         self._sort_from_state()
+        if self.kgc is not None:
+            self._initial_correction()
 
     # ------------------------------------------------------------------ internals
     def _grid(self):
@@ -289,6 +296,18 @@ class WCSPH2D:
         P = self.particles
         K.wall_pressure(P.S, P.kind, P.pid, self._cell_start, self._wall_idx, self.n_wall,
                         *self._grid(), self.h, self.g, self.rho0, self.b_eos, P.SW, P.kind_w, P.pid_w)
+
+    def _initial_correction(self):
+        """One pair loop with dt = 0: fills the kernel-gradient correction of the initial state."""
+        P = self.particles
+        self._wall_pressure()
+        K.force_and_update(P.S, P.kind, P.pid, self._cell_start, self._fluid_idx, self.n_fluid,
+                           self._wall_idx, self.n_wall, P.SW, P.kind_w, P.pid_w, self._stats,
+                           *self._grid(), self.h, self.mass, self.g, self.c0, 0.0, 0.0, True,
+                           None, None, None, None, self._kgc, True, self.wall_viscosity)
+        f = self._fluid_idx[:self.n_fluid]
+        for row in (K.LXX, K.LXZ, K.LZZ):
+            P.S[row, f] = P.SW[row, f]
 
     # ------------------------------------------------------------------ protocol
     def max_dt(self):
@@ -485,6 +504,15 @@ class WCSPH2D:
             "left": self.left.describe(),
             "right": self.right.describe(),
         }
+
+
+def lattice_moment(h, dx):
+    """Diagonal of the first moment sum_b dx^2 F(r_ab) x_ab x_ab^T on a perfect square lattice (1 if exact)."""
+    n = int(math.ceil(2.0 * h / dx)) + 1
+    i, j = np.meshgrid(np.arange(-n, n + 1), np.arange(-n, n + 1))
+    r = np.hypot(i, j) * dx
+    f = np.array([K.kernel_f(v, h) for v in r.ravel()]).reshape(r.shape)
+    return float(np.sum(dx * dx * f * (i * dx) ** 2))
 
 
 def column_state(model, xs, dz=None):

@@ -100,17 +100,17 @@ class DensityDiffusionFourtakas:
 class KernelGradientCorrection:
     """Kernel-gradient correction of the pressure gradient (Bonet & Lok 1999, doi:10.1016/S0045-7825(99)00051-1).
 
-    The pressure-gradient sum of particle a is multiplied by
-    L_a = (sum_b V_b F_ab x_ab x_ab^T)^-1, the inverse of the discrete first
-    moment, which is the identity for exact integration and about 0.975 I on a
-    square lattice at h = 1.3 dx: that deficit is the +2.5 % hydrostatic bias it
-    removes. Applied to the particle's sum (not pair by pair) it costs no flops
-    per pair beyond the moment, but the pair forces are no longer antisymmetric:
-    total momentum is conserved only to O(L - I) (the tests check momentum
-    conservation without it). L_a comes from a previous step's pair loop and is
-    refreshed every ``every`` steps (positions move < 0.05 dx per step), so the
-    correction costs no extra pair loop. Where det(moment) < ``det_min`` (a
-    particle with a badly truncated support, e.g. spray) L = I.
+    grad W is replaced by L_ab grad W in the pressure term, L_ab = (L_a + L_b)/2
+    (antisymmetric pair force: momentum conserved, the bed carries exactly the
+    weight), L_a = (sum_b V_b F_ab x_ab x_ab^T)^-1 the inverse of the discrete
+    first moment, which is the identity for exact integration and about 0.975 I
+    on a square lattice at h = 1.3 dx: that deficit is the +2.5 % hydrostatic
+    bias it removes. Wall particles carry the perfect-lattice value. L_a comes
+    from a previous step's pair loop, refreshed every ``every`` steps (positions
+    move < 0.05 dx per step), so the correction costs no extra pair loop. Where
+    det(moment) < ``det_min`` (a badly truncated support, e.g. spray) L = I.
+    (Applying L_a alone to the particle's sum is cheaper but not antisymmetric:
+    measured, it left the bed pressure 2 % low in the still tank.)
     """
 
     det_min: float = 0.3

@@ -274,6 +274,25 @@ class ShallowWater1D:
         self.steps += 1
         self._speed = s
 
+    def state_dict(self):
+        """The full state, for a checkpoint: resuming from it continues bit for bit."""
+        return {"q": self.q, "zb": self.zb, "params": self._params, "ledger": self.ledger,
+                "regime_counts": self.regime_counts,
+                "scalars": np.array([self.time, self._speed, self.steps, self.retries])}
+
+    def load_state(self, state):
+        if state["q"].shape != self.q.shape:
+            raise ValueError(f"checkpoint has {state['q'].shape[1] - 2 * K.NG} cells, the scene "
+                             f"{self.cells}")
+        self.q[:] = state["q"]
+        self.zb[:] = state["zb"]
+        self._params[:] = state["params"]
+        self.ledger[:] = state["ledger"]
+        self.regime_counts[:] = state["regime_counts"]
+        t, speed, steps, retries = state["scalars"]
+        self.time, self._speed = float(t), float(speed)
+        self.steps, self.retries = int(steps), int(retries)
+
     def check(self):
         """Raise BlowUp naming time, place and quantity if the state is not finite or h < 0."""
         i = K.check_finite(self.q[0], self.q[1])
