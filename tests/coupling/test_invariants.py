@@ -1,0 +1,51 @@
+"""The Riemann invariants and their sign conventions, stated once in coupling.invariants."""
+import math
+
+import numpy as np
+import pytest
+
+from coupling import invariants as inv
+from waves1d import riemann as far
+
+G = 9.81
+
+
+@pytest.mark.parametrize("h, u", [(1.0, 0.0), (0.3, 1.2), (2.0, -0.7), (0.05, 3.0)])
+def test_round_trip(h, u):
+    # Given a state; then (h, u) -> (R+, R-) -> (h, u) to round-off
+    rp, rm = inv.riemann_invariants(h, u, G)
+    assert rp - rm == pytest.approx(4 * math.sqrt(G * h), rel=1e-14)
+    h2, u2 = inv.state_from_invariants(rp, rm, G)
+    assert h2 == pytest.approx(h, rel=1e-13) and u2 == pytest.approx(u, abs=1e-14)
+
+
+def test_dry_state():
+    # Given R+ <= R-; then the state is dry
+    assert inv.state_from_invariants(1.0, 2.0, G)[0] == 0.0
+
+
+@pytest.mark.parametrize("side", [-1, 1])
+@pytest.mark.parametrize("h, u", [(1.0, 0.4), (0.5, -0.9), (0.2, 2.5)])
+def test_far_field_kernels_use_the_same_conventions(side, h, u):
+    # Given the far-field kernel helpers (outward frame, numba) and these definitions;
+    # then the outward pair, its inverse and the regime agree exactly
+    rp, rm = inv.riemann_invariants(h, u, G)
+    w_out, w_in = inv.outward(rp, rm, side)
+    k_out, k_in = far.invariants(h, side * u, G)
+    assert (k_out, k_in) == pytest.approx((w_out, w_in), abs=1e-14)
+    hb, unb = far.state_from_invariants(w_out, w_in, G)
+    assert hb == pytest.approx(h, rel=1e-13) and side * unb == pytest.approx(u, abs=1e-14)
+    assert far.regime(h, side * u, G) == inv.regime(h, u, G, side)
+    assert inv.from_outward(*inv.outward(rp, rm, side), side) == pytest.approx((rp, rm))
+
+
+def test_regimes_follow_the_talks_table():
+    # Given a right-hand side (outward +x): flow towards +x leaves, towards -x enters
+    assert inv.regime(1.0, 0.5, G, +1) == inv.SUBCRITICAL_OUTFLOW
+    assert inv.regime(1.0, -0.5, G, +1) == inv.SUBCRITICAL_INFLOW
+    assert inv.regime(0.1, 2.0, G, +1) == inv.SUPERCRITICAL_OUTFLOW
+    assert inv.regime(0.1, -2.0, G, +1) == inv.SUPERCRITICAL_INFLOW
+    # and on a left-hand side the same flows are mirrored
+    assert inv.regime(1.0, 0.5, G, -1) == inv.SUBCRITICAL_INFLOW
+    assert inv.regime(0.1, -2.0, G, -1) == inv.SUPERCRITICAL_OUTFLOW
+    assert inv.froude(1.0, math.sqrt(G), G) == pytest.approx(1.0)
