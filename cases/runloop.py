@@ -278,4 +278,7 @@ def ledger(d0, d1):
     return {"volume_start": d0["volume"], "volume_end": d1["volume"], "inflow": inflow,
             "clipped_roundoff": clipped, "defect": defect, "defect_relative": defect / scale,
             "most_negative_stage_depth": d1.get("most_negative_stage_depth", 0.0),
+            "energy_start": d0.get("energy"), "energy_end": d1.get("energy"),
+            "energy_in": (d1.get("energy_in_left", 0.0) - d0.get("energy_in_left", 0.0)
+                          + d1.get("energy_in_right", 0.0) - d0.get("energy_in_right", 0.0)),
             "units": "m^2 (volume per unit width)"}

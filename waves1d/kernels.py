@@ -30,7 +30,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .riemann import (REGIME_NAMES, SUBCRITICAL_INFLOW, SUPERCRITICAL_INFLOW,
+from .riemann import (REGIME_NAMES, SUBCRITICAL_INFLOW, SUBCRITICAL_OUTFLOW, SUPERCRITICAL_INFLOW,
                       SUPERCRITICAL_OUTFLOW, depth_from_discharge, invariants,
                       limited_slope, numerical_flux, regime,
                       state_from_invariants)
@@ -65,8 +65,11 @@ def ssp_coefficients(order):
 # Ledger slots
 # L_MOST_NEGATIVE: the most negative depth any stage produced before clipping
 # (0 when none did): round-off only, or the step would have been retried.
+# L_E_LEFT / L_E_RIGHT: energy brought in through each side, the face mass flux
+# times the Bernoulli head u^2/2 + g (h + z_b) of the boundary (ghost) state.
 L_IN_LEFT, L_IN_RIGHT, L_CLIPPED, L_MOM_LEFT, L_MOM_RIGHT, L_MOST_NEGATIVE = 0, 1, 2, 3, 4, 5
-N_LEDGER = 6
+L_E_LEFT, L_E_RIGHT = 6, 7
+N_LEDGER = 8
 
 
 @njit(cache=True, inline="always")
@@ -243,6 +246,19 @@ def boundary_state(kind, side, h_i, u_i, zb_b, params, t, g):
         # params = [q, level (NaN: none)]
         q_n = side * params[0]
         lev = params[1]
+        if q_n < 0.0 and not math.isnan(lev):
+            # inflow data (q, level): when they are supercritical both characteristics
+            # enter and both are imposed, unless the water inside is deeper than the
+            # conjugate depth of the data (Belanger): the jump is then pushed onto
+            # the inlet, which is drowned and subcritical.
+            hd = max(lev - zb_b, 0.0)
+            if hd > 0.0:
+                ud = params[0] / hd
+                fr2 = ud * ud / (g * hd)
+                conjugate = 0.5 * hd * (math.sqrt(1.0 + 8.0 * fr2) - 1.0)
+                drowned = reg <= SUBCRITICAL_OUTFLOW and h_i > conjugate
+                if fr2 > 1.0 and not drowned:
+                    return hd, ud, SUPERCRITICAL_INFLOW
         if reg == SUPERCRITICAL_INFLOW and not math.isnan(lev):
             hb = max(lev - zb_b, 0.0)
             return hb, (params[0] / hb if hb > 0.0 else 0.0), reg
@@ -320,6 +336,14 @@ def max_wave_speed(h, hu, h_dry):
     return s
 
 
+@njit(cache=True, inline="always")
+def boundary_head(h, hu, zb, i, g, h_dry):
+    """Bernoulli head u^2/2 + g (h + z_b) (m^2/s^2) of cell i (a ghost: the boundary state)."""
+    hi = h[i]
+    u = hu[i] / hi if hi > h_dry else 0.0
+    return 0.5 * u * u + g * (hi + zb[i])
+
+
 @njit(cache=True)
 def ssp_step(q, zb, work, scratch, dt, t, dx, g, h_dry, order, limiter, flux,
              kinds, params, manning_n, ledger, regime_counts, negative_tolerance,
@@ -388,10 +412,14 @@ def ssp_step(q, zb, work, scratch, dt, t, dx, g, h_dry, order, limiter, flux,
         acc[L_CLIPPED] += face_flux[4]
         if face_flux[5] < acc[L_MOST_NEGATIVE]:
             acc[L_MOST_NEGATIVE] = face_flux[5]
+        acc[L_E_LEFT] += dt * w_c[st] * face_flux[0] * boundary_head(hh, qq, zb, NG - 1, g, h_dry)
+        acc[L_E_RIGHT] -= dt * w_c[st] * face_flux[1] * boundary_head(hh, qq, zb, n_tot - NG, g,
+                                                                       h_dry)
         src = dst
     fill_ghosts(h0, hu0, zb, kinds, params, t + dt, g, h_dry, regimes)
-    for m in range(N_LEDGER - 1):
-        ledger[m] += acc[m]
+    for m in range(N_LEDGER):
+        if m != L_MOST_NEGATIVE:
+            ledger[m] += acc[m]
     if acc[L_MOST_NEGATIVE] < ledger[L_MOST_NEGATIVE]:
         ledger[L_MOST_NEGATIVE] = acc[L_MOST_NEGATIVE]
     for s in range(2):

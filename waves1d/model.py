@@ -245,10 +245,15 @@ class ShallowWater1D:
                                   (K.L_MOM_LEFT, 2, 1), (K.L_MOM_RIGHT, 3, -1)):
                 acc[slot] += sign * dt * w_c[st] * face_flux[f]
             acc[K.L_CLIPPED] += face_flux[4]
+            acc[K.L_E_LEFT] += dt * w_c[st] * face_flux[0] * K.boundary_head(
+                hh, qq, self.zb, K.NG - 1, self.g, self.dry_depth)
+            acc[K.L_E_RIGHT] -= dt * w_c[st] * face_flux[1] * K.boundary_head(
+                hh, qq, self.zb, hh.shape[0] - K.NG, self.g, self.dry_depth)
             src = dst
         K.fill_ghosts(q[0], q[1], self.zb, self._kinds, self._params, self.time + dt, self.g,
                       self.dry_depth, regimes)
-        self.ledger[:K.N_LEDGER - 1] += acc[:K.N_LEDGER - 1]
+        keep = np.arange(K.N_LEDGER) != K.L_MOST_NEGATIVE
+        self.ledger[keep] += acc[keep]
         return s_max
 
     def step(self, dt, _depth=0):
@@ -320,6 +325,8 @@ class ShallowWater1D:
             "inflow_right": float(self.ledger[K.L_IN_RIGHT]),
             "clipped": float(self.ledger[K.L_CLIPPED]),
             "most_negative_stage_depth": float(self.ledger[K.L_MOST_NEGATIVE]),
+            "energy_in_left": float(self.ledger[K.L_E_LEFT]),
+            "energy_in_right": float(self.ledger[K.L_E_RIGHT]),
         }
 
     def regimes(self):

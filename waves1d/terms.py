@@ -73,7 +73,11 @@ class Discharge(Boundary):
     """Imposed unit discharge q (m^2/s, positive towards +x).
 
     Subcritical: the depth follows from q and the outgoing invariant.
-    Supercritical inflow: depth from ``level`` (surface elevation, m) when given.
+    Supercritical inflow: when ``level`` (surface elevation, m) is given and
+    (q, level) is supercritical, both depth and velocity are imposed, unless
+    the water inside is deeper than the conjugate depth of that state (the
+    hydraulic jump is then pushed onto the inlet, which is drowned and treated
+    as subcritical).
     """
 
     q: float
