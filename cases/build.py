@@ -68,11 +68,22 @@ def build_farfield(scene):
                            order=far.order, dry_depth=far.dry_depth, dispersion=dispersion,
                            breaking=breaking)
     h, u = initial_depth(scene, model.x)
+    for side, spec, i in (("left", far.left, 0), ("right", far.right, -1)):
+        # the wave rides on the depth of the boundary cell: it must be wet
+        if spec.type == "wave" and not spec.wave["amplitude"] <= 2.0 * h[i]:
+            raise SceneError(f"farfield.{side}.wave.amplitude = {spec.wave['amplitude']:g}: more "
+                             f"than twice the depth {h[i]:g} m of the boundary cell at "
+                             f"x = {model.x[i]:g} at t = 0")
     sol = scene.initial.solitary
     if sol is not None:
         d = float(np.interp(sol.crest, model.x, h))
-        if d <= 0.0:
+        # the depth of the cells around the crest, and the still depth exactly at it
+        d_min = min(d, scene.initial.level_at(sol.crest) - float(scene.bed(sol.crest)))
+        if d_min <= 0.0:
             raise SceneError(f"initial.solitary.crest = {sol.crest:g}: the bed is dry there")
+        if sol.amplitude > 2.0 * d_min:
+            raise SceneError(f"initial.solitary.amplitude = {sol.amplitude:g}: more than twice "
+                             f"the still depth {d_min:g} m at the crest")
         eta, us = solitary_wave(model.x, sol.amplitude, d, sol.crest, scene.gravity)
         wet = h > 0.0
         u = np.where(wet, u + us, u)
@@ -83,7 +94,10 @@ def build_farfield(scene):
 
 def build(scene):
     """The model a scene runs: the far field, or (later) the near field or the coupler."""
+    if scene.nearfield is not None and scene.farfield is not None:
+        raise SceneError("scene: a far field and a near field together need the coupler, "
+                         "which is not available in this version; keep one of the two")
     if scene.nearfield is not None:
-        raise SceneError("nearfield: the SPH near field is not available in this version; "
-                         "remove [nearfield] to run the far field alone")
+        from .nearfield import build_nearfield
+        return build_nearfield(scene)
     return build_farfield(scene)

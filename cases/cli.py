@@ -5,6 +5,8 @@
     wavecouple check SCENE [--set KEY=VALUE ...]
     wavecouple plot DIR
     wavecouple scenes
+    wavecouple study SCENE|STUDY [--vary KEY=V1,V2,... ...] [--reference analytic|data|finest]
+                     [--metric NAME] [--out DIR] [--workers N] [--scheduler ADDRESS]
 
 SCENE is a TOML file or the name of a scene shipped in cases/scenes/. Exit
 status: 0 success, 1 a run that failed or was interrupted, 2 invalid input
@@ -72,16 +74,26 @@ def cmd_check(args):
     print(f"  duration {scene.duration:g} s, gravity {scene.gravity:g} m/s^2, "
           f"snapshots every {scene.output.every:g} s")
     d = model.describe()
-    print(f"  far field: x = [{scene.farfield.x[0]:g}, {scene.farfield.x[1]:g}] m, "
-          f"{d['cells']} cells of {d['dx']:.4g} m, CFL {d['cfl']:g}")
-    print(f"    scheme: {d['scheme']}")
+    if scene.farfield is not None:
+        print(f"  far field: x = [{scene.farfield.x[0]:g}, {scene.farfield.x[1]:g}] m, "
+              f"{d['cells']} cells of {d['dx']:.4g} m, CFL {d['cfl']:g}")
+        print(f"    scheme: {d['scheme']}")
+        n_units, unit = d["cells"], "cell-updates"
+    else:
+        x = scene.nearfield["x"]
+        p = d["particles"]
+        print(f"  near field (SPH): x = [{x[0]:g}, {x[1]:g}] m, dx = {d['dx']:g} m, "
+              f"h = {d['h']:.4g} m, {p['fluid']:,} fluid and {p['wall']:,} wall particles, "
+              f"c0 = {d['sound_speed']:.4g} m/s, CFL {d['cfl']:g}")
+        print(f"    integrator: {d['integrator']}")
+        n_units, unit = p["fluid"], "particle-steps"
     print(f"    terms: {', '.join(d['terms'])}")
     print(f"    left: {d['left']}; right: {d['right']}")
     dt = model.max_dt()
     if dt < float("inf"):
         steps = scene.duration / dt
         print(f"    first step {dt:.3g} s: about {steps:,.0f} steps, "
-              f"{steps * d['cells']:.3g} cell-updates")
+              f"{steps * n_units:.3g} {unit}")
     if scene.output.gauges:
         print(f"  gauges at x = {', '.join(f'{g:g}' for g in scene.output.gauges)} m")
     if scene.reference:
@@ -110,6 +122,36 @@ def cmd_scenes(args):
     return 0
 
 
+def cmd_study(args):
+    from . import study as st
+    if args.list:
+        for name in st.shipped_studies():
+            s = st.load_study(st.STUDIES_DIR / f"{name}.toml")
+            first = s.description.strip().splitlines()
+            print(f"{name:28s} {first[0] if first else ''}")
+        return 0
+    if args.scene is None:
+        raise SceneError("study: give a scene (with --vary) or a shipped study; "
+                         "`wavecouple study --list` lists the shipped studies")
+    if args.workers is not None and args.workers < 1:
+        raise SceneError(f"--workers {args.workers}: must be an integer >= 1")
+    study = st.study_from_args(args)
+    out = Path(args.out) if args.out else Path("studies") / study.name
+    result = st.run_study(study, out, reference=args.reference, metric=args.metric,
+                          workers=args.workers, scheduler=args.scheduler)
+    kind = result["reference_kind"] or "the finest variant"
+    print(f"study {result['study']}: scene {result['scene']}, error {result['metric']} "
+          f"against {kind}; wall s = total - build")
+    print()
+    print(st.markdown(result))
+    print()
+    print(f"written: {out}/study.csv, {out}/study.nc, {out}/frontier.png; runs in {out}/runs/")
+    bad = [r for r in result["rows"] if r["status"] != "completed"]
+    for r in bad:
+        print(f"  {r['variant']}: {r['status']}: {r['reason']}", file=sys.stderr)
+    return 1 if bad else 0
+
+
 def parser():
     p = argparse.ArgumentParser(prog="wavecouple", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -134,6 +176,33 @@ def parser():
     pl.set_defaults(func=cmd_plot)
     s = sub.add_parser("scenes", help="list the scenes shipped in cases/scenes/")
     s.set_defaults(func=cmd_scenes)
+    st = sub.add_parser("study", help="run a scene over variants: error against wall time",
+                        description="Run a scene over the cartesian product of the --vary lists "
+                        "(or a study shipped in cases/studies/) and write the error against the "
+                        "reference and the wall time of each variant: DIR/study.csv, DIR/study.nc, "
+                        "DIR/frontier.png. See cases/study.py for the syntax.")
+    st.add_argument("scene", nargs="?", help="scene (file or shipped name) or a study "
+                    "(shipped name or a study .toml with a `scene` key)")
+    st.add_argument("--vary", action="append", metavar="KEY=V1,V2,...",
+                    help="values of a scene key, TOML values separated by commas outside "
+                    "{}/[]/quotes; `unset` removes the key, e.g. --vary farfield.cells=100,200 "
+                    "--vary 'farfield.dispersion=unset,{model = \"sgn\"}'")
+    st.add_argument("--set", action="append", metavar="KEY=VALUE",
+                    help="override a scene key in every variant")
+    st.add_argument("--unset", action="append", metavar="KEY",
+                    help="remove a scene key in every variant")
+    st.add_argument("--reference", choices=("analytic", "data", "finest"),
+                    help="the scene's [reference] (analytic or data; default when it has one) or "
+                    "the finest variant (L1 of the final eta)")
+    st.add_argument("--metric",
+                    help="a key of summary['error'] to tabulate instead of the primary one")
+    st.add_argument("--out", help="study folder (default studies/NAME)")
+    st.add_argument("--workers", type=int, help="local processes (default: os.cpu_count())")
+    st.add_argument("--scheduler", metavar="ADDRESS",
+                    help="run on a dask.distributed cluster (e.g. tcp://host:8786); needs the "
+                    "optional extra wavecouple[cluster]")
+    st.add_argument("--list", action="store_true", help="list the shipped studies")
+    st.set_defaults(func=cmd_study)
     return p
 
 

@@ -26,7 +26,9 @@ def airy_kh(period, depth, g):
     k = omega / math.sqrt(g * depth)
     for _ in range(50):
         f = g * k * math.tanh(k * depth) - omega ** 2
-        df = g * math.tanh(k * depth) + g * k * depth / math.cosh(k * depth) ** 2
+        # sech^2(kh) underflows to 0 in deep water (cosh overflows beyond kh ~ 710)
+        sech2 = 1.0 / math.cosh(k * depth) ** 2 if k * depth < 300.0 else 0.0
+        df = g * math.tanh(k * depth) + g * k * depth * sech2
         k_new = k - f / df
         if abs(k_new - k) < 1e-14 * k:
             k = k_new
@@ -47,7 +49,7 @@ def _waves(scene):
     ini = scene.initial
     far = scene.farfield
     if ini.solitary is not None:
-        d = ini.level - float(scene.bed(ini.solitary.crest))
+        d = ini.level_at(ini.solitary.crest) - float(scene.bed(ini.solitary.crest))
         a = ini.solitary.amplitude
         k = math.sqrt(3 * a / (4 * d ** 2 * (d + a)))
         # effective wavelength of a solitary wave: the width holding 95 % of its mass
@@ -59,7 +61,7 @@ def _waves(scene):
             if spec.type != "wave":
                 continue
             xb = far.x[0] if side == "left" else far.x[1]
-            d = ini.level - float(scene.bed(xb))
+            d = ini.level_at(xb) - float(scene.bed(xb))
             a = spec.wave["amplitude"]
             if spec.wave["kind"] == "sine":
                 kh = airy_kh(spec.wave["period"], d, g)
@@ -74,6 +76,8 @@ def _waves(scene):
 
 def report(scene, model):
     """Lines of text: the numbers, and the terms needed, lacking or droppable."""
+    if scene.farfield is None:
+        return report_nearfield(scene, model)
     g = scene.gravity
     lines = ["effects this scene calls for:"]
     far = scene.farfield
@@ -183,9 +187,41 @@ def _froude(scene, model):
         if spec.type != "discharge":
             continue
         xb = far.x[0] if side == "left" else far.x[1]
-        d = scene.initial.level - float(scene.bed(xb)) if spec.level is None else \
+        d = scene.initial.level_at(xb) - float(scene.bed(xb)) if spec.level is None else \
             spec.level - float(scene.bed(xb))
         if d > 0:
-            fr = abs(spec.q) / (d * math.sqrt(g * d))
+            fr = abs(spec.q) / d / math.sqrt(g * d)  # d * sqrt(g d) underflows for tiny d
             best = fr if best is None else max(best, fr)
     return best
+
+
+def report_nearfield(scene, model):
+    """The near field's numbers: Mach number, resolution of the depth, Reynolds number."""
+    d = model.describe()
+    g = scene.gravity
+    zb = scene.bed
+    x0, x1 = scene.nearfield["x"]
+    xs = np.linspace(x0, x1, 401)
+    if scene.initial.dam is not None:
+        lev = max(scene.initial.dam.left_level, scene.initial.dam.right_level)
+    else:
+        lev = scene.initial.level
+    depth = float(np.max(np.maximum(lev - zb(xs), 0.0)))
+    u_max = math.sqrt(2 * g * depth) if depth > 0 else 0.0
+    lines = ["effects this scene calls for (near field):"]
+    lines.append(f"  deepest water {depth:.3g} m = {depth / d['dx']:.3g} particle spacings; "
+                 f"free-fall speed sqrt(2 g H) = {u_max:.3g} m/s")
+    if u_max > 0:
+        mach = u_max / d["sound_speed"]
+        lines.append(f"  Mach number {mach:.3g} (weak compressibility needs <= 0.1: density "
+                     f"varies by about Ma^2 = {100 * mach ** 2:.2g} %)")
+    terms = " ".join(d["terms"])
+    lines.append("terms:")
+    lines.append("  viscosity: " + ("present" if "viscosity" in terms else
+                 "ABSENT - the particles will be noisy; add nearfield.viscosity"))
+    lines.append("  density diffusion: " + ("present" if "density diffusion" in terms else
+                 "absent: pressure noise grows; add nearfield.density_diffusion"))
+    lines.append("  kernel-gradient correction: " + (
+        "present (removes the ~2.5 % hydrostatic bias at h = 1.3 dx)" if "correction" in terms
+        else "absent: bed pressure about 2.5 % above hydrostatic at h = 1.3 dx"))
+    return lines

@@ -29,7 +29,9 @@ The scene's ``[bed]`` gives z_b(x), ``[initial]`` the water: ``level`` or a
 bed is dry) and ``velocity``; ``gravity`` is g. ``initial.solitary`` is not
 available in the near field yet.
 """
+import json
 import math
+import re
 
 import numpy as np
 
@@ -40,6 +42,11 @@ ALLOWED = {"x", "dx", "top", "density", "viscosity", "density_diffusion", "left"
            "slip", "column_spacing"}
 OPEN_TYPES = ("open", "discharge", "level", "wave", "farfield", "nearfield")
 MAX_PARTICLES = 5_000_000
+
+
+def _key(k):
+    """A key as the user wrote it, quoted (TOML-style) when it is not a bare key."""
+    return k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else json.dumps(k)
 
 
 def _num(d, key, default=None, positive=False, lo=None, hi=None, integer=False):
@@ -69,7 +76,7 @@ def _subtable(d, key, allowed):
                          f"the term on with its defaults)")
     unknown = sorted(set(t) - set(allowed))
     if unknown:
-        raise SceneError(f"nearfield.{key}.{unknown[0]}: unknown key; allowed in "
+        raise SceneError(f"nearfield.{key}.{_key(unknown[0])}: unknown key; allowed in "
                          f"[nearfield.{key}]: {', '.join(sorted(allowed))}")
     return t
 
@@ -94,7 +101,7 @@ def validate_nearfield(d):
         raise SceneError(f"nearfield: must be a table, got {d!r}")
     unknown = sorted(set(d) - ALLOWED)
     if unknown:
-        raise SceneError(f"nearfield.{unknown[0]}: unknown key; allowed in [nearfield]: "
+        raise SceneError(f"nearfield.{_key(unknown[0])}: unknown key; allowed in [nearfield]: "
                          f"{', '.join(sorted(ALLOWED))}")
     x = d.get("x")
     if (not isinstance(x, list) or len(x) != 2
@@ -107,6 +114,9 @@ def validate_nearfield(d):
         raise SceneError("nearfield.dx: required, the particle spacing (m, > 0)")
     dx = _num(d, "dx", positive=True)
     length = x[1] - x[0]
+    if not length / dx <= MAX_PARTICLES:  # every column holds at least one bed particle
+        raise SceneError(f"nearfield.dx = {dx:g}: gives {length / dx:.3g} columns over {length:g} m; "
+                         f"at most {MAX_PARTICLES:,} particles are supported")
     ncol = int(round(length / dx))
     if ncol < 1 or abs(ncol * dx - length) > 1e-6 * dx:
         raise SceneError(f"nearfield.dx = {dx:g}: does not divide the length {length:g} m into "
@@ -174,7 +184,7 @@ def validate_nearfield(d):
             raise SceneError(f"{path}.type = {kind!r}: allowed 'wall' (open boundaries come later)")
         extra = sorted(set(b) - {"type"})
         if extra:
-            raise SceneError(f"{path}.{extra[0]}: unknown key; a wall has only `type`")
+            raise SceneError(f"{path}.{_key(extra[0])}: unknown key; a wall has only `type`")
         spec[side] = "wall"
     return spec
 
@@ -209,6 +219,15 @@ def build_nearfield(scene):
     if n_est > MAX_PARTICLES:
         raise SceneError(f"nearfield.dx = {dx:g}: about {n_est:,} fluid particles; at most "
                          f"{MAX_PARTICLES:,} are supported")
+    # the side walls rise from the bed to the ceiling (the highest bed point plus `top`)
+    zb = scene.bed(np.concatenate([xc, [x0, x1]]))
+    layers = spec["layers"] or math.ceil(2.0 * spec["smoothing_ratio"])
+    top = spec["top"] if spec["top"] is not None else 2.0 * float(np.max(depth)) + 8.0 * dx
+    n_wall = 2.0 * layers * (float(np.max(zb) - np.min(zb)) + top) / dx
+    if not n_wall <= MAX_PARTICLES:
+        raise SceneError(f"nearfield.top = {top:g}: side walls of about {n_wall:.3g} particles "
+                         f"(ceiling {top:g} m above the highest bed point, spacing {dx:g} m); at "
+                         f"most {MAX_PARTICLES:,} particles are supported")
     visc = None
     v = spec["viscosity"]
     if v is not None:

@@ -60,6 +60,9 @@ def plot_run(run_dir, max_curves=8):
                 fig.savefig(p, dpi=120)
                 plt.close(fig)
                 written.append(p)
+    near = run / "nearfield.nc"
+    if near.exists():
+        written += _plot_nearfield(near, run, name, max_curves)
     gauges = run / "gauges.nc"
     if gauges.exists():
         with xr.open_dataset(gauges) as ds:
@@ -77,5 +80,63 @@ def plot_run(run_dir, max_curves=8):
             plt.close(fig)
             written.append(p)
     if not written:
-        raise FileNotFoundError(f"{run}: no farfield.nc or gauges.nc to plot")
+        raise FileNotFoundError(f"{run}: no farfield.nc, nearfield.nc or gauges.nc to plot")
+    return written
+
+
+def _plot_nearfield(path, run, name, max_curves):
+    """Surface from the particles at the snapshot times, and particle snapshots coloured by pressure."""
+    import matplotlib.pyplot as plt
+    import xarray as xr
+    written = []
+    with xr.open_dataset(path) as ds:
+        t = ds["time"].values
+        xs = ds["xs"].values
+        n = t.size
+        pick = np.unique(np.linspace(0, n - 1, min(max_curves, n)).round().astype(int))
+        fig, ax = plt.subplots(figsize=(10, 4.5))
+        zb = ds["zb"].values if "zb" in ds else np.zeros_like(xs)
+        ax.fill_between(xs, zb.min() - 0.05 * max(1e-3, np.ptp(zb)), zb, color="0.75", label="bed")
+        cmap = plt.get_cmap("viridis")
+        for j, k in enumerate(pick):
+            ax.plot(xs, ds["eta"].values[k], color=cmap(j / max(1, len(pick) - 1)), lw=1.2,
+                    label=f"t = {t[k]:.3g} s")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("elevation (m)")
+        ax.set_title(f"{name}: free surface from the particles (rho > 0.5 rho0)")
+        ax.legend(fontsize=8, ncol=2)
+        fig.tight_layout()
+        p = run / "nearfield_surface.png"
+        fig.savefig(p, dpi=120)
+        plt.close(fig)
+        written.append(p)
+        snaps = np.unique(np.linspace(0, n - 1, min(4, n)).round().astype(int))
+        px_all, pz_all = ds["px"].values, ds["pz"].values
+        xr_ = np.nanmax(px_all) - np.nanmin(px_all)
+        zr_ = np.nanmax(pz_all) - np.nanmin(pz_all)
+        aspect = min(max(zr_ / max(xr_, 1e-9), 0.15), 1.0)
+        ncol = 2 if aspect > 0.5 and len(snaps) > 1 else 1
+        nrow = int(np.ceil(len(snaps) / ncol))
+        fig, axs = plt.subplots(nrow, ncol, figsize=(10, 10 / ncol * aspect * nrow + 0.8),
+                                squeeze=False)
+        for ax in axs.flat[len(snaps):]:
+            ax.set_visible(False)
+        kind = ds["pkind"].values if "pkind" in ds else None
+        for ax, k in zip(axs.flat, snaps):
+            px, pz, pp = ds["px"].values[k], ds["pz"].values[k], ds["pp"].values[k]
+            ok = np.isfinite(px)
+            fluid = ok if kind is None else ok & (kind[k] == 0)
+            other = ok & ~fluid
+            ax.scatter(px[other], pz[other], s=1, c="0.5")
+            sc = ax.scatter(px[fluid], pz[fluid], s=1, c=pp[fluid], cmap="coolwarm")
+            ax.set_aspect("equal")
+            ax.set_title(f"t = {t[k]:.3g} s", fontsize=9)
+            fig.colorbar(sc, ax=ax, label="p (Pa)")
+        for ax in axs[-1]:
+            ax.set_xlabel("x (m)")
+        fig.tight_layout()
+        p = run / "particles.png"
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        written.append(p)
     return written

@@ -26,7 +26,9 @@ Keys this project adds to the contract (all optional):
   (default) or "max".
 """
 import copy
+import json
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -44,8 +46,21 @@ class SceneError(ValueError):
 # small checkers
 # ---------------------------------------------------------------------------
 
+# Every number of a scene is finite and at most MAX_ABS in magnitude (m, s), and a
+# quantity that must be > 0 is at least MIN_POSITIVE: far beyond any physical scene,
+# and the products the models and ``wavecouple check`` form (depth^3, omega^2, ...)
+# stay finite and non-zero.
+MAX_ABS = 1e15
+MIN_POSITIVE = 1e-12
+
+
 def _is_number(v):
     return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _is_coordinate(v):
+    """A finite number of magnitude at most MAX_ABS."""
+    return _is_number(v) and math.isfinite(v) and abs(v) <= MAX_ABS
 
 
 def _number(d, key, path, default=None, required=False, positive=False,
@@ -63,8 +78,12 @@ def _number(d, key, path, default=None, required=False, positive=False,
         raise SceneError(f"{path}{key} = {v!r}: must be {what}")
     if not math.isfinite(v):
         raise SceneError(f"{path}{key} = {v!r}: must be finite")
+    if abs(v) > MAX_ABS:
+        raise SceneError(f"{path}{key} = {v!r}: must be at most {MAX_ABS:g} in magnitude")
     if positive and not v > 0:
         raise SceneError(f"{path}{key} = {v!r}: must be > 0")
+    if positive and v < MIN_POSITIVE:
+        raise SceneError(f"{path}{key} = {v!r}: must be at least {MIN_POSITIVE:g}")
     if nonnegative and not v >= 0:
         raise SceneError(f"{path}{key} = {v!r}: must be >= 0")
     return int(v) if integer else float(v)
@@ -77,7 +96,8 @@ def _table(d, path, allowed, name=None):
         raise SceneError(f"{label}: must be a table, got {type(d).__name__} {d!r}")
     unknown = sorted(set(d) - set(allowed))
     if unknown:
-        raise SceneError(f"{path}{unknown[0]}: unknown key; allowed in [{label}]: "
+        key = unknown[0] if re.fullmatch(r"[A-Za-z0-9_-]+", unknown[0]) else json.dumps(unknown[0])
+        raise SceneError(f"{path}{key}: unknown key; allowed in [{label}]: "
                          f"{', '.join(sorted(allowed))}")
     return d
 
@@ -97,9 +117,9 @@ def _extent(d, key, path):
     v = d.get(key)
     if v is None:
         raise SceneError(f"{path}{key}: required, [x_start, x_end] in m")
-    if (not isinstance(v, list) or len(v) != 2 or not all(_is_number(a) for a in v)
-            or not all(math.isfinite(a) for a in v)):
-        raise SceneError(f"{path}{key} = {v!r}: must be [x_start, x_end], two numbers")
+    if not isinstance(v, list) or len(v) != 2 or not all(_is_coordinate(a) for a in v):
+        raise SceneError(f"{path}{key} = {v!r}: must be [x_start, x_end], two finite numbers "
+                         f"of magnitude at most {MAX_ABS:g}")
     if not v[1] > v[0]:
         raise SceneError(f"{path}{key} = {v!r}: x_end must be greater than x_start")
     return float(v[0]), float(v[1])
@@ -159,6 +179,12 @@ class Initial:
     velocity: float = 0.0
     dam: Dam = None
     solitary: Solitary = None
+
+    def level_at(self, x):
+        """Still-water surface at x at t = 0: the dam's level on its side of x_dam, else ``level``."""
+        if self.dam is not None:
+            return self.dam.left_level if x < self.dam.x else self.dam.right_level
+        return self.level
 
 
 @dataclass
@@ -245,9 +271,9 @@ def _bed(d, x_min):
     if not isinstance(pts, list) or not pts:
         raise SceneError(f"bed.points = {pts!r}: must be a non-empty list of [x, z] pairs")
     for k, p in enumerate(pts):
-        if (not isinstance(p, list) or len(p) != 2 or not all(_is_number(a) for a in p)
-                or not all(math.isfinite(a) for a in p)):
-            raise SceneError(f"bed.points[{k}] = {p!r}: must be [x, z], two finite numbers")
+        if not isinstance(p, list) or len(p) != 2 or not all(_is_coordinate(a) for a in p):
+            raise SceneError(f"bed.points[{k}] = {p!r}: must be [x, z], two finite numbers "
+                             f"of magnitude at most {MAX_ABS:g}")
     xs = [p[0] for p in pts]
     if any(b <= a for a, b in zip(xs, xs[1:])):
         raise SceneError(f"bed.points: x must be strictly increasing, got x = {xs}")
@@ -349,8 +375,13 @@ def _farfield(d):
         if abs(cells * dx - (x[1] - x[0])) > 1e-6 * dx * cells:
             raise SceneError(f"farfield.dx = {dx:g}: does not divide the length {x[1] - x[0]:g} m "
                              f"into whole cells (nearest: {(x[1] - x[0]) / cells:g} m)")
+    given = "cells" if "cells" in d else "dx"
     if cells > 50_000_000:
-        raise SceneError(f"farfield.cells = {cells}: more than 50,000,000 cells is not supported")
+        raise SceneError(f"farfield.{given} = {d[given]!r}: gives {cells} cells; more than "
+                         f"50,000,000 cells is not supported")
+    if not (x[1] - x[0]) / cells >= MIN_POSITIVE:
+        raise SceneError(f"farfield.{given} = {d[given]!r}: cells of {(x[1] - x[0]) / cells:g} m over "
+                         f"farfield.x = {list(x)}; a cell must be at least {MIN_POSITIVE:g} m")
     cfl = _number(d, "cfl", "farfield.", default=0.45, positive=True)
     if cfl > 1.0:
         raise SceneError(f"farfield.cfl = {cfl:g}: must be in (0, 1]; positivity holds up to 0.5")
@@ -446,8 +477,10 @@ def validate(raw, name="scene", source=None):
     far = _farfield(raw["farfield"]) if "farfield" in raw else None
     near = raw.get("nearfield")
     if near is not None:
-        _table(near, "nearfield.", set(near), "nearfield")
+        _table(near, "nearfield.", set(near) if isinstance(near, dict) else (), "nearfield")
         _extent(near, "x", "nearfield.")
+        from .nearfield import validate_nearfield  # here: nearfield imports this module
+        validate_nearfield(near)
     extents = [e for e in (far.x if far else None,
                            tuple(near["x"]) if near else None) if e is not None]
     extent = (min(e[0] for e in extents), max(e[1] for e in extents))
@@ -472,10 +505,10 @@ def _check_boundary_data(far, bed, initial):
         if spec.type == "discharge" and spec.level is not None and spec.level <= zb:
             raise SceneError(f"{path}level = {spec.level:g}: at or below the bed ({zb:g} m) at x = {xb:g}")
         if spec.type == "wave":
-            h0 = initial.level - zb if initial.level is not None else 0.0
+            h0 = initial.level_at(xb) - zb
             if h0 <= 0:
                 raise SceneError(f"{path}wave: the boundary at x = {xb:g} is dry at t = 0 "
-                                 f"(bed {zb:g} m, level {initial.level}); a wave needs water")
+                                 f"(bed {zb:g} m, level {initial.level_at(xb)}); a wave needs water")
             if spec.wave["amplitude"] > 2.0 * h0:
                 raise SceneError(f"{path}wave.amplitude = {spec.wave['amplitude']:g}: more than twice "
                                  f"the still depth {h0:g} m at the boundary")

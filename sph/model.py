@@ -9,7 +9,8 @@ terms in ``terms.py``.
 
 Geometry. The fluid region is ``x_start <= x <= x_end`` above the bed z_b(x).
 Particles start on a lattice of spacing dx: column i at x_i = x_start + (i + 1/2) dx,
-fluid at z_b(x_i) + (j + 1/2) dx below the initial surface, bed particles at
+fluid at eta_0(x_i) - (j + 1/2) dx down to z_b(x_i) + dx/4 (a flat surface over
+any bed; on a flat bed of whole rows, z_b + (j + 1/2) dx), bed particles at
 z_b(x_i) - (k + 1/2) dx, k < layers, under the fluid region and under the side
 walls, and ``layers`` columns of wall particles at x_start - (k + 1/2) dx and
 x_end + (k + 1/2) dx up to the ceiling (``top`` above the highest bed point).
@@ -162,10 +163,13 @@ class WCSPH2D:
         else:
             eta0 = np.full(ncol, float(surface))
         eta0 = np.where(np.isfinite(eta0), eta0, -np.inf)
-        nrow = np.floor((eta0 - zb_c) / dx + 1e-9)
+        # rows hang from the surface, z = eta_0 - (j + 1/2) dx, down to a quarter dx above the
+        # bed: a flat initial surface over any bed (rows stacked on a sloping bed would
+        # leave it jagged by up to dx and start waves at once)
+        nrow = np.floor((eta0 - zb_c) / dx + 0.25 + 1e-9)
         nrow = np.where(nrow > 0, nrow, 0).astype(np.int64)
         fx = np.repeat(xc, nrow)
-        fz = np.concatenate([zb_c[i] + (np.arange(nrow[i]) + 0.5) * dx for i in range(ncol)]) \
+        fz = np.concatenate([eta0[i] - (np.arange(nrow[i]) + 0.5) * dx for i in range(ncol)]) \
             if ncol else np.zeros(0)
         feta = np.repeat(eta0, nrow)
         depth_max = float(np.max(np.where(nrow > 0, eta0 - zb_c, 0.0))) if np.any(nrow > 0) else 0.0
@@ -345,6 +349,36 @@ class WCSPH2D:
         self._dt_prev = dt
         self.time += dt
         self.steps += 1
+
+    def state_dict(self):
+        """The full state, for a checkpoint: resuming from it continues bit for bit."""
+        P = self.particles
+        n = P.n_used
+        return {"S": P.S[:K.NV_WORK, :n], "kind": P.kind[:n], "pid": P.pid[:n],
+                "free_ids": P.free_ids[:P.n_free_ids],
+                "counts": np.array([n, P.created, P.deleted, self.steps, self._since_euler]),
+                "scalars": np.array([self.time, np.nan if self._dt_prev is None else self._dt_prev,
+                                     self._vmax, self._amax])}
+
+    def load_state(self, state):
+        P = self.particles
+        n, created, deleted, steps, since = (int(v) for v in state["counts"])
+        if n > P.capacity or state["S"].shape[0] != K.NV_WORK:
+            raise ValueError(f"checkpoint has {n} particles; this model holds {P.capacity}")
+        P.S[:K.NV_WORK, :n] = state["S"]
+        P.kind[:n] = state["kind"]
+        P.kind[n:] = K.FREE
+        P.pid[:n] = state["pid"]
+        P.pid[n:] = -1
+        nf = state["free_ids"].size
+        P.free_ids[:nf] = state["free_ids"]
+        P.n_free_ids = nf
+        P.n_used, P.created, P.deleted = n, created, deleted
+        self.steps, self._since_euler = steps, since
+        t, dtp, vmax, amax = (float(v) for v in state["scalars"])
+        self.time, self._vmax, self._amax = t, vmax, amax
+        self._dt_prev = None if math.isnan(dtp) else dtp
+        self._sort_from_state()
 
     def check(self):
         """Raise BlowUp naming time, place and quantity: NaN, a particle through a wall or the bed, density out of range."""

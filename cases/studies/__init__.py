@@ -1,0 +1,1 @@
+"""Accuracy-cost studies shipped with wavecouple (``wavecouple study NAME``; see cases/study.py)."""

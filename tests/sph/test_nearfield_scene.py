@@ -1,0 +1,128 @@
+"""The [nearfield] table: validation messages, building, and a coarse run through the run loop."""
+import json
+
+import netCDF4
+import numpy as np
+import pytest
+
+from cases.nearfield import build_nearfield, validate_nearfield
+from cases.runloop import run_scene
+from cases.scene import SceneError, load_scene, validate
+from sph import WCSPH2D
+
+BASE = {"x": [0.0, 0.4], "dx": 0.02, "left": {"type": "wall"}, "right": {"type": "wall"}}
+
+
+def with_(**kw):
+    d = dict(BASE)
+    d.update(kw)
+    return d
+
+
+@pytest.mark.parametrize("table, message", [
+    (with_(dx=-1), "nearfield.dx = -1: must be > 0"),
+    (with_(dx=0.03), "nearfield.dx = 0.03: does not divide the length"),
+    (with_(colour="blue"), "nearfield.colour: unknown key"),
+    (with_(left={"type": "open"}), "nearfield.left.type = 'open': open boundaries come later"),
+    (with_(right={"type": "level", "level": 0.3}), "nearfield.right.type = 'level': open boundaries"),
+    (with_(right={"type": "sluice"}), "nearfield.right.type = 'sluice': allowed 'wall'"),
+    (with_(viscosity={"model": "eddy"}), "nearfield.viscosity.model = 'eddy'"),
+    (with_(viscosity={"alpha": -0.1}), "nearfield.viscosity.alpha = -0.1: must be >= 0"),
+    (with_(viscosity={"model": "laminar", "alpha": 0.1}), "nearfield.viscosity.alpha: belongs to"),
+    (with_(density_diffusion=0.1), "nearfield.density_diffusion = 0.1: must be a table"),
+    (with_(density_diffusion={"delta": 0.1, "beta": 2}), "nearfield.density_diffusion.beta: unknown key"),
+    (with_(cfl=0.5), "nearfield.cfl = 0.5: must be <= 0.3"),
+    (with_(smoothing_ratio=0.5), "nearfield.smoothing_ratio = 0.5: must be >= 1"),
+    (with_(slip="sticky"), "nearfield.slip = 'sticky'"),
+    ({"dx": 0.02, "left": {"type": "wall"}, "right": {"type": "wall"}}, "nearfield.x"),
+])
+def test_invalid_nearfield_tables_name_the_key(table, message):
+    # Given an invalid [nearfield] table, When validated, Then the SceneError names the dotted key
+    with pytest.raises(SceneError) as e:
+        validate_nearfield(table)
+    assert message in str(e.value)
+
+
+def test_defaults_and_terms_are_read():
+    # Given an empty viscosity table and a molteni diffusion, Then the documented defaults apply
+    spec = validate_nearfield(with_(viscosity={}, density_diffusion={"model": "molteni"},
+                                    kernel_gradient_correction={}))
+    assert spec["viscosity"] == {"model": "artificial", "alpha": 0.01}
+    assert spec["density_diffusion"] == {"model": "molteni", "delta": 0.1}
+    assert spec["kernel_gradient_correction"] == {"det_min": 0.3}
+    assert spec["cfl"] == 0.2 and spec["smoothing_ratio"] == 1.3 and spec["density"] == 1000.0
+
+
+def scene(**near):
+    raw = {"duration": 0.05, "initial": {"level": 0.1},
+           "nearfield": with_(viscosity={"alpha": 0.1}, density_diffusion={}, **near),
+           "output": {"every": 0.025, "gauges": [0.2]}}
+    return validate(raw, name="t")
+
+
+def test_build_gives_the_model_in_its_initial_state():
+    # Given a scene with level 0.1 m over a flat bed at dx = 0.02, When built,
+    # Then the model holds 5 rows x 20 columns of fluid at rest, c0 = 10 sqrt(2 g H)
+    m = build_nearfield(scene())
+    assert isinstance(m, WCSPH2D) and m.time == 0.0
+    assert m.diagnostics()["particles_fluid"] == 100
+    assert m.c0 == pytest.approx(10 * np.sqrt(2 * 9.81 * 0.1))
+
+
+def test_a_dam_fills_only_its_left_side():
+    raw = {"duration": 0.05, "initial": {"dam": {"x": 0.2, "left_level": 0.2, "right_level": 0.0}},
+           "nearfield": BASE}
+    m = build_nearfield(validate(raw, name="dam"))
+    assert m.diagnostics()["particles_fluid"] == 10 * 10
+
+
+def test_a_dry_region_is_an_error():
+    raw = {"duration": 0.05, "initial": {"level": -1.0}, "nearfield": BASE}
+    with pytest.raises(SceneError, match="no water"):
+        build_nearfield(validate(raw, name="dry"))
+
+
+def test_a_coarse_run_writes_the_run_folder(tmp_path):
+    # Given a tiny tank through the one run loop, with a gauge inside the near field
+    sc = scene()
+    s = run_scene(sc, tmp_path, progress=False, model=build_nearfield(sc))
+    # Then it completes; nearfield.nc has eta(time, xs) and particle snapshots
+    # with units, the ledger closes exactly (particles are counted), gauges are written
+    assert s["status"] == "completed", s["reason"]
+    assert s["ledger"]["nearfield"]["defect"] == 0.0
+    with netCDF4.Dataset(tmp_path / "nearfield.nc") as nc:
+        assert nc["eta"].dimensions == ("time", "xs")
+        assert nc["px"].dimensions == ("time", "particle")
+        assert nc["pp"].units == "Pa" and nc["zb"].dimensions == ("xs",)
+        assert nc["time"].size == 3
+        eta = nc["eta"][:]
+        assert np.all(np.abs(eta - 0.1) < 0.01)
+    assert (tmp_path / "gauges.nc").exists()
+    json.loads((tmp_path / "summary.json").read_text())
+
+
+@pytest.mark.parametrize("name", ["sph_still_tank", "sph_sloping_beach", "sph_dam_break"])
+def test_shipped_sph_scenes_run_coarse(tmp_path, name):
+    # Given each shipped SPH scene at dx = 5 cm for 0.05 s, Then it runs and the count is constant
+    sc = load_scene(name, [("nearfield.dx", 0.05), ("duration", 0.05), ("output.every", 0.025)])
+    m = build_nearfield(sc)
+    n0 = m.diagnostics()["particles_fluid"]
+    s = run_scene(sc, tmp_path, progress=False, model=m)
+    assert s["status"] == "completed", s["reason"]
+    assert m.diagnostics()["particles_fluid"] == n0
+
+
+def test_an_interrupted_and_resumed_run_ends_bit_for_bit_like_an_uninterrupted_one(tmp_path):
+    # Given the tiny tank run straight through, and the same run stopped after 40 steps and resumed
+    sc = scene()
+    a = build_nearfield(sc)
+    run_scene(sc, tmp_path / "a", progress=False, model=a)
+    s = run_scene(sc, tmp_path / "b", progress=False, model=build_nearfield(sc), _stop_after=40)
+    assert s["status"] == "interrupted"
+    b = build_nearfield(sc)
+    s = run_scene(sc, tmp_path / "b", progress=False, model=b, resume=True)
+    # Then both end in the same state, bit for bit
+    assert s["status"] == "completed", s["reason"]
+    n = a.particles.n_used
+    assert b.time == a.time and b.steps == a.steps
+    assert np.array_equal(a.particles.S[:8, :n], b.particles.S[:8, :n])

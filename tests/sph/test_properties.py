@@ -1,0 +1,238 @@
+"""Layer 2: physics properties of the SPH model at coarse resolution (fast).
+
+Tanks here are small (a few hundred to a thousand particles) so the whole file
+runs in seconds once compiled; the full-resolution acceptance runs are in
+``test_validation_slow.py``.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from sph import (BlowUp, DensityDiffusionFourtakas, DensityDiffusionMolteni,
+                 KernelGradientCorrection, ViscosityArtificial, ViscosityLaminar, WCSPH2D,
+                 column_state)
+from sph import kernels as K
+
+G = 9.81
+
+
+def tank(depth=0.2, dx=0.01, width=0.4, **kw):
+    terms = dict(viscosity=ViscosityArtificial(0.1), density_diffusion=DensityDiffusionFourtakas(0.1),
+                 kernel_gradient_correction=KernelGradientCorrection())
+    terms.update(kw)
+    return WCSPH2D(0.0, width, dx, bed=0.0, surface=depth, **terms)
+
+
+def run_to(m, t_end):
+    while m.time < t_end - 1e-12:
+        m.step(min(m.max_dt(), t_end - m.time))
+        m.check()
+
+
+def near_bed_ratio(m, depth):
+    """sum p / sum rho0 g (H - z) over the two fluid rows next to the bed."""
+    f = m.fluid()
+    z = m.particles.S[K.Z, f]
+    p = m.particles.S[K.P, f]
+    sel = z < 2 * m.dx
+    return p[sel].sum() / (m.rho0 * G * (depth - z[sel])).sum()
+
+
+def test_still_tank_stays_hydrostatic_at_coarse_resolution():
+    # Given a 0.2 m deep tank at H/dx = 20 with the scene defaults
+    m = tank()
+    n0 = m.particles.count(K.FLUID)
+    # When it runs for 1 s, averaging the near-bed pressure over the last 0.2 s
+    ratios = []
+    while m.time < 1.0:
+        m.step(m.max_dt())
+        m.check()
+        if m.time > 0.8:
+            ratios.append(near_bed_ratio(m, 0.2))
+    # Then the particle count is constant (nothing created or lost),
+    # the bed pressure is hydrostatic within 1 % (the acceptance figure of the
+    # issue, which holds at this resolution too: measured +0.5 %),
+    # and the surface is flat within dx/2 on columns away from the walls
+    assert m.particles.count(K.FLUID) == n0
+    assert abs(np.mean(ratios) - 1.0) < 0.01
+    xs = m.xs[(m.xs > 2 * m.h) & (m.xs < 0.4 - 2 * m.h)]
+    eta = m.columns(xs).eta
+    assert eta.max() - eta.min() < 0.5 * m.dx
+    assert abs(eta.mean() - 0.2) < 0.5 * m.dx
+
+
+def test_without_kernel_gradient_correction_the_bed_pressure_is_biased_high():
+    # Given the same tank without the correction (Wendland C2, h = 1.3 dx)
+    m = tank(kernel_gradient_correction=None)
+    ratios = []
+    while m.time < 0.6:
+        m.step(m.max_dt())
+        if m.time > 0.4:
+            ratios.append(near_bed_ratio(m, 0.2))
+    # Then the bed pressure is 1.5-4 % above hydrostatic: the lattice-moment
+    # deficit of 2.5 % (test_kernels) plus the coarse near-bed rows; this is the
+    # bias the correction removes (issue 4 reports +2.5 % at H/dx = 50)
+    assert 1.015 < np.mean(ratios) < 1.04
+
+
+def test_courant_0p25_stays_stable_with_lagged_dissipation():
+    # Given the trap of issue 4 (a leapfrog with density diffusion blew up at
+    # Courant 0.25), When the tank runs 0.5 s at cfl = 0.25,
+    # Then check() never fails and the kinetic energy stays at the noise level
+    # (below 1e-3 of the potential energy change a 1 % pressure error would make)
+    m = tank(cfl=0.25, kernel_gradient_correction=None, viscosity=ViscosityArtificial(0.02))
+    run_to(m, 0.5)
+    d = m.diagnostics()
+    assert d["energy_kinetic"] < 1e-3 * G * 0.2 * 0.2 * 0.4
+
+
+TERMS = {
+    "bare": {},
+    "artificial+fourtakas": dict(viscosity=ViscosityArtificial(0.1),
+                                 density_diffusion=DensityDiffusionFourtakas(0.1)),
+    "laminar+molteni+kgc": dict(viscosity=ViscosityLaminar(1e-3),
+                                density_diffusion=DensityDiffusionMolteni(0.1),
+                                kernel_gradient_correction=KernelGradientCorrection()),
+}
+
+
+@pytest.mark.parametrize("name", list(TERMS))
+def test_pair_forces_conserve_momentum_to_round_off(name):
+    # Given a random blob of moving fluid far from every wall, without gravity
+    dx = 0.02
+    m = WCSPH2D(0.0, 2.0, dx, surface=None, sound_speed=20.0, gravity=0.0, spare_capacity=400,
+                top=2.0, **TERMS[name])
+    rng = np.random.default_rng(4)
+    n = 400
+    x = 1.0 + 0.2 * rng.uniform(-1, 1, n)
+    z = 1.0 + 0.2 * rng.uniform(-1, 1, n)
+    u = rng.normal(0, 0.5, n)
+    w = rng.normal(0, 0.5, n)
+    u -= u.mean()
+    w -= w.mean()
+    rho = 1000.0 * (1 + 0.01 * rng.uniform(-1, 1, n))
+    m.particles.add(K.FLUID, x, z, u=u, w=w, rho=rho)
+    # When it takes a few steps (Euler first, then leapfrog)
+    for _ in range(5):
+        m.step(1e-4)
+    # Then total momentum is unchanged to round-off: every pair force is
+    # antisymmetric (pressure, both viscosities, the symmetrised correction);
+    # scale: sum |m u| ~ 400 * 0.4, round-off ~ 1e-16 per operation
+    S = m.particles.S
+    f = m.fluid()
+    assert abs(np.sum(S[K.U, f])) < 1e-11
+    assert abs(np.sum(S[K.W, f])) < 1e-11
+    # and mass (the particle count) is exact
+    assert m.particles.count(K.FLUID) == n
+
+
+def test_an_absent_term_and_a_zero_term_give_bitwise_the_same_run():
+    # Given the same tank without viscosity and with alpha = 0 (and delta = 0 diffusion)
+    a = tank(viscosity=None, density_diffusion=None, kernel_gradient_correction=None)
+    b = tank(viscosity=ViscosityArtificial(0.0), density_diffusion=DensityDiffusionFourtakas(0.0),
+             kernel_gradient_correction=None)
+    # When both take the same 30 steps
+    for _ in range(30):
+        dt = a.max_dt()
+        a.step(dt)
+        b.step(dt)
+    # Then every state array is bitwise equal: the absent term changes nothing
+    # but the compiled code (absent costs nothing, measured in the benchmark)
+    n = a.particles.n_used
+    assert np.array_equal(a.particles.S[:K.NV_WORK, :n], b.particles.S[:K.NV_WORK, :n])
+
+
+def test_check_names_time_place_and_quantity():
+    # Given a tank, When a particle is put below the bed, Then BlowUp names t, x, z and "z"
+    m = tank(depth=0.1, width=0.2, dx=0.02)
+    m.step(m.max_dt())
+    f = m.fluid()
+    S = m.particles.S
+    k = f[3]
+    z_old = S[K.Z, k]
+    S[K.Z, k] = -0.05
+    with pytest.raises(BlowUp) as e:
+        m.check()
+    assert e.value.quantity == "z" and e.value.time == m.time
+    assert "below the bed" in str(e.value) and f"x = {S[K.X, k]:.6g}" in str(e.value)
+    S[K.Z, k] = z_old
+    # a NaN
+    S[K.U, k] = np.nan
+    with pytest.raises(BlowUp, match="not finite"):
+        m.check()
+    S[K.U, k] = 0.0
+    # through the right wall
+    S[K.X, k] = 0.25
+    with pytest.raises(BlowUp, match="right wall") as e:
+        m.check()
+    assert e.value.quantity == "x"
+    S[K.X, k] = 0.1
+    # a density out of range
+    S[K.RHO, k] = 1500.0
+    with pytest.raises(BlowUp, match="density out of range") as e:
+        m.check()
+    assert e.value.quantity == "rho"
+
+
+def test_columns_give_surface_depth_and_mean_velocity_of_a_uniform_layer():
+    # Given a 0.2 m layer moving at 0.3 m/s on its initial lattice
+    m = tank(velocity=0.3)
+    c = column_state(m, [0.1, 0.2, 0.3, 0.02])
+    # Then the surface and depth are the level within dx/10 (the kernel sum is
+    # half its bulk value at a flat surface, exactly so on a lattice: measured 0.01 dx),
+    # the depth-mean velocity is 0.3 m/s to round-off (Shepard interpolation of
+    # a uniform field is exact), and a column within 2h of a wall is complete
+    # (the fluid is mirrored across it)
+    assert np.all(np.abs(c.eta - 0.2) < 0.1 * m.dx)
+    assert np.all(np.abs(c.depth - 0.2) < 0.1 * m.dx)
+    assert np.allclose(c.u, 0.3, rtol=1e-12)
+    # and a dry column reads the bed, zero depth
+    m2 = WCSPH2D(0.0, 0.4, 0.01, surface=lambda x: np.where(x < 0.2, 0.1, -1.0))
+    c2 = m2.columns([0.35])
+    assert c2.depth[0] == 0.0 and c2.eta[0] == 0.0
+
+
+def test_to_dataset_marks_unused_slots_nan_and_has_units():
+    # Given a tank with 7 spare slots
+    m = tank(depth=0.1, width=0.2, dx=0.02, spare_capacity=7)
+    ds = m.to_dataset()
+    # Then px has NaN exactly in the unused slots, every variable has units and long_name
+    assert int(np.isnan(ds["px"].values).sum()) == 7
+    for name, v in ds.data_vars.items():
+        assert "units" in v.attrs and "long_name" in v.attrs, name
+    assert ds["eta"].dims == ("xs",) and ds["px"].dims == ("particle",)
+    assert ds["zb"].attrs["varies_with"] == "space"
+    # and the particle numbers are a stable identity: after steps (which re-sort
+    # the slots), particle k is still the same particle (it moved less than dx)
+    x0 = ds["px"].values.copy()
+    for _ in range(20):
+        m.step(m.max_dt())
+    x1 = m.to_dataset()["px"].values
+    used = ~np.isnan(x0)
+    assert np.all(np.abs(x1[used] - x0[used]) < 0.1 * m.dx)
+
+
+def test_sloping_bed_keeps_every_particle_above_the_bed():
+    # Given still water 0.15 m deep over a 1:5 beach with a shoreline at x = 1.25 m (dx = 1 cm)
+    def bed(x):
+        return np.interp(x, [0.0, 0.5, 1.5], [0.0, 0.0, 0.2])
+    m = WCSPH2D(0.0, 1.5, 0.01, bed=bed, surface=0.15, top=0.2,
+                viscosity=ViscosityArtificial(0.1), density_diffusion=DensityDiffusionFourtakas(0.1),
+                kernel_gradient_correction=KernelGradientCorrection())
+    n0 = m.particles.count(K.FLUID)
+    x_shore0 = m.particles.S[K.X, m.fluid()].max()
+    # When it runs 1 s (check() after every step fails on any particle below the bed)
+    run_to(m, 1.0)
+    # Then no particle ever crossed the bed, the count is constant and the lake
+    # stays near rest: the 99th percentile speed below 2 % of sqrt(g H): the flat
+    # tank at this resolution holds 1 % (acceptance), and the kink at the toe of
+    # the slope, where the fastest particles sit, is allowed twice that (measured 1.0 %)
+    f = m.fluid()
+    S = m.particles.S
+    assert np.all(S[K.Z, f] >= m.bed_at(S[K.X, f]))
+    assert m.particles.count(K.FLUID) == n0
+    sp = np.hypot(S[K.U, f], S[K.W, f])
+    assert np.percentile(sp, 99) < 0.02 * math.sqrt(G * 0.15)
+    # and the shoreline (the most landward fluid particle) creeps less than dx
+    assert abs(S[K.X, f].max() - x_shore0) < m.dx
