@@ -14,9 +14,12 @@ Scheme (per stage, one fused pass over the faces):
    shorelines included, is an exact steady state; h stays >= 0 under the CFL
    condition max|s| dt / dx <= 1/2 per stage.
 3. Numerical flux of ``riemann.py`` (HLL by default).
-4. Optional Manning friction, semi-implicit in each stage:
-   hu <- hu / (1 + dt g n^2 |u| / h^(4/3)); with ``manning_n=None`` numba
-   compiles a specialisation without it (absent costs nothing).
+4. Optional Manning friction, semi-implicit, split after the Runge-Kutta
+   stages: hu <- hu / (1 + dt g n^2 |u| / h^(4/3)) with |u| and h of the new
+   state (first order in time, like friction applied stage by stage, and
+   unconditionally stable); with ``manning_n=None`` numba compiles a
+   specialisation without it (absent costs nothing). Kept out of the stage
+   so that the stage's update pass stays vectorised (the power is scalar).
 
 Time integration: strong-stability-preserving Runge-Kutta in Shu-Osher form
 (Gottlieb, Shu & Tadmor 2001, SIAM Rev. 43, doi:10.1137/S003614450036757X),
@@ -83,7 +86,7 @@ N_SCRATCH = 9  # u, eta, slopes of h, eta, u; face fluxes F_h, F_hu (left side),
 
 @njit(cache=True)
 def stage(h, hu, zb, h0, hu0, h_out, hu_out, a, b, dt, dx, g, h_dry,
-          limiter, flux, manning_n, face_flux, scratch, source):
+          limiter, flux, face_flux, scratch, source):
     """One Shu-Osher stage: q_out = a q0 + b (q + dt L(q)) on the interior cells.
 
     Three passes, each branch-free on the data and indexed with non-negative
@@ -150,12 +153,6 @@ def stage(h, hu, zb, h0, hu0, h_out, hu_out, a, b, dt, dx, g, h_dry,
               + bdt * (f_qr[i] - f_ql[i + 1] - g * h[i] * (se[i] - sh[i])))
         if source is not None:
             qn += b * dt * source[i]
-        if manning_n is not None:
-            hin = h[i]
-            wet_in = hin > h_dry
-            hs = hin if wet_in else 1.0
-            cf = g * manning_n * manning_n * abs(u[i]) / hs ** (4.0 / 3.0)  # numba has no math.cbrt
-            qn = qn / (1.0 + b * dt * (cf if wet_in else 0.0))
         h_out[i] = hn
         hu_out[i] = 0.0 if hn <= h_dry else qn
     # round-off negative depths: clip and book the volume; speeds
@@ -336,6 +333,17 @@ def max_wave_speed(h, hu, h_dry):
     return s
 
 
+@njit(cache=True)
+def apply_friction(h, hu, dt, g, manning_n, h_dry):
+    """Semi-implicit Manning friction over dt on the interior cells:
+    hu <- hu / (1 + dt g n^2 |u| / h^(4/3)) (Chow 1959; never reverses the flow)."""
+    gn2dt = g * manning_n * manning_n * dt
+    for i in range(NG, h.shape[0] - NG):
+        hi = h[i]
+        if hi > h_dry:
+            hu[i] = hu[i] / (1.0 + gn2dt * abs(hu[i]) / (hi * hi ** (4.0 / 3.0)))
+
+
 @njit(cache=True, inline="always")
 def boundary_head(h, hu, zb, i, g, h_dry):
     """Bernoulli head u^2/2 + g (h + z_b) (m^2/s^2) of cell i (a ghost: the boundary state)."""
@@ -393,11 +401,11 @@ def ssp_step(q, zb, work, scratch, dt, t, dx, g, h_dry, order, limiter, flux,
             sgn_source(hh, qq, zb, dx, g, h_dry, kinds, alpha, breaking, level, slope_max,
                        dscratch, dsrc)
             sp = stage(hh, qq, zb, work[0, 0], work[0, 1], out_h, out_q,
-                       a_c[st], b_c[st], dt, dx, g, h_dry, limiter, flux, manning_n,
+                       a_c[st], b_c[st], dt, dx, g, h_dry, limiter, flux,
                        face_flux, scratch, dsrc)
         else:
             sp = stage(hh, qq, zb, work[0, 0], work[0, 1], out_h, out_q,
-                       a_c[st], b_c[st], dt, dx, g, h_dry, limiter, flux, manning_n,
+                       a_c[st], b_c[st], dt, dx, g, h_dry, limiter, flux,
                        face_flux, scratch, None)
         if sp > s_max:
             s_max = sp
@@ -416,6 +424,8 @@ def ssp_step(q, zb, work, scratch, dt, t, dx, g, h_dry, order, limiter, flux,
         acc[L_E_RIGHT] -= dt * w_c[st] * face_flux[1] * boundary_head(hh, qq, zb, n_tot - NG, g,
                                                                        h_dry)
         src = dst
+    if manning_n is not None:
+        apply_friction(h0, hu0, dt, g, manning_n, h_dry)
     fill_ghosts(h0, hu0, zb, kinds, params, t + dt, g, h_dry, regimes)
     for m in range(N_LEDGER):
         if m != L_MOST_NEGATIVE:

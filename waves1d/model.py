@@ -236,7 +236,7 @@ class ShallowWater1D:
             out = q if last else work[dst]
             sp = K.stage(hh, qq, self.zb, work[0, 0], work[0, 1], out[0], out[1], a_c[st],
                          b_c[st], dt, self.dx, self.g, self.dry_depth, self._limiter,
-                         self._flux, self._manning, face_flux, self._scratch, self._dsrc)
+                         self._flux, face_flux, self._scratch, self._dsrc)
             s_max = max(s_max, sp)
             if face_flux[5] < -self.negative_tolerance:
                 q[:] = work[0]
@@ -250,6 +250,8 @@ class ShallowWater1D:
             acc[K.L_E_RIGHT] -= dt * w_c[st] * face_flux[1] * K.boundary_head(
                 hh, qq, self.zb, hh.shape[0] - K.NG, self.g, self.dry_depth)
             src = dst
+        if self._manning is not None:
+            K.apply_friction(q[0], q[1], dt, self.g, self._manning, self.dry_depth)
         K.fill_ghosts(q[0], q[1], self.zb, self._kinds, self._params, self.time + dt, self.g,
                       self.dry_depth, regimes)
         keep = np.arange(K.N_LEDGER) != K.L_MOST_NEGATIVE

@@ -16,13 +16,15 @@ from .kernels import (DISCHARGE, EXTERNAL, LEVEL, N_PARAMS, OPEN, SINE,
 class FrictionManning:
     """Manning bed friction, semi-implicit.
 
-    Momentum source  S = -g n^2 |u| u / h^(1/3)  (hu equation), applied as
-    hu <- hu / (1 + dt g n^2 |u| / h^(4/3)) in each Runge-Kutta stage, which
-    is unconditionally stable and never reverses the flow.
+    Momentum source  S = -g n^2 |u| u / h^(1/3)  (hu equation), applied after
+    the Runge-Kutta stages as hu <- hu / (1 + dt g n^2 |u| / h^(4/3)) with the
+    new state's u and h: first order in time, unconditionally stable, never
+    reverses the flow.
 
     Parameters: n, Manning coefficient (s m^-1/3); 0.01 to 0.03 for laboratory
     flumes and natural channels (Chow 1959, Open-channel hydraulics, table 5-6).
-    Cost: one division and one power per wet cell and stage.
+    Cost: one power and one division per wet cell and step (measured: about
+    +50 % of a shallow-water step at 1e5 cells; ``benchmarks/effects.py``).
     """
 
     n: float
