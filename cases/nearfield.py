@@ -10,7 +10,13 @@ Keys of the contract (../shared/CASE_FORMAT.md):
 | ``density`` | optional reference density rho0, default 1000 kg/m^3 |
 | ``viscosity`` | optional ``{model = "artificial", alpha = 0.01}`` (Monaghan 1992; the default model) or ``{model = "laminar", nu = 1e-6}`` (Morris et al. 1997, m^2/s); absent: no viscous term |
 | ``density_diffusion`` | optional ``{model = "fourtakas", delta = 0.1}`` (delta-SPH without its hydrostatic part, Fourtakas et al. 2019; the default model) or ``{model = "molteni", delta = 0.1}`` (Molteni & Colagrossi 2009); absent: none |
-| ``left``, ``right`` | ``{type = "wall"}``; the open types come with the open-boundary issue |
+| ``left``, ``right`` | ``{type = "wall"}``, ``{type = "open"}``, ``{type = "discharge", q, level}``, ``{type = "level", level}``, ``{type = "wave", wave = {kind = "solitary", amplitude, crest} or {kind = "sine", amplitude, period}}``: the far field's tables; an open side has a buffer zone of particles outside the region (issue 5) |
+
+Keys an open side adds (optional): ``method = "riemann"`` (default: the founding
+talk's Riemann-invariant boundary state) or ``"imposed"`` (fixed velocity at a
+discharge/wave side, fixed depth at a level/open side: the talk's first
+attempt, for comparison); ``filter_time`` (s) over which the measured inside
+state is relaxed (default 2h / sqrt(g H)).
 
 Keys this project adds (all optional):
 
@@ -40,7 +46,12 @@ from .scene import SceneError
 ALLOWED = {"x", "dx", "top", "density", "viscosity", "density_diffusion", "left", "right",
            "smoothing_ratio", "kernel_gradient_correction", "sound_speed", "cfl", "layers",
            "slip", "column_spacing"}
-OPEN_TYPES = ("open", "discharge", "level", "wave", "farfield", "nearfield")
+OPEN_TYPES = ("open", "discharge", "level", "wave")
+COUPLED_TYPES = ("farfield", "nearfield")
+SIDE_KEYS = {"wall": {"type"}, "open": {"type", "method", "filter_time"},
+             "discharge": {"type", "q", "level", "method", "filter_time"},
+             "level": {"type", "level", "method", "filter_time"},
+             "wave": {"type", "wave", "method", "filter_time"}}
 MAX_PARTICLES = 5_000_000
 
 
@@ -177,16 +188,69 @@ def validate_nearfield(d):
         if not isinstance(b, dict):
             raise SceneError(f"{path} = {b!r}: must be a table such as {{type = \"wall\"}}")
         kind = b.get("type")
-        if kind in OPEN_TYPES:
-            raise SceneError(f"{path}.type = {kind!r}: open boundaries come later (the open-boundary "
-                             f"issue); the near field has only type = \"wall\" for now")
-        if kind != "wall":
-            raise SceneError(f"{path}.type = {kind!r}: allowed 'wall' (open boundaries come later)")
-        extra = sorted(set(b) - {"type"})
+        if kind in COUPLED_TYPES:
+            raise SceneError(f"{path}.type = {kind!r}: the coupled side comes with the coupling issue")
+        if not isinstance(kind, str) or kind not in SIDE_KEYS:
+            raise SceneError(f"{path}.type = {kind!r}: allowed {', '.join(map(repr, SIDE_KEYS))}")
+        extra = sorted(set(b) - SIDE_KEYS[kind])
         if extra:
-            raise SceneError(f"{path}.{_key(extra[0])}: unknown key; a wall has only `type`")
-        spec[side] = "wall"
+            raise SceneError(f"{path}.{_key(extra[0])}: unknown key; allowed in a {kind} side: "
+                             f"{', '.join(sorted(SIDE_KEYS[kind]))}")
+        spec[side] = _side(b, path, kind)
     return spec
+
+
+def _side_number(b, path, key, required=False, positive=False):
+    if key not in b:
+        if required:
+            raise SceneError(f"{path}.{key}: required for this boundary type")
+        return math.nan
+    v = b[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise SceneError(f"{path}.{key} = {v!r}: must be a finite number")
+    if positive and not v > 0:
+        raise SceneError(f"{path}.{key} = {v!r}: must be > 0")
+    return float(v)
+
+
+def _side(b, path, kind):
+    """One validated side: "wall" or a dict of the open boundary's settings."""
+    if kind == "wall":
+        return "wall"
+    out = {"type": kind, "method": b.get("method", "riemann"), "q": math.nan, "level": math.nan,
+           "wave": None, "filter_time": None}
+    if out["method"] not in ("riemann", "imposed"):
+        raise SceneError(f"{path}.method = {out['method']!r}: allowed 'riemann', 'imposed'")
+    if "filter_time" in b:
+        ft = _side_number(b, path, "filter_time")
+        if ft < 0:
+            raise SceneError(f"{path}.filter_time = {ft!r}: must be >= 0")
+        out["filter_time"] = ft
+    if kind == "discharge":
+        out["q"] = _side_number(b, path, "q", required=True)
+        out["level"] = _side_number(b, path, "level")
+    elif kind == "level":
+        out["level"] = _side_number(b, path, "level", required=True)
+    elif kind == "wave":
+        w = b.get("wave")
+        wp = f"{path}.wave"
+        if not isinstance(w, dict):
+            raise SceneError(f"{wp}: required, {{kind = \"solitary\", amplitude, crest}} or "
+                             f"{{kind = \"sine\", amplitude, period}}")
+        wk = w.get("kind")
+        keys = {"solitary": {"kind", "amplitude", "crest"}, "sine": {"kind", "amplitude", "period"}}
+        if not isinstance(wk, str) or wk not in keys:
+            raise SceneError(f"{wp}.kind = {wk!r}: allowed 'solitary', 'sine'")
+        extra = sorted(set(w) - keys[wk])
+        if extra:
+            raise SceneError(f"{wp}.{_key(extra[0])}: unknown key; allowed: {', '.join(sorted(keys[wk]))}")
+        wave = {"kind": wk, "amplitude": _side_number(w, wp, "amplitude", required=True, positive=True)}
+        if wk == "solitary":
+            wave["crest"] = _side_number(w, wp, "crest", required=True)
+        else:
+            wave["period"] = _side_number(w, wp, "period", required=True, positive=True)
+        out["wave"] = wave
+    return out
 
 
 def _surface(scene):
@@ -202,7 +266,7 @@ def _surface(scene):
 def build_nearfield(scene):
     """The SPH near field of a validated scene, in its initial state."""
     from sph import (DensityDiffusionFourtakas, DensityDiffusionMolteni, KernelGradientCorrection,
-                     ViscosityArtificial, ViscosityLaminar, WCSPH2D)
+                     OpenBoundary, ViscosityArtificial, ViscosityLaminar, WCSPH2D)
 
     spec = validate_nearfield(scene.nearfield)
     if scene.initial.solitary is not None:
@@ -239,7 +303,23 @@ def build_nearfield(scene):
     kgc = None
     if spec["kernel_gradient_correction"] is not None:
         kgc = KernelGradientCorrection(spec["kernel_gradient_correction"]["det_min"])
-    return WCSPH2D(x0, x1, dx, bed=scene.bed, surface=surface, velocity=scene.initial.velocity,
+    sides = []
+    for side in ("left", "right"):
+        b = spec[side]
+        if b == "wall":
+            sides.append(None)
+            continue
+        xb = x0 if side == "left" else x1
+        h_b = float(np.max(surface(np.array([xb])) - scene.bed(np.array([xb]))))
+        if b["type"] in ("level", "wave") and not (h_b > 0 or b["type"] == "level"):
+            raise SceneError(f"nearfield.{side}: the boundary at x = {xb:g} is dry at t = 0; a wave "
+                             f"side needs its still depth")
+        if b["type"] == "level" and not b["level"] > float(scene.bed(np.array([xb]))[0]):
+            raise SceneError(f"nearfield.{side}.level = {b['level']:g}: at or below the bed at "
+                             f"x = {xb:g}; an imposed level must leave water at the boundary")
+        sides.append(OpenBoundary(b["type"], q=b["q"], level=b["level"], wave=b["wave"],
+                                  method=b["method"], filter_time=b["filter_time"]))
+    return WCSPH2D(x0, x1, dx, bed=scene.bed, left=sides[0], right=sides[1], surface=surface, velocity=scene.initial.velocity,
                    gravity=scene.gravity, density=spec["density"], sound_speed=spec["sound_speed"],
                    smoothing_ratio=spec["smoothing_ratio"], cfl=spec["cfl"], viscosity=visc,
                    density_diffusion=diff, kernel_gradient_correction=kgc, top=spec["top"],

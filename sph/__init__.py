@@ -15,8 +15,8 @@ _os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 from .model import BlowUp, Columns, WCSPH2D, column_state
 from .particles import CapacityError, Particles
 from .terms import (DensityDiffusionFourtakas, DensityDiffusionMolteni, KernelGradientCorrection,
-                    ViscosityArtificial, ViscosityLaminar, Wall)
+                    OpenBoundary, ViscosityArtificial, ViscosityLaminar, Wall)
 
 __all__ = ["BlowUp", "Columns", "WCSPH2D", "column_state", "CapacityError", "Particles",
            "DensityDiffusionFourtakas", "DensityDiffusionMolteni", "KernelGradientCorrection",
-           "ViscosityArtificial", "ViscosityLaminar", "Wall"]
+           "OpenBoundary", "ViscosityArtificial", "ViscosityLaminar", "Wall"]

@@ -57,6 +57,11 @@ x fastest), so the three cells of a row are one contiguous index range. Pair
 loops are in gather form (each particle writes only its own sums) and run with
 ``prange``. No fastmath: the conservation tests compare sums to round-off.
 
+Open-boundary buffer particles (kind BUFFER) are neighbours of the fluid but
+not integrated: the pair loop moves them by dt times their imposed velocity
+and leaves the rest to ``model``'s between-step update (``openbc`` gives the
+state they carry).
+
 Layout: state ``S[NV_STATE, capacity]`` (rows below, sorted), work
 ``SW[NV_WORK, capacity]`` (the next state, unsorted), ``kind`` and ``pid``
 (persistent particle number) for both.
@@ -301,6 +306,17 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
     for ch in prange(n_chunks):
         for t in range(ch * chunk, min(nf, (ch + 1) * chunk)):
             a = fluid_idx[t]
+            if kind[a] == BUFFER:
+                # open-boundary buffer (issue 5): moves with its imposed velocity, its
+                # density (hydrostatic) is set between steps; it is a neighbour only
+                for v in range(NV_WORK):
+                    SW[v, a] = S[v, a]
+                SW[X, a] = x[a] + dt * u[a]
+                kind_w[a] = kind[a]
+                pid_w[a] = pid[a]
+                stats[0, t] = u[a] * u[a]
+                stats[1, t] = 0.0
+                continue
             xa = x[a]
             za = z[a]
             ua = u[a]

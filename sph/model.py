@@ -27,8 +27,9 @@ import numpy as np
 
 from . import kernels as K
 from .particles import Particles
+from . import openbc as OB
 from .terms import (DensityDiffusionFourtakas, DensityDiffusionMolteni, KernelGradientCorrection,
-                    ViscosityArtificial, ViscosityLaminar, Wall)
+                    OpenBoundary, ViscosityArtificial, ViscosityLaminar, Wall)
 
 Columns = namedtuple("Columns", "x eta depth u")
 
@@ -75,8 +76,9 @@ class WCSPH2D:
     viscosity : ViscosityArtificial, ViscosityLaminar or None
     density_diffusion : DensityDiffusionFourtakas, DensityDiffusionMolteni or None
     kernel_gradient_correction : KernelGradientCorrection or None
-    left, right : Wall
-        Side boundaries (open boundaries come with issue 5).
+    left, right : Wall or OpenBoundary
+        Side boundaries. An open side has no wall: a buffer zone ``layers``
+        columns wide (>= 2h) lies outside the fluid region (see ``_open_update``).
     top : float or None
         Ceiling above the highest bed point (m): height of the side walls;
         default twice the largest initial depth plus the wall layers.
@@ -133,8 +135,9 @@ class WCSPH2D:
         self.left = left if left is not None else Wall()
         self.right = right if right is not None else Wall()
         for side, b in (("left", self.left), ("right", self.right)):
-            if not isinstance(b, Wall):
-                raise TypeError(f"{side}: only Wall sides are available (open boundaries come later)")
+            if not isinstance(b, (Wall, OpenBoundary)):
+                raise TypeError(f"{side}: must be Wall or OpenBoundary")
+        self._open = [isinstance(b, OpenBoundary) for b in (self.left, self.right)]
         self.x_start, self.x_end, self.dx = x_start, x_end, dx
         self.g = float(gravity)
         self.rho0 = float(density)
@@ -187,7 +190,10 @@ class WCSPH2D:
         wz = (bzb[:, None] - (np.arange(L)[None, :] + 0.5) * dx).ravel()
         walls_x = [wx]
         walls_z = [wz]
-        for side_x, sgn, zb_side in ((x_start, -1.0, float(bzb[L])), (x_end, 1.0, float(bzb[L + ncol - 1]))):
+        for s_, (side_x, sgn, zb_side) in enumerate(((x_start, -1.0, float(bzb[L])),
+                                                      (x_end, 1.0, float(bzb[L + ncol - 1])))):
+            if self._open[s_]:
+                continue
             nz = int(math.floor((self.z_ceiling - zb_side) / dx))
             zz = zb_side + (np.arange(nz) + 0.5) * dx
             for k in range(L):
@@ -212,14 +218,38 @@ class WCSPH2D:
 
         # ---------------------------------------------------------- storage
         n_f, n_w = fx.size, wx.size
-        self.particles = Particles(n_f + n_w + int(spare_capacity))
+        # open sides: initial buffer columns at x_b + s (k + 1/2) dx, k < layers, rows hanging
+        # from the initial surface at the boundary like the fluid's; room for the region
+        # to fill up to the ceiling and for the buffers to follow any depth
+        bux, buz, bueta = [], [], []
+        for s_, (xb, sgn) in enumerate(((x_start, -1.0), (x_end, 1.0))):
+            if not self._open[s_]:
+                continue
+            zb_b = float(bed_fn(np.array([xb]))[0])
+            e_b = float(eta0[0] if s_ == 0 else eta0[-1]) if ncol else -np.inf
+            nr = int(np.floor((e_b - zb_b) / dx + 0.25 + 1e-9)) if np.isfinite(e_b) else 0
+            for k in range(L):
+                for j in range(max(nr, 0)):
+                    bux.append(xb + sgn * (k + 0.5) * dx)
+                    buz.append(e_b - (j + 0.5) * dx)
+                    bueta.append(e_b)
+        bux, buz, bueta = np.array(bux), np.array(buz), np.array(bueta)
+        if any(self._open):
+            nz_all = int(math.ceil((self.z_ceiling - float(np.min(zb_c))) / dx)) + 2
+            spare_capacity = max(int(spare_capacity), (ncol + 2 * L + 4) * nz_all)
+        self.particles = Particles(n_f + n_w + bux.size + int(spare_capacity))
         P = self.particles
         rho_f = K.tait_density(0.0, self.rho0, self.b_eos) * np.ones(n_f)
         p_h = self.rho0 * self.g * (feta - fz)
         rho_f = self.rho0 * (p_h / self.b_eos + 1.0) ** (1.0 / K.GAMMA)
         P.add(K.FLUID, fx, fz, u=float(velocity), w=0.0, rho=rho_f)
         P.add(K.WALL, wx, wz, u=0.0, w=0.0, rho=self.rho0)
+        if bux.size:
+            p_b = self.rho0 * self.g * (bueta - buz)
+            P.add(K.BUFFER, bux, buz, u=float(velocity), w=0.0,
+                  rho=self.rho0 * (p_b / self.b_eos + 1.0) ** (1.0 / K.GAMMA))
         self.n_fluid0 = n_f
+        self._init_open(velocity, eta0, zb_c)
 
         # ---------------------------------------------------------- cell grid (cells of side 2h / reach)
         self._reach = int(cell_reach)
@@ -251,9 +281,10 @@ class WCSPH2D:
         self.kgc_every = self.kgc.every if self.kgc is not None else 1
         if self.kgc is not None:
             lw = 1.0 / lattice_moment(self.h, dx)
-            walls = P.kind[:P.n_used] == K.WALL
+            walls = P.kind[:P.n_used] != K.FLUID
             P.S[K.LXX, :P.n_used][walls] = lw
             P.S[K.LZZ, :P.n_used][walls] = lw
+        self._l_lattice = 1.0 / lattice_moment(self.h, dx) if self.kgc is not None else 1.0
 
         # ---------------------------------------------------------- columns for the output
         spacing = float(column_spacing) if column_spacing is not None else dx
@@ -270,6 +301,219 @@ class WCSPH2D:
         self._sort_from_state()
         if self.kgc is not None:
             self._initial_correction()
+
+    # ------------------------------------------------------------------ open boundaries
+    def _init_open(self, velocity, eta0, zb_c):
+        """Per-side open-boundary data: kind, parameters, boundary state, ledger counters."""
+        self._ob_kind = np.zeros(2, dtype=np.int64)
+        self._ob_method = np.zeros(2, dtype=np.int64)
+        self._ob_params = np.zeros((2, OB.N_PARAMS))
+        self._ob_tau = np.zeros(2)
+        self._ob_zb = np.zeros(2)
+        self._ob_xb = np.array([self.x_start, self.x_end])
+        # state: h_b, u_b (imposed), h_i, u_i (measured, relaxed)
+        self._hb = np.zeros(2)
+        self._ub = np.zeros(2)
+        self._hi = np.zeros(2)
+        self._ui = np.zeros(2)
+        self._regime = np.full(2, -1, dtype=np.int64)
+        self._regime_counts = np.zeros((2, 4), dtype=np.int64)
+        self._flux = np.zeros(2)      # int u_in h_b dt, the boundary-state inflow (m^2)
+        self._acc = np.zeros(2)       # flux not yet seeded into the buffer (m^2)
+        self._n_in = np.zeros(2, dtype=np.int64)   # buffer -> fluid conversions
+        self._n_out = np.zeros(2, dtype=np.int64)  # fluid -> buffer conversions
+        for s_, b in enumerate((self.left, self.right)):
+            if not self._open[s_]:
+                continue
+            sgn = -1.0 if s_ == 0 else 1.0
+            xb = self._ob_xb[s_]
+            zb_b = float(self._bed_fn(np.array([xb]))[0])
+            e_b = float(eta0[0] if s_ == 0 else eta0[-1]) if eta0.size else -np.inf
+            h0 = max(e_b - zb_b, 0.0) if np.isfinite(e_b) else 0.0
+            u0 = float(velocity)
+            p = np.zeros(OB.N_PARAMS)
+            if b.kind == "open":
+                p[0], p[1] = h0, u0
+            elif b.kind == "discharge":
+                p[0], p[1] = b.q, b.level
+            elif b.kind == "level":
+                p[0] = b.level
+            else:
+                w = b.wave
+                if w["kind"] == "solitary":
+                    p[0], p[2] = OB.SOLITARY, w["crest"]
+                else:
+                    p[0], p[2] = OB.SINE, w["period"]
+                p[1], p[3], p[4], p[5] = w["amplitude"], h0, xb, -sgn
+            self._ob_kind[s_] = OB.KIND_CODES[b.kind]
+            self._ob_method[s_] = OB.METHODS[b.method]
+            self._ob_params[s_] = p
+            self._ob_zb[s_] = zb_b
+            self._ob_tau[s_] = (b.filter_time if b.filter_time is not None
+                                else 2.0 * self.h / math.sqrt(self.g * max(h0, self.dx)))
+            self._hi[s_], self._ui[s_] = h0, u0
+            hb, ub, reg = OB.boundary_state(self._ob_kind[s_], self._ob_method[s_], sgn, h0, u0, zb_b,
+                                            p, 0.0, self.g)
+            self._hb[s_], self._ub[s_], self._regime[s_] = hb, ub, reg
+        if any(self._open):
+            self._set_buffers(range(2), self._buffer_sides())
+
+    def _buffer_sides(self):
+        """Slots of the buffer particles of each side (left of the middle of the region: left)."""
+        P = self.particles
+        n = P.n_used
+        buf = P.kind[:n] == K.BUFFER
+        left = P.S[K.X, :n] < 0.5 * (self.x_start + self.x_end)
+        return np.flatnonzero(buf & left), np.flatnonzero(buf & ~left)
+
+    def _set_buffers(self, sides, slots):
+        """Buffer particles carry u_b (depth-uniform), w = 0 and the hydrostatic p of the boundary depth.
+
+        p = rho0 g (z_b + h_b - z) (clipped at 0), rho from the inverse Tait EOS,
+        so the pressure the fluid sees is the one its own EOS would give.
+        """
+        S = self.particles.S
+        for s_ in sides:
+            if not self._open[s_]:
+                continue
+            k = slots[s_]
+            eta_b = self._ob_zb[s_] + self._hb[s_]
+            p = np.maximum(self.rho0 * self.g * (eta_b - S[K.Z, k]), 0.0)
+            rho = self.rho0 * (p / self.b_eos + 1.0) ** (1.0 / K.GAMMA)
+            S[K.U, k] = self._ub[s_]
+            S[K.U1, k] = self._ub[s_]
+            S[K.W, k] = 0.0
+            S[K.W1, k] = 0.0
+            S[K.RHO, k] = rho
+            S[K.RHO1, k] = rho
+            S[K.ADX, k] = 0.0
+            S[K.ADZ, k] = 0.0
+            S[K.DD, k] = 0.0
+            S[K.P, k] = p
+            S[K.PR, k] = p / (rho * rho)
+            S[K.IRHO, k] = 1.0 / rho
+
+    def _open_update(self, dt):
+        """Between steps, at every open side: measure, set the boundary state, convert, create, delete.
+
+        1. Flux: the buffer carried (h_b, u_b) during the step: int u_in h_b dt
+           (u_in = -s u_b the inward velocity) is the boundary-state inflow.
+        2. Measurement on the vertical line one kernel support (2h) inside the
+           fluid (``columns``: rho > 0.5 rho0), relaxed over ``filter_time``;
+           then (h_b, u_b, regime) from ``openbc.boundary_state``.
+        3. Conversions: fluid past the boundary becomes buffer; buffer inside
+           the region becomes fluid; buffer past the outer edge (``layers`` dx
+           out) is freed. Invariant: the fluid region holds only FLUID.
+        4. The buffer's water column follows the boundary depth, bin by bin
+           (bins of dx from the boundary): a top particle above
+           eta_b + dx/2 is removed, one below eta_b - 3dx/2 gets a particle
+           dx above it (the band is one particle wide so that columns seeded
+           with floor or ceil(h_b/dx) particles are left alone).
+        5. Inflow: where the outermost buffer column has moved a whole dx in
+           from the outer edge, a new column is seeded behind it, from the bed
+           up, holding the accumulated flux not yet seeded (rounded to whole
+           particles; the remainder stays in the account). Creation thus
+           follows int u_in h_b dt particle by particle instead of adding
+           whole rows (which is off by up to half a row in discharge).
+        6. Buffer particles get u_b, w = 0 and the hydrostatic pressure.
+        """
+        P = self.particles
+        S = P.S
+        dx = self.dx
+        d2 = dx * dx
+        wb = self.layers * dx
+        for s_ in range(2):
+            if self._open[s_]:
+                sgn = -1.0 if s_ == 0 else 1.0
+                f = -sgn * self._ub[s_] * self._hb[s_] * dt
+                self._flux[s_] += f
+                self._acc[s_] += f
+        sides = [s_ for s_ in range(2) if self._open[s_]]
+        xm = np.array([self.x_start + 2.0 * self.h if s_ == 0 else self.x_end - 2.0 * self.h
+                       for s_ in sides])
+        col = self.columns(xm)
+        for j, s_ in enumerate(sides):
+            sgn = -1.0 if s_ == 0 else 1.0
+            tau = self._ob_tau[s_]
+            wgt = 1.0 - math.exp(-dt / tau) if tau > 0.0 else 1.0
+            self._hi[s_] += wgt * (col.depth[j] - self._hi[s_])
+            self._ui[s_] += wgt * (col.u[j] - self._ui[s_])
+            hb, ub, reg = OB.boundary_state(self._ob_kind[s_], self._ob_method[s_], sgn, self._hi[s_],
+                                            self._ui[s_], self._ob_zb[s_], self._ob_params[s_],
+                                            self.time, self.g)
+            self._hb[s_], self._ub[s_], self._regime[s_] = hb, ub, reg
+            self._regime_counts[s_, reg] += 1
+        n = P.n_used
+        kind = P.kind[:n]
+        x = S[K.X, :n]
+        z = S[K.Z, :n]
+        mid = 0.5 * (self.x_start + self.x_end)
+        adds = []
+        for s_ in sides:
+            sgn = -1.0 if s_ == 0 else 1.0
+            d = sgn * (x - self._ob_xb[s_])
+            mine = (x < mid) if s_ == 0 else (x >= mid)
+            out = (kind == K.FLUID) & (d > 0.0)
+            self._n_out[s_] += int(np.count_nonzero(out))
+            kind[out] = K.BUFFER
+            inn = (kind == K.BUFFER) & mine & (d <= 0.0)
+            self._n_in[s_] += int(np.count_nonzero(inn))
+            kind[inn] = K.FLUID
+            gone = np.flatnonzero((kind == K.BUFFER) & mine & (d > wb))
+            if gone.size:
+                P.remove(gone)
+                self._acc[s_] += gone.size * d2
+            idx = np.flatnonzero((kind == K.BUFFER) & mine)
+            eta_b = self._ob_zb[s_] + self._hb[s_]
+            ax, az = [], []
+            if idx.size:
+                bins = np.clip(np.floor(d[idx] / dx), 0, self.layers - 1).astype(np.int64)
+                for b in range(self.layers):
+                    sel = idx[bins == b]
+                    if sel.size == 0:
+                        continue
+                    k = sel[np.argmax(z[sel])]
+                    if z[k] > eta_b + 0.5 * dx:
+                        P.remove(np.array([k]))
+                        self._acc[s_] += d2
+                    elif z[k] < eta_b - 1.5 * dx:
+                        ax.append(x[k])
+                        az.append(z[k] + dx)
+                        self._acc[s_] -= d2
+                dmax = float(np.max(d[idx]))
+            else:
+                dmax = -0.5 * dx
+            zb_b = self._ob_zb[s_]
+            hb = self._hb[s_]
+            while dmax + 1.5 * dx <= wb + 1e-6 * dx:
+                dmax += dx
+                nmax = int(math.ceil(hb / dx)) + 1
+                nc = min(max(int(math.floor(self._acc[s_] / d2 + 0.5)), 0), nmax)
+                self._acc[s_] -= nc * d2
+                ax.extend([self._ob_xb[s_] + sgn * dmax] * nc)
+                az.extend(list(zb_b + (np.arange(nc) + 0.5) * dx))
+            lim = hb * dx + d2
+            self._acc[s_] = min(max(self._acc[s_], -lim), lim)
+            adds.append((s_, ax, az))
+        self._set_buffers(range(2), self._buffer_sides())
+        for s_, ax, az in adds:
+            if ax:
+                eta_b = self._ob_zb[s_] + self._hb[s_]
+                az = np.array(az)
+                pb = np.maximum(self.rho0 * self.g * (eta_b - az), 0.0)
+                rho = self.rho0 * (pb / self.b_eos + 1.0) ** (1.0 / K.GAMMA)
+                sl = P.add(K.BUFFER, np.array(ax), az, u=self._ub[s_], w=0.0, rho=rho)
+                P.S[K.LXX, sl] = self._l_lattice
+                P.S[K.LZZ, sl] = self._l_lattice
+
+    def regimes(self):
+        """Steps spent in each boundary regime, per open side (walls report nothing)."""
+        out = {}
+        for s_, side in enumerate(("left", "right")):
+            if self._open[s_]:
+                out[side] = {OB.REGIME_NAMES[r]: int(self._regime_counts[s_, r])
+                             for r in range(4) if self._regime_counts[s_, r]}
+        return out
 
     # ------------------------------------------------------------------ internals
     def _grid(self):
@@ -349,6 +593,8 @@ class WCSPH2D:
         self._dt_prev = dt
         self.time += dt
         self.steps += 1
+        if self._open[0] or self._open[1]:
+            self._open_update(dt)
 
     def state_dict(self):
         """The full state, for a checkpoint: resuming from it continues bit for bit."""
@@ -357,6 +603,9 @@ class WCSPH2D:
         return {"S": P.S[:K.NV_WORK, :n], "kind": P.kind[:n], "pid": P.pid[:n],
                 "free_ids": P.free_ids[:P.n_free_ids],
                 "counts": np.array([n, P.created, P.deleted, self.steps, self._since_euler]),
+                "open": np.concatenate([self._hb, self._ub, self._hi, self._ui, self._flux, self._acc]),
+                "open_counts": np.concatenate([self._regime, self._regime_counts.ravel(), self._n_in,
+                                               self._n_out]),
                 "scalars": np.array([self.time, np.nan if self._dt_prev is None else self._dt_prev,
                                      self._vmax, self._amax])}
 
@@ -378,13 +627,21 @@ class WCSPH2D:
         t, dtp, vmax, amax = (float(v) for v in state["scalars"])
         self.time, self._vmax, self._amax = t, vmax, amax
         self._dt_prev = None if math.isnan(dtp) else dtp
+        if "open" in state:
+            o = np.asarray(state["open"], float).reshape(6, 2)
+            self._hb[:], self._ub[:], self._hi[:], self._ui[:], self._flux[:], self._acc[:] = o
+            c = np.asarray(state["open_counts"], np.int64)
+            self._regime[:] = c[:2]
+            self._regime_counts[:] = c[2:10].reshape(2, 4)
+            self._n_in[:], self._n_out[:] = c[10:12], c[12:14]
         self._sort_from_state()
 
     def check(self):
         """Raise BlowUp naming time, place and quantity: NaN, a particle through a wall or the bed, density out of range."""
         P = self.particles
         lo, hi = self.density_range
-        i, code = K.check_state(P.S, P.kind, P.n_used, self.x_start, self.x_end, True, True,
+        i, code = K.check_state(P.S, P.kind, P.n_used, self.x_start, self.x_end, not self._open[0],
+                                not self._open[1],
                                 self._bed_x0, self._bed_dx, self._bed_z, 0.5 * self.dx,
                                 lo * self.rho0, hi * self.rho0)
         if code == K.OK:
@@ -438,8 +695,14 @@ class WCSPH2D:
             "momentum_z": float(np.sum(w) * a),
             "energy": float(np.sum(0.5 * (u * u + w * w) + self.g * z) * a),
             "energy_kinetic": float(np.sum(0.5 * (u * u + w * w)) * a),
-            "inflow_left": 0.0,
-            "inflow_right": 0.0,
+            "inflow_left": float(self._n_in[0] - self._n_out[0]) * a,
+            "inflow_right": float(self._n_in[1] - self._n_out[1]) * a,
+            "boundary_flux_left": float(self._flux[0]),
+            "boundary_flux_right": float(self._flux[1]),
+            "particles_in_left": int(self._n_in[0]),
+            "particles_out_left": int(self._n_out[0]),
+            "particles_in_right": int(self._n_in[1]),
+            "particles_out_right": int(self._n_out[1]),
             "particles_fluid": P.count(K.FLUID),
             "particles_wall": P.count(K.WALL),
             "particles_buffer": P.count(K.BUFFER),
@@ -516,9 +779,30 @@ class WCSPH2D:
                 "pp": ("particle", per_particle(K.P), {"units": "Pa", "long_name": "particle pressure"}),
                 "pkind": ("particle", kind, {"units": "1", "long_name": "particle kind",
                                              "flag_values": "0 1 2", "flag_meanings": "fluid wall buffer"}),
+                **self._boundary_vars(),
             },
             coords={"xs": xs, "particle": part, "time": self.time},
         )
+
+    def _boundary_vars(self):
+        """Per open side: the regime used now, and the boundary state (h_b, u_b) and measured (h_i, u_i)."""
+        out = {}
+        for s_, side in enumerate(("left", "right")):
+            if not self._open[s_]:
+                continue
+            out[f"regime_{side}"] = ((), float(self._regime[s_]), {
+                "units": "1", "long_name": f"boundary regime at the {side} side",
+                "flag_values": "0 1 2 3", "flag_meanings": "subcritical_inflow subcritical_outflow "
+                                                           "supercritical_inflow supercritical_outflow"})
+            out[f"h_b_{side}"] = ((), float(self._hb[s_]), {"units": "m", "long_name":
+                                  f"boundary depth imposed in the {side} buffer"})
+            out[f"u_b_{side}"] = ((), float(self._ub[s_]), {"units": "m s-1", "long_name":
+                                  f"boundary velocity imposed in the {side} buffer"})
+            out[f"h_i_{side}"] = ((), float(self._hi[s_]), {"units": "m", "long_name":
+                                  f"depth measured 2h inside the {side} side"})
+            out[f"u_i_{side}"] = ((), float(self._ui[s_]), {"units": "m s-1", "long_name":
+                                  f"depth-mean velocity measured 2h inside the {side} side"})
+        return out
 
     def describe(self):
         terms = ["WCSPH: Wendland C2, Tait EOS, continuity, gravity"]
@@ -533,6 +817,7 @@ class WCSPH2D:
             "cfl": self.cfl,
             "integrator": f"Verlet leapfrog, dissipative terms lagged, Euler step every {self.euler_every}",
             "particles": {"fluid": self.n_fluid0, "wall": self.n_wall, "capacity": self.particles.capacity},
+            "buffer_columns": self.layers if any(self._open) else 0,
             "layers": self.layers,
             "terms": terms,
             "left": self.left.describe(),

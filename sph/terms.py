@@ -132,3 +132,47 @@ class Wall:
 
     def describe(self):
         return "wall"
+
+
+class OpenBoundary:
+    """An open side: a buffer zone of particles and the Riemann-invariant boundary state (issue 5).
+
+    ``kind``: "open" (the still state at t = 0 enters: waves leave),
+    "discharge" (``q`` m^2/s towards +x; ``level`` m for supercritical inflow),
+    "level" (``level`` m), "wave" (``wave`` = {"kind": "solitary", "amplitude",
+    "crest"} or {"kind": "sine", "amplitude", "period"}); the same tables as the
+    far field (CASE_FORMAT.md). ``method``: "riemann" (the founding talk's
+    table, ``openbc.boundary_state``) or "imposed" (fixed velocity at a
+    discharge/wave side, fixed depth at a level/open side, the rest extrapolated:
+    the talk's first attempt, for comparison). ``filter_time`` (s): the
+    measured inside state is relaxed over this time (exponential average; 0:
+    none); default 2h / sqrt(g H), the time a long wave crosses one kernel
+    support, which smooths the particle noise of the measured depth and leaves
+    waves longer than a few kernel supports untouched.
+    """
+
+    name = "open"
+
+    def __init__(self, kind, q=math.nan, level=math.nan, wave=None, method="riemann",
+                 filter_time=None):
+        if kind not in ("open", "discharge", "level", "wave"):
+            raise ValueError(f"open boundary kind = {kind!r}: allowed 'open', 'discharge', 'level', 'wave'")
+        if method not in ("riemann", "imposed"):
+            raise ValueError(f"method = {method!r}: allowed 'riemann', 'imposed'")
+        if kind == "discharge" and not math.isfinite(q):
+            raise ValueError("a discharge side needs a finite q (m^2/s)")
+        if kind == "level" and not math.isfinite(level):
+            raise ValueError("a level side needs a finite level (m)")
+        if kind == "wave" and (not isinstance(wave, dict) or wave.get("kind") not in ("solitary", "sine")):
+            raise ValueError("a wave side needs wave = {kind = 'solitary'|'sine', ...}")
+        if filter_time is not None:
+            _check("filter_time", filter_time)
+        self.kind, self.q, self.level, self.wave = kind, float(q), float(level), wave
+        self.method = method
+        self.filter_time = filter_time
+
+    def describe(self):
+        extra = {"open": "", "discharge": f", q = {self.q:g} m^2/s"
+                 + ("" if math.isnan(self.level) else f", level {self.level:g} m if supercritical"),
+                 "level": f", level {self.level:g} m", "wave": f", wave {self.wave}"}[self.kind]
+        return f"{self.kind}{extra} (buffer zone, {self.method} boundary state)"

@@ -1,34 +1,46 @@
 """Fuzzed corpus of malformed scenes (issue 7, item 4 "Bad input").
 
 Hypothesis starts from the valid scenes shipped in ``cases/scenes/`` that have
-a ``[farfield]`` table and breaks them: deletes keys (required ones first),
-adds unknown keys to any table, puts a wrong type in any value (string, bool,
-list, table, date, huge / NaN / inf float, negative, zero), inverts extents,
-moves the dam, the gauges and the solitary crest outside the domain, and
-makes the boundary data impossible (a level at or below the bed, a dry
-domain, an amplitude above twice the depth, a wave table without ``kind``, a
-coupling type where the other model is absent). Each scene is written as TOML
-by the small writer below and read back with ``cases.scene.load_scene``, then
-built with ``cases.build.build`` and described the way ``wavecouple check``
-does. The only acceptable outcomes are
+a ``[farfield]`` table and breaks them 1 to 3 times: deletes keys (required
+ones half of the time), adds unknown keys (typos, keys of other tables, any
+text) to any table, puts a wrong type in any value (string, bool, list, table,
+date, huge / NaN / inf / subnormal float, negative, zero), sets any key of the
+contract to any value, inverts, collapses or overflows extents (and the bed
+points), gives zero, negative, too few, too many or fractional cells and a dx
+that does not divide, moves the dam, the gauges, the solitary crest, a bump
+and a wave crest outside the domain, and makes the initial and boundary data
+impossible (a level at or below the bed, a dry or half-dry domain, a dam with
+missing levels, an amplitude above twice the depth, a wave table without or
+with a wrong ``kind``, a coupling type where the other model is absent).
 
-- success (and then the model is finite: cells, positions, depths), or
-- a ``SceneError`` whose message starts with a dotted key of the contract
-  (../shared/CASE_FORMAT.md plus the keys the project documents) and says
-  what is allowed.
+Each scene is written as TOML by the small writer below (checked by reading
+it back), loaded with ``cases.scene.load_scene``, built with
+``cases.build.build`` and described the way ``wavecouple check`` does
+(describe, first step, effects report). The only acceptable outcomes are
+
+- success (and then the first step is > 0 and a far field is finite), or
+- a one-line ``SceneError`` whose message starts with a dotted key of the
+  contract (../shared/CASE_FORMAT.md plus the keys the project documents) and
+  says what is allowed (for an unknown key: the table it is in).
 
 Anything else (KeyError, TypeError, a ValueError that is not a SceneError,
 ZeroDivisionError, OverflowError, numba errors...) fails the test: for the
-user it is a traceback. A sample of 20 scenes also goes through
-``python -m cases check FILE``: exit status 0 or 2, never a traceback.
+user it is a traceback. A sample also goes through ``python -m cases check
+FILE``: exit status 2 exactly where the in-process outcome is a SceneError,
+else 0, never a traceback.
 
-``[nearfield]`` mutations (SPH-only scenes, coupled scenes with overlapping,
-disjoint or mistyped coupled regions) run only once ``[nearfield]`` is
+``[nearfield]`` mutations (the shipped SPH scenes, and far-field scenes cut in
+two with an SPH region beyond x_c; with all the mutations above plus coupled
+regions overlapping, disjoint, swapped or mistyped at the join, a model
+deleted, any near-field key set to any value) run only once ``[nearfield]`` is
 validated by ``cases.scene.validate`` (``cases/nearfield.py`` wired in);
-until then that test is skipped.
+otherwise those tests are skipped.
 
-Default run: 1,000 scenes in-process plus 20 through the CLI, about 30 s.
-``-m slow``: 10,000 scenes.
+A valid scene too large to allocate quickly here (over 2,000,000 cells or
+about 100,000 particles) is validated but not built.
+
+Default run: 1,000 far-field scenes and 300 near-field ones in-process, 20 + 5
+through the CLI, about 40 s on 2 cores. ``-m slow``: 10,000 + 3,000.
 """
 import concurrent.futures
 import copy
@@ -79,6 +91,8 @@ CONTRACT_KEYS = (
     + [f"{m}.{s}" for m in ("farfield", "nearfield") for s in ("left", "right")]
     + [f"{m}.{s}.{k}" for m in ("farfield", "nearfield") for s in ("left", "right")
        for k in BOUNDARY_KEYS]
+    # what an open side of the near field adds (cases/nearfield.py)
+    + [f"nearfield.{s}.{k}" for s in ("left", "right") for k in ("method", "filter_time")]
     + [f"nearfield.{k}" for k in NEARFIELD_KEYS]
 )
 KNOWN = set(CONTRACT_KEYS)
@@ -219,7 +233,7 @@ def _info(raw):
     try:
         scene = validate(copy.deepcopy(raw))
         bed, level = scene.bed, scene.initial.level
-    except SceneError:  # a coupled base before the near field is wired in
+    except SceneError:  # a coupled base while the coupler is not available
         scene, level = None, raw.get("initial", {}).get("level", 0.0)
         bed = lambda x: np.zeros_like(x)  # noqa: E731
     xs = [raw[m]["x"] for m in ("farfield", "nearfield") if m in raw]
@@ -303,9 +317,15 @@ NEW_KEYS = st.one_of(st.sampled_from(KEY_NAMES + ["bogus", "Type", "cell", "levl
 # paths into the raw scene
 # ---------------------------------------------------------------------------
 
+def _items(obj):
+    if isinstance(obj, dict):
+        return obj.items()
+    return enumerate(obj) if isinstance(obj, list) else ()
+
+
 def leaf_paths(obj, prefix=()):
     """Every value below obj: dict entries and list items, as tuples of keys and indices."""
-    items = obj.items() if isinstance(obj, dict) else enumerate(obj) if isinstance(obj, list) else ()
+    items = _items(obj)
     for k, v in items:
         yield prefix + (k,)
         yield from leaf_paths(v, prefix + (k,))
@@ -314,7 +334,7 @@ def leaf_paths(obj, prefix=()):
 def table_paths(obj, prefix=()):
     if isinstance(obj, dict):
         yield prefix
-    items = obj.items() if isinstance(obj, dict) else enumerate(obj) if isinstance(obj, list) else ()
+    items = _items(obj)
     for k, v in items:
         yield from table_paths(v, prefix + (k,))
 
@@ -655,8 +675,8 @@ def m_coupling(draw, raw, info):
         near["x"] = [nx[0] - abs(gap), nx[1]]
     elif kind == "disjoint":
         near["x"] = [nx[0] + abs(gap), nx[1] + abs(gap)]
-    elif kind == "swap":
-        far["right"], far["left"] = far.get("left"), far.get("right")
+    elif kind == "swap" and "left" in far and "right" in far:
+        far["right"], far["left"] = far["left"], far["right"]
     elif kind == "both":
         far["left"] = {"type": "nearfield"}
         near["right"] = {"type": "farfield"}
@@ -680,6 +700,13 @@ FAR_MUTATIONS = [m_delete, m_unknown_key, m_wrong_type, m_bad_number, m_extent, 
                  m_boundary, m_initial, m_size, m_set_known]
 
 
+def m_set_nearfield_key(draw, raw, info):
+    return m_set_known(draw, raw, info, NEAR_SETTABLE)
+
+
+NEAR_MUTATIONS = FAR_MUTATIONS + [m_coupling, m_coupling, m_delete_model, m_set_nearfield_key]
+
+
 @st.composite
 def mutated_scenes(draw, bases=None, mutations=None):
     """(base name, what was done, the raw scene) of a valid scene broken 1 to 3 times."""
@@ -696,14 +723,36 @@ def mutated_scenes(draw, bases=None, mutations=None):
     return name, done, raw
 
 
+FAR_SCENES = mutated_scenes()
+NEAR_SCENES = mutated_scenes(
+    bases={**{n: BASES[n] for n in BASES if "nearfield" in BASES[n]}, **_coupled_bases()},
+    mutations=NEAR_MUTATIONS)
+
+
 # ---------------------------------------------------------------------------
 # the oracle
 # ---------------------------------------------------------------------------
 
-MAX_BUILT_CELLS = 2_000_000  # a valid scene with more cells is validated but not allocated
+# a valid scene larger than this is validated but not allocated (the test's time and memory)
+MAX_BUILT_CELLS = 2_000_000
+MAX_BUILT_PARTICLES = 100_000
 
 
-def check_scene(raw, path, farfield_report=True):
+def _particles_estimate(scene):
+    """Generous count of the SPH particles (fluid and walls) of a validated scene."""
+    near = scene.nearfield
+    x0, x1 = near["x"]
+    dx = near["dx"]
+    xs = np.linspace(x0, x1, 201)
+    zb = scene.bed(xs)
+    ini = scene.initial
+    levels = [ini.level] if ini.dam is None else [ini.dam.left_level, ini.dam.right_level]
+    height = max(max(levels) - float(zb.min()), 0.0) + float(zb.max() - zb.min())
+    height += near.get("top") or 0.0
+    return (x1 - x0 + 20 * dx) / dx * (height / dx + 20)
+
+
+def check_scene(raw, path):
     """Write, load, build and describe one scene; return "valid" or "SceneError".
 
     Any exception other than SceneError propagates and fails the test; a SceneError
@@ -716,14 +765,16 @@ def check_scene(raw, path, farfield_report=True):
         scene = load_scene(str(path))
         if scene.farfield is not None and scene.farfield.cells > MAX_BUILT_CELLS:
             return "valid (too large to build here)"
+        if scene.nearfield is not None and _particles_estimate(scene) > MAX_BUILT_PARTICLES:
+            return "valid (too large to build here)"
         model = build(scene)
-        if scene.farfield is not None and farfield_report:
-            # what `wavecouple check` prints besides
-            model.describe()
-            dt = model.max_dt()
-            assert dt > 0, f"max_dt = {dt}"
-            scene.duration / dt
-            report(scene, model)
+        # what `wavecouple check` computes besides
+        model.describe()
+        dt = model.max_dt()
+        assert dt > 0, f"max_dt = {dt}"
+        scene.duration / dt
+        report(scene, model)
+        if scene.farfield is not None and scene.nearfield is None:
             assert np.all(np.isfinite(model.x)) and math.isfinite(model.dx) and model.dx > 0
             assert np.all(np.isfinite(model.h)) and np.all(model.h >= 0)
             assert np.all(np.isfinite(model.hu))
@@ -764,7 +815,7 @@ def test_shipped_far_field_scenes_round_trip_and_are_valid(fuzz_dir):
 
 
 @settings(max_examples=1000, **FUZZ_SETTINGS)
-@given(case=mutated_scenes())
+@given(case=FAR_SCENES)
 def test_fuzzed_scenes_fail_only_with_a_scene_error_naming_the_key(case, fuzz_dir):
     # Given a shipped scene broken by 1-3 random mutations
     # When it is loaded, built and described in-process
@@ -774,7 +825,7 @@ def test_fuzzed_scenes_fail_only_with_a_scene_error_naming_the_key(case, fuzz_di
 
 @pytest.mark.slow
 @settings(max_examples=10_000, **FUZZ_SETTINGS)
-@given(case=mutated_scenes())
+@given(case=FAR_SCENES)
 def test_fuzzed_scenes_slow_ten_thousand(case, fuzz_dir):
     _run_corpus(case, fuzz_dir)
 
@@ -784,56 +835,61 @@ def _check_cli(path):
                           capture_output=True, text=True, timeout=120)
 
 
-def test_fuzzed_scenes_through_the_command_line(fuzz_dir):
-    # Given 20 fuzzed scenes written to files
+def _sample(strategy, n, fuzz_dir, prefix):
+    """n fuzzed scenes written to files, each with its in-process outcome (not too large)."""
     corpus = []
 
-    @settings(max_examples=20, phases=[Phase.generate], **FUZZ_SETTINGS)
-    @given(case=mutated_scenes())
+    @settings(max_examples=5 * n, phases=[Phase.generate], **FUZZ_SETTINGS)
+    @given(case=strategy)
     def collect(case):
-        corpus.append(case)
+        if len(corpus) >= n:
+            return
+        p = fuzz_dir / f"{prefix}_{len(corpus):02d}.toml"
+        outcome = check_scene(case[2], p)
+        if "too large" not in outcome:
+            corpus.append((p, case, outcome))
 
     collect()
-    assert len(corpus) >= 20
-    paths = []
-    for k, (name, done, raw) in enumerate(corpus[:20]):
-        p = fuzz_dir / f"cli_{k:02d}.toml"
-        p.write_text(dumps(raw))
-        paths.append(p)
+    return corpus
+
+
+def test_fuzzed_scenes_through_the_command_line(fuzz_dir):
+    # Given 20 fuzzed scenes (and 5 near-field or coupled ones once [nearfield] is wired in)
+    corpus = _sample(FAR_SCENES, 20, fuzz_dir, "cli_far")
+    assert len(corpus) == 20
+    if NEARFIELD_WIRED:
+        corpus += _sample(NEAR_SCENES, 5, fuzz_dir, "cli_near")
     # When each goes through `python -m cases check FILE`
     with concurrent.futures.ThreadPoolExecutor(max_workers=max(2, os.cpu_count() or 2)) as pool:
-        results = list(pool.map(_check_cli, paths))
-    # Then the exit status is 0 or 2, with a one-line error naming the key and no traceback
-    for p, (name, done, raw), r in zip(paths, corpus, results):
-        where = f"{name} after {done}:\n{p.read_text()}\nstderr: {r.stderr}"
-        assert r.returncode in (0, 2), where
+        results = list(pool.map(_check_cli, [p for p, _, _ in corpus]))
+    # Then the exit status is 0 or 2 as in-process, with a one-line error naming the key
+    # and no traceback
+    for (p, (name, done, raw), outcome), r in zip(corpus, results):
+        where = f"{name} after {done}:\n{p.read_text()}\nstdout: {r.stdout}\nstderr: {r.stderr}"
         assert "Traceback" not in r.stderr and "Traceback" not in r.stdout, where
+        assert r.returncode == (2 if outcome == "SceneError" else 0), where
         if r.returncode == 2:
             assert r.stderr.startswith("wavecouple: error: "), where
-            assert names_key(r.stderr[len("wavecouple: error: "):].strip()), where
+            message = r.stderr[len("wavecouple: error: "):].strip()
+            assert "\n" not in message and names_key(message), where
 
 
 @pytest.mark.skipif(not NEARFIELD_WIRED,
                     reason="cases/nearfield.py is not wired into cases.scene.validate yet")
 @settings(max_examples=300, **FUZZ_SETTINGS)
-@given(case=mutated_scenes(
-    bases={**{n: BASES[n] for n in BASES if "nearfield" in BASES[n]}, **_coupled_bases()},
-    mutations=FAR_MUTATIONS + [m_coupling, m_coupling, m_delete_model,
-                               lambda draw, raw, info: m_set_known(draw, raw, info,
-                                                                   NEAR_SETTABLE)]))
+@given(case=NEAR_SCENES)
 def test_fuzzed_nearfield_and_coupled_scenes(case, fuzz_dir):
-    # Given an SPH-only or a coupled scene broken by 1-3 mutations (coupled regions
-    # overlapping, disjoint, or mistyped at the join among them)
-    name, done, raw = case
-    near = raw.get("nearfield")
-    if isinstance(near, dict):
-        x, dx = near.get("x"), near.get("dx")
-        try:
-            columns = (x[1] - x[0]) / dx
-        except Exception:
-            columns = 0
-        if isinstance(columns, float) and columns > 2000:
-            near["dx"] = (x[1] - x[0]) / 400  # keep the particle count of the build small
-    # When it is loaded and built
-    # Then it is valid, or a SceneError names a key; nothing else is raised
-    event(check_scene(raw, fuzz_dir / "near.toml", farfield_report=False))
+    # Given an SPH-only or a coupled scene broken by 1-3 mutations (among them coupled
+    # regions overlapping, disjoint, swapped or mistyped at the join)
+    # When it is loaded, built and described in-process
+    # Then it is valid, or a SceneError names a key of the contract; nothing else is raised
+    _run_corpus(case, fuzz_dir)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not NEARFIELD_WIRED,
+                    reason="cases/nearfield.py is not wired into cases.scene.validate yet")
+@settings(max_examples=3000, **FUZZ_SETTINGS)
+@given(case=NEAR_SCENES)
+def test_fuzzed_nearfield_and_coupled_scenes_slow(case, fuzz_dir):
+    _run_corpus(case, fuzz_dir)

@@ -49,3 +49,18 @@ def test_regimes_follow_the_talks_table():
     assert inv.regime(1.0, 0.5, G, -1) == inv.SUBCRITICAL_INFLOW
     assert inv.regime(0.1, -2.0, G, -1) == inv.SUPERCRITICAL_OUTFLOW
     assert inv.froude(1.0, math.sqrt(G), G) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("side", [-1, 1])
+@pytest.mark.parametrize("h, u", [(1.0, 0.4), (0.5, -0.9), (0.2, 2.5), (0.3, -2.2)])
+def test_near_field_open_boundary_helpers_use_the_same_conventions(side, h, u):
+    # Given the near field's numba helpers (sph.openbc, outward frame) and these definitions;
+    # then the outward pair, its inverse and the regime agree exactly
+    from sph import openbc as near
+    rp, rm = inv.riemann_invariants(h, u, G)
+    w_out, w_in = inv.outward(rp, rm, side)
+    assert near.invariants(h, side * u, G) == pytest.approx((w_out, w_in), abs=1e-14)
+    hb, unb = near.state_from_invariants(w_out, w_in, G)
+    assert hb == pytest.approx(h, rel=1e-13) and side * unb == pytest.approx(u, abs=1e-14)
+    assert near.regime(h, side * u, G) == inv.regime(h, u, G, side)
+    assert near.REGIME_NAMES == inv.REGIMES

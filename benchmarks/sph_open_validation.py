@@ -1,0 +1,198 @@
+"""Acceptance figures of the SPH open boundaries (issue 5); prints them, asserts nothing.
+
+    python benchmarks/sph_open_validation.py CASE [dx] [duration]
+
+CASE: uniform, bump_subcritical, bump_shock, pulse_open, pulse_level,
+pulse_discharge, pulse_open_imposed, pulse_level_imposed,
+pulse_discharge_imposed, throughput. Each drives the shipped scene's model
+directly (the run loop would write files we do not need) and prints one JSON
+line. Costs: see each scene file's header.
+"""
+import json
+import math
+import sys
+import time
+
+import numpy as np
+
+from cases.nearfield import build_nearfield
+from cases.references import bump_steady
+from cases.scene import load_scene
+from sph import kernels as K
+
+G = 9.81
+
+
+def _model(name, dx=None, duration=None, extra=()):
+    over = list(extra)
+    if dx is not None:
+        over.append(("nearfield.dx", dx))
+    if duration is not None:
+        over.append(("duration", duration))
+    sc = load_scene(name, over)
+    return sc, build_nearfield(sc)
+
+
+def _run(m, t_end, every=None, cb=None):
+    nxt = m.time
+    while m.time < t_end - 1e-12:
+        m.step(min(m.max_dt(), t_end - m.time))
+        if m.steps % 20 == 0:
+            m.check()
+        if cb is not None and m.time >= nxt:
+            cb(m)
+            nxt += every
+
+
+def _pairs(m):
+    from scipy.spatial import cKDTree
+    P = m.particles
+    n = P.n_used
+    sel = (P.kind[:n] == K.FLUID) | (P.kind[:n] == K.BUFFER)
+    pts = np.c_[P.S[K.X, :n][sel], P.S[K.Z, :n][sel]]
+    d, _ = cKDTree(pts).query(pts, k=2)
+    return d[:, 1] / m.dx
+
+
+def _ledger(m, d0):
+    d = m.diagnostics()
+    P = m.particles
+    n_mov = d["particles_fluid"] + d["particles_buffer"]
+    n_mov0 = d0["particles_fluid"] + d0["particles_buffer"]
+    out = {"created_minus_deleted": P.created - P.deleted - (d0["particles_created"] - d0["particles_deleted"]),
+           "count_change": n_mov - n_mov0,
+           "defect": d["volume"] - d0["volume"] - d["inflow_left"] - d["inflow_right"]}
+    for s in ("left", "right"):
+        crossed, flux = d[f"inflow_{s}"], d[f"boundary_flux_{s}"]
+        out[s] = {"by_particles": crossed, "boundary_state_flux": flux,
+                  "relative": (crossed - flux) / max(abs(flux), 1e-300)}
+    out["regimes"] = m.regimes()
+    return out
+
+
+def uniform(dx=0.02, duration=24.0):
+    sc, m = _model("sph_uniform_channel", dx, duration)
+    t_settle = 4.0
+    rec = {"t": [], "vol": [], "eta_in": []}
+    xs = m.xs
+    inlet = (xs > 0) & (xs < 0.2)
+
+    def cb(mm):
+        if mm.time < t_settle:
+            return
+        c = mm.columns(xs)
+        rec["t"].append(mm.time)
+        rec["vol"].append(float(np.sum(c.depth) * (xs[1] - xs[0])))
+        rec["eta_in"].append(c.eta[inlet])
+    d0 = m.diagnostics()
+    _run(m, sc.duration, 0.05, cb)
+    vol = np.array(rec["vol"])
+    eta_in = np.mean(np.array(rec["eta_in"]), axis=0)
+    r = _pairs(m)
+    return {"case": "uniform", "dx": m.dx, "volume_first_last_s": [float(vol[:20].mean()), float(vol[-20:].mean())],
+            "volume_drift": float(vol[-20:].mean() / vol[:20].mean() - 1.0),
+            "volume_range": float((vol.max() - vol.min()) / vol.mean()),
+            "pair_min_dx": float(r.min()), "pair_p1_dx": float(np.percentile(r, 1)),
+            "inlet_eta_mean_minus_level_over_dx": float((eta_in.mean() - 0.2) / m.dx),
+            "inlet_eta_range_over_dx": float((eta_in.max() - eta_in.min()) / m.dx),
+            "ledger": _ledger(m, d0), "steps": m.steps}
+
+
+def _steady(name, dx, duration, t_avg):
+    sc, m = _model(name, dx, duration)
+    xs = m.xs
+    acc = {"n": 0, "eta": 0.0, "q": 0.0}
+
+    def cb(mm):
+        if mm.time < sc.duration - t_avg:
+            return
+        c = mm.columns(xs)
+        acc["n"] += 1
+        acc["eta"] = acc["eta"] + c.eta
+        acc["q"] = acc["q"] + c.depth * c.u
+    d0 = m.diagnostics()
+    t0 = time.perf_counter()
+    _run(m, sc.duration, 0.05, cb)
+    eta = acc["eta"] / acc["n"]
+    q = acc["q"] / acc["n"]
+    return m, xs, eta, eta - m.bed_at(xs), q, _ledger(m, d0), time.perf_counter() - t0
+
+
+def bump_subcritical(dx=0.025, duration=30.0):
+    m, xs, eta, h, q, led, wall = _steady("sph_bump_subcritical", dx, duration, 5.0)
+    ref = bump_steady(xs, 0.25, 0.5, G, center=5.0, half_width=2.0, height=0.2, x_end=10.0,
+                      regime="subcritical")
+    away = (xs > 4 * m.h) & (xs < 10.0 - 4 * m.h)
+    err = (h - ref)[away] / ref[away]
+    return {"case": "bump_subcritical", "dx": m.dx, "duration": duration,
+            "max_rel_depth_error": float(np.max(np.abs(err))), "mean_rel_depth_error": float(np.mean(err)),
+            "crest_eta": float(np.interp(5.0, xs, eta)), "crest_eta_ref": float(np.interp(5.0, xs, ref + m.bed_at(xs))),
+            "q_mean": float(np.mean(q[away])), "q_max_dev": float(np.max(np.abs(q[away] / 0.25 - 1))),
+            "q_max_dev_from_mean": float(np.max(np.abs(q[away] / np.mean(q[away]) - 1))),
+            "ledger": led, "wall_s": wall, "steps": m.steps}
+
+
+def bump_shock(dx=0.02, duration=40.0):
+    m, xs, eta, h, q, led, wall = _steady("sph_bump_shock", dx, duration, 5.0)
+    sel = (xs > 5.2) & (xs < 9.5)
+    k = np.convolve(eta, np.ones(5) / 5, mode="same")
+    grad = np.gradient(k, xs)
+    x_jump = float(xs[sel][np.argmax(grad[sel])])
+    ref = bump_steady(xs, 0.18, 0.33, G, center=5.0, half_width=2.0, height=0.2, x_end=10.0,
+                      regime="shock")
+    away = (xs > 4 * m.h) & (xs < 10.0 - 4 * m.h)
+    return {"case": "bump_shock", "dx": m.dx, "duration": duration, "x_jump": x_jump,
+            "x_jump_error": x_jump - 6.666, "q_mean": float(np.mean(q[away])),
+            "depth_rel_error_median": float(np.median(np.abs(h - ref)[away] / ref[away])),
+            "ledger": led, "wall_s": wall, "steps": m.steps}
+
+
+def pulse(kind, method="riemann", dx=0.02, duration=12.0):
+    extra = [("nearfield.right.method", method)] if method != "riemann" else []
+    sc, m = _model(f"sph_pulse_{kind}", dx, duration, extra)
+    ts, es = [], []
+
+    def cb(mm):
+        ts.append(mm.time)
+        es.append(float(mm.eta_at(np.array([3.0]))[0]))
+    d0 = m.diagnostics()
+    _run(m, sc.duration, 0.02, cb)
+    t, e = np.array(ts), np.array(es) - 0.2
+    c = math.sqrt(G * 0.22)
+    t_split = (5.0 + 2.5) / c + 1.7  # incident crest at x = 3 at 5/c; the tail passed
+    inc = float(np.max(e[t < t_split]))
+    late = e[(t >= t_split) & (t <= 15.0 / c + 1.5)]
+    ref = float(late[np.argmax(np.abs(late))])
+    return {"case": f"pulse_{kind}", "method": method, "dx": m.dx, "incident": inc, "reflected": ref,
+            "coefficient": ref / inc, "ledger": _ledger(m, d0), "steps": m.steps}
+
+
+def throughput(dx=0.02, steps=600):
+    out = {"case": "throughput", "dx": dx}
+    for label, extra in (("open", []), ("closed", [("nearfield.left", {"type": "wall"}),
+                                                   ("nearfield.right", {"type": "wall"})])):
+        sc, m = _model("sph_uniform_channel", dx, None, extra)
+        for _ in range(50):
+            m.step(m.max_dt())
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            m.step(m.max_dt())
+        dt = time.perf_counter() - t0
+        n = m.diagnostics()["particles_fluid"]
+        out[label] = {"s_per_step": dt / steps, "fluid": n, "us_per_fluid_particle_step": 1e6 * dt / steps / n}
+    out["open_over_closed"] = out["open"]["us_per_fluid_particle_step"] / out["closed"]["us_per_fluid_particle_step"]
+    return out
+
+
+CASES = {"uniform": uniform, "bump_subcritical": bump_subcritical, "bump_shock": bump_shock,
+         "throughput": throughput}
+for _k in ("open", "level", "discharge"):
+    CASES[f"pulse_{_k}"] = (lambda k: lambda *a: pulse(k, "riemann", *a))(_k)
+    CASES[f"pulse_{_k}_imposed"] = (lambda k: lambda *a: pulse(k, "imposed", *a))(_k)
+
+if __name__ == "__main__":
+    args = [float(a) for a in sys.argv[2:]]
+    t0 = time.perf_counter()
+    res = CASES[sys.argv[1]](*args)
+    res["wall_total_s"] = time.perf_counter() - t0
+    print(json.dumps(res, default=float))
