@@ -279,6 +279,13 @@ def ledger(d0, d1):
             "clipped_roundoff": clipped, "defect": defect, "defect_relative": defect / scale,
             "most_negative_stage_depth": d1.get("most_negative_stage_depth", 0.0),
             "energy_start": d0.get("energy"), "energy_end": d1.get("energy"),
+            # near field: the boundary-state flux (integral of u_b h_b) beside the
+            # volume that crossed by particle count, and the particle counts
+            **{k: d1[k] - d0.get(k, 0.0) for k in d1
+               if k.startswith("boundary_flux_") or k.startswith("particles_created")
+               or k.startswith("particles_deleted") or k.startswith("particles_in_")
+               or k.startswith("particles_out_")},
+            **{f"{k}_end": d1[k] for k in ("particles_fluid", "particles_buffer") if k in d1},
             "energy_in": (d1.get("energy_in_left", 0.0) - d0.get("energy_in_left", 0.0)
                           + d1.get("energy_in_right", 0.0) - d0.get("energy_in_right", 0.0)),
             "units": "m^2 (volume per unit width)"}
