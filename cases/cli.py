@@ -90,7 +90,7 @@ def cmd_check(args):
     print(f"    terms: {', '.join(d['terms'])}")
     print(f"    left: {d['left']}; right: {d['right']}")
     dt = model.max_dt()
-    if dt < float("inf"):
+    if 0.0 < dt < float("inf"):
         steps = scene.duration / dt
         print(f"    first step {dt:.3g} s: about {steps:,.0f} steps, "
               f"{steps * n_units:.3g} {unit}")
