@@ -599,3 +599,15 @@ def load_beji_battjes():
         d = np.loadtxt(data_file(f"bar_beji_battjes_1993/gauge-{name[2:]}.txt"))
         out[name] = {"x": x, "t": d[:, 0], "eta": d[:, 1] / 100.0}
     return out
+
+
+def load_koshizuka_oka():
+    """Koshizuka & Oka (1996) collapsing water column, surge front: (experiment, MPS).
+
+    Each an array of (T, Z): T = t sqrt(2 g / a), Z = x_front / a, a the column
+    width (front measured from the wall behind the column). Koshizuka & Oka
+    (1996), Nucl. Sci. Eng. 123, doi:10.13182/NSE96-A24205.
+    """
+    exp = np.loadtxt(data_file("dam_break_fronts/pysph_ko_data.txt"), comments="#")
+    mps = np.loadtxt(data_file("dam_break_fronts/pysph_ko_mps_data.txt"), comments="#")
+    return exp, mps

@@ -258,7 +258,7 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
             if gauges is not None:
                 series = (gauges.xs,) + gauges.series(scene.output.gauge_every)
             try:
-                summary["error"] = evaluate(scene, model, summary, series)
+                summary["error"] = evaluate(scene, model, summary, series, out)
             except (OSError, ValueError) as e:  # reference data missing or not applicable
                 summary["error"] = {"unavailable": f"{type(e).__name__}: {e}"}
         if status == "completed":

@@ -22,7 +22,8 @@ Keys this project adds to the contract (all optional):
   ``runup_synolakis``, ``solitary`` (the exact SGN solitary wave translated),
   ``airy`` (phase speed and amplitude of a sine wave between the first two
   gauges); or ``data`` one of ``beji_battjes_1993`` (gauges over the bar),
-  ``synolakis_1987_runup`` (laboratory maximum runup); ``norm`` "L1"
+  ``synolakis_1987_runup`` (laboratory maximum runup), ``koshizuka_oka_1996``
+  (surge front of a collapsing column, near field); ``norm`` "L1"
   (default) or "max".
 """
 import copy
@@ -260,7 +261,7 @@ BOUNDARY_TYPES = ("wall", "open", "discharge", "level", "wave", "farfield", "nea
 LIMITERS = ("minmod", "vanleer", "mc", "superbee")
 FLUXES = ("hll", "hllc", "central-upwind", "rusanov")
 ANALYTIC = ("bump", "ritter", "stoker", "lake_at_rest", "runup_synolakis", "solitary", "airy")
-DATA = ("beji_battjes_1993", "synolakis_1987_runup")
+DATA = ("beji_battjes_1993", "synolakis_1987_runup", "koshizuka_oka_1996")
 
 
 def _bed(d, x_min):

@@ -122,6 +122,7 @@ PRIMARY = {
     "lake_at_rest": "max_abs_eta_minus_level",
     "beji_battjes_1993": "mean_rms_over_H",
     "synolakis_1987_runup": "relative_error",
+    "koshizuka_oka_1996": "front_max_relative_error",
 }
 
 

@@ -23,6 +23,7 @@
 L1 is the mean absolute error over the channel, sum |e| dx / length (m).
 """
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -51,10 +52,14 @@ def bump_reference(scene, x):
                            half_width=b.half_width, height=b.height, x_end=far.x[1]), q, h_out, b
 
 
-def evaluate(scene, model, summary, series=None):
-    """Error against the scene's reference; ``series`` = (xs, t, eta) of the gauges or None."""
+def evaluate(scene, model, summary, series=None, out_dir=None):
+    """Error against the scene's reference; ``series`` = (xs, t, eta) of the gauges or None.
+
+    ``out_dir`` is the run folder (references that read the snapshots, e.g. the
+    near field's surge front).
+    """
     if "data" in scene.reference:
-        return evaluate_data(scene, model, summary, series)
+        return evaluate_data(scene, model, summary, series, out_dir)
     kind = scene.reference["analytic"]
     norm = scene.reference["norm"]
     far = scene.farfield
@@ -163,9 +168,39 @@ def evaluate_analytic_extra(scene, model, kind, series):
     raise ValueError(kind)
 
 
-def evaluate_data(scene, model, summary, series):
+def surge_front(scene, out_dir):
+    """Front of a collapsing column from the particle snapshots: (T, Z, a).
+
+    The front is the foremost fluid particle; a is the column width (dam x minus
+    the left end), T = t sqrt(2 g / a), Z = (x_front - x_left) / a.
+    """
+    import xarray as xr
+    x0 = scene.nearfield["x"][0]
+    a = scene.initial.dam.x - x0
+    with xr.open_dataset(Path(out_dir) / "nearfield.nc") as ds:
+        t = ds["time"].values
+        fluid = ds["pkind"].values == 0
+        front = np.nanmax(np.where(fluid, ds["px"].values, np.nan), axis=1)
+    return t * math.sqrt(2 * scene.gravity / a), (front - x0) / a, a
+
+
+def evaluate_data(scene, model, summary, series, out_dir=None):
     kind = scene.reference["data"]
     out = {"reference": kind}
+    if kind == "koshizuka_oka_1996":
+        T, Z, a = surge_front(scene, out_dir)
+        tank = (scene.nearfield["x"][1] - scene.nearfield["x"][0]) / a
+        exp, mps = ref.load_koshizuka_oka()
+        for name, data in (("experiment", exp), ("mps", mps)):
+            # over the measured range, while the front is clear of the far wall
+            ok = (data[:, 0] >= max(T[0], 0.3)) & (data[:, 0] <= T[-1])
+            z = np.interp(data[ok, 0], T, Z)
+            ok2 = z < tank - 0.05
+            rel = z[ok2] / data[ok, 1][ok2] - 1.0
+            out[f"front_max_relative_error_{name}"] = float(np.max(np.abs(rel))) if rel.size else None
+            out[f"front_mean_relative_error_{name}"] = float(np.mean(rel)) if rel.size else None
+        out["front_max_relative_error"] = out["front_max_relative_error_experiment"]
+        return out
     if kind == "synolakis_1987_runup":
         sol = scene.initial.solitary
         d = scene.initial.level - float(scene.bed(sol.crest))

@@ -224,3 +224,15 @@ def test_effects_report_names_what_a_scene_lacks(tmp_path):
     scene = load_scene("solitary_runup_breaking")
     text = "\n".join(report(scene, build(scene)))
     assert "breaks on the beach" in text and "switch present" in text
+
+
+def test_sph_dam_break_front_against_koshizuka_oka(tmp_path):
+    # Given the SPH collapse of a water column at a coarse dx = 4 cm (1,250 particles)
+    _, s = run(tmp_path, "sph_dam_break", **{"nearfield.dx": 0.04, "output.every": 0.01})
+    err = s["error"]
+    print("front vs K&O:", {k: round(v, 4) for k, v in err.items() if isinstance(v, float)})
+    # Then the surge front follows Koshizuka & Oka's MPS solution within 5 % over the
+    # measured range (measured 3.4 %); against their experiment it runs ahead
+    # (measured up to 21 %: the open issue of the near field, reported, not asserted)
+    assert err["front_max_relative_error_mps"] <= 0.05
+    assert err["front_mean_relative_error_experiment"] > 0
