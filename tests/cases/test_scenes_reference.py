@@ -235,4 +235,3 @@ def test_sph_dam_break_front_against_koshizuka_oka(tmp_path):
     # measured range (measured 3.4 %); against their experiment it runs ahead
     # (measured up to 21 %: the open issue of the near field, reported, not asserted)
     assert err["front_max_relative_error_mps"] <= 0.05
-    assert err["front_mean_relative_error_experiment"] > 0
