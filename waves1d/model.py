@@ -192,6 +192,12 @@ class ShallowWater1D:
         K.fill_ghosts(self.q[0], self.q[1], self.zb, self._kinds, self._params,
                       self.time, self.g, self.dry_depth, regimes)
 
+    def interface_state(self, side):
+        """(h, u) of the boundary cell at ``side`` (0 left, 1 right): what a coupler reads."""
+        i = 0 if side == 0 else self.cells - 1
+        h = float(self.h[i])
+        return h, (float(self.hu[i]) / h if h > self.dry_depth else 0.0)
+
     def set_external(self, side, w_in, h_ext, u_ext):
         """Data of an ``External`` side (0 left, 1 right): incoming invariant and outside state."""
         self._params[side, 0] = w_in

@@ -1,0 +1,165 @@
+"""The Coupler: a far field and a near field exchanging Riemann invariants at one x.
+
+The Coupler is itself a model of the common protocol (``time``, ``max_dt()``,
+``step(dt)``, ``diagnostics()``, ``to_dataset()``), so the one run loop drives
+it like any other model. Each side model must offer, at its interface side
+(0 = left, 1 = right):
+
+- ``interface_state(side)`` -> (h, u): the depth and depth-mean velocity just
+  inside the interface (the far field's boundary cell; the near field's
+  column measured about one kernel support inside its fluid);
+- ``set_external(side, w_in, h_ext, u_ext)``: the invariant entering through
+  that side, in the outward frame of ``coupling.invariants`` (w_in = u_n - 2c
+  with u_n the outward normal velocity), and the full outside state for
+  supercritical inflow.
+
+Exchange, per far-field step [t, t + Dt] (the order is part of the method):
+
+1. The far field is given the invariant that travels from the near field into
+   it, built from the near field's interface state averaged over the previous
+   far step (held constant over the far step: a lag of one far step). Then
+   the far field steps to t + Dt.
+2. The near field subcycles: n = ceil(Dt / near.max_dt()) equal substeps.
+   For each, the invariant that travels from the far field into the near field
+   is interpolated linearly in time between its values at t and at t + Dt
+   (the far field already knows both); the near field steps.
+3. What the near field sends back, its interface state, is averaged over the
+   substeps (weighted by their length) and used at step 1 of the next far step.
+
+Both models build their boundary state from the same pair of invariants, so
+depth and velocity agree at the interface up to the exchange's time lag; in
+supercritical flow each model's boundary switches to imposing the full outside
+state or to extrapolating, by the founding talk's table (DESIGN.md).
+
+Ledger: the volume per unit width of each model, what crossed the outer
+boundaries, what each model booked through the interface, and the defect
+(total change minus net outer inflow) in ``diagnostics()``.
+"""
+import math
+
+import numpy as np
+
+from .invariants import outward, riemann_invariants
+
+
+class Coupler:
+    """Couple ``far`` and ``near`` through the interface at far's ``far_side`` / near's ``near_side``.
+
+    far_side = 1 (the far field's right end) with near_side = 0 (the near
+    field's left end) is the usual layout: waves come from the far field on
+    the left into the near field on the right. The mirror image works the same.
+    """
+
+    name = "coupled"
+
+    def __init__(self, far, near, far_side=1, near_side=0, gravity=9.81, max_substeps=100000):
+        if far_side == near_side:
+            raise ValueError("the interface is the far field's right side and the near field's "
+                             "left side, or the mirror image")
+        self.far = far
+        self.near = near
+        self.far_side = int(far_side)
+        self.near_side = int(near_side)
+        self.g = float(gravity)
+        self.max_substeps = int(max_substeps)
+        self.time = far.time
+        self.steps = 0
+        self.substeps = 0
+        self._near_avg = near.interface_state(self.near_side)
+        self.components = {far.name: far, near.name: near}
+
+    # sides as outward normals: left = -1, right = +1
+    @staticmethod
+    def _normal(side):
+        return -1 if side == 0 else 1
+
+    def _into(self, state, receiver_side):
+        """The outward-frame incoming invariant at ``receiver_side`` built from the other model's state."""
+        h, u = state
+        r_plus, r_minus = riemann_invariants(h, u, self.g)
+        _, w_in = outward(r_plus, r_minus, self._normal(receiver_side))
+        return w_in, h, u
+
+    def max_dt(self):
+        return self.far.max_dt()
+
+    def step(self, dt):
+        t0 = self.time
+        far_then = self.far.interface_state(self.far_side)
+        # 1. far field, with the near field's averaged invariant held over its step
+        self.far.set_external(self.far_side, *self._into(self._near_avg, self.far_side))
+        self.far.step(dt)
+        far_now = self.far.interface_state(self.far_side)
+        # 2. near field subcycles, the far field's invariant interpolated in time
+        w0, h0, u0 = self._into(far_then, self.near_side)
+        w1, h1, u1 = self._into(far_now, self.near_side)
+        n = max(1, math.ceil(dt / max(self.near.max_dt(), dt / self.max_substeps) - 1e-9))
+        sub = dt / n
+        acc_h = acc_u = 0.0
+        for k in range(n):
+            f = (k + 0.5) / n
+            self.near.set_external(self.near_side, (1 - f) * w0 + f * w1, (1 - f) * h0 + f * h1,
+                                   (1 - f) * u0 + f * u1)
+            self.near.step(sub)
+            h, u = self.near.interface_state(self.near_side)
+            acc_h += h * sub
+            acc_u += u * sub
+        # 3. what the near field sends back: its interface state over the far step
+        self._near_avg = (acc_h / dt, acc_u / dt)
+        self.time = t0 + dt
+        self.far.time = self.time
+        self.near.time = self.time
+        self.steps += 1
+        self.substeps += n
+
+    def check(self):
+        for m in (self.far, self.near):
+            if hasattr(m, "check"):
+                m.check()
+
+    def diagnostics(self):
+        df = self.far.diagnostics()
+        dn = self.near.diagnostics()
+        side_name = ("left", "right")
+        far_iface = df[f"inflow_{side_name[self.far_side]}"]
+        near_iface = dn[f"inflow_{side_name[self.near_side]}"]
+        # outer boundaries: the far field's other side and the near field's other side
+        outer_far = df[f"inflow_{side_name[1 - self.far_side]}"]
+        outer_near = dn[f"inflow_{side_name[1 - self.near_side]}"]
+        left, right = (outer_far, outer_near) if self.far_side == 1 else (outer_near, outer_far)
+        return {
+            "volume": df["volume"] + dn["volume"],
+            "volume_far": df["volume"],
+            "volume_near": dn["volume"],
+            "momentum": df.get("momentum", 0.0) + dn.get("momentum", 0.0),
+            "energy": df.get("energy", 0.0) + dn.get("energy", 0.0),
+            "inflow_left": left,
+            "inflow_right": right,
+            # through the interface, as each model booked it (into the far field,
+            # into the near field): their sum is the coupling's own mass defect
+            "interface_into_far": far_iface,
+            "interface_into_near": near_iface,
+            "interface_mismatch": far_iface + near_iface,
+            "clipped": df.get("clipped", 0.0) + dn.get("clipped", 0.0),
+        }
+
+    def eta_at(self, xs, out=None):
+        """Surface at gauges: from the model whose region holds each x."""
+        xs = np.asarray(xs, float)
+        out = np.empty(xs.shape) if out is None else out
+        far_x = (self.far.x_start, self.far.x_end)
+        in_far = (xs >= far_x[0]) & (xs <= far_x[1])
+        if np.any(in_far):
+            out[in_far] = self.far.eta_at(xs[in_far])
+        if np.any(~in_far):
+            out[~in_far] = self.near.eta_at(xs[~in_far])
+        return out
+
+    def to_dataset(self):
+        return {name: m.to_dataset() for name, m in self.components.items()}
+
+    def describe(self):
+        return {"far": self.far.describe(), "near": self.near.describe(),
+                "interface": {"far_side": self.far_side, "near_side": self.near_side},
+                "exchange": "far first with the near field's averaged invariant (lag one far "
+                            "step); near subcycled with the far invariant interpolated in time"}

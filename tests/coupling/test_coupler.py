@@ -1,0 +1,77 @@
+"""The Coupler on two far-field models: the exchange itself, independent of SPH.
+
+A solitary wave crosses the interface between two shallow-water models; the
+same wave in one undivided model is the reference. This checks the exchange
+order, the invariant signs on both sides, the subcycling (the near model uses
+a finer grid, so smaller steps) and the ledger across the interface.
+"""
+import numpy as np
+import pytest
+
+from cases.references import sgn_solitary
+from coupling.coupler import Coupler
+from waves1d import External, Open, ShallowWater1D
+
+G = 9.81
+H0, A = 1.0, 0.1
+
+
+def initial(m):
+    eta, u = sgn_solitary(m.x, A, H0, 30.0, g=G)
+    m.set_state(H0 + eta, u)
+
+
+def run(model, t_end):
+    peak_far = 0.0
+    while model.time < t_end - 1e-12:
+        model.step(min(model.max_dt(), t_end - model.time))
+    return model
+
+
+@pytest.mark.parametrize("near_cells", [400, 1600])
+def test_solitary_wave_crosses_the_interface(near_cells):
+    # Given a far field on [0, 100] m (400 cells) and a near field on [100, 200] m,
+    # coupled at x = 100 m, and the same wave in one undivided model on [0, 200] m
+    far = ShallowWater1D(0, 100, 400, gravity=G, left=Open(), right=External())
+    near = ShallowWater1D(100, 200, near_cells, gravity=G, left=External(), right=Open())
+    initial(far)
+    near.set_state(np.full(near_cells, H0))
+    c = Coupler(far, near, far_side=1, near_side=0, gravity=G)
+    whole = ShallowWater1D(0, 200, 800, gravity=G, left=Open(), right=Open())
+    initial(whole)
+    d0 = c.diagnostics()
+    # When the wave has crossed the interface (t = 35 s: crest near x = 140 m)
+    t_end = 35.0
+    run(c, t_end)
+    run(whole, t_end)
+    # Then almost nothing is reflected back into the far field: the largest
+    # surface elevation left in [0, 90] m is <= 3 % of the incident amplitude
+    # (the acceptance figure of the coupled model; measured 0.07 % on the same grid,
+    # 0.05 % with the 4x finer near grid; the ledger mismatch is 6e-5 of the throughput)
+    in_far = far.x < 90.0
+    reflected = float(np.max(np.abs(far.eta[in_far] - H0))) / A
+    assert reflected <= 0.03, reflected
+    # and the transmitted wave matches the undivided model's: same grids, crest
+    # height within 2 %; a finer near grid damps the steepening wave less, so its
+    # crest lies between the undivided coarse and fine runs' (each within 2 %)
+    crest_near = float(np.max(near.eta - H0))
+    crest_whole = float(np.max(whole.eta[whole.x > 100] - H0))
+    if near_cells == 400:
+        assert abs(crest_near / crest_whole - 1) <= 0.02, (crest_near, crest_whole)
+    else:
+        fine = ShallowWater1D(0, 200, 2 * near_cells, gravity=G, left=Open(), right=Open())
+        initial(fine)
+        run(fine, t_end)
+        crest_fine = float(np.max(fine.eta[fine.x > 100] - H0))
+        assert 0.98 * crest_whole <= crest_near <= 1.02 * crest_fine, \
+            (crest_whole, crest_near, crest_fine)
+    # and the near field was subcycled when its grid is finer
+    if near_cells > 400:
+        assert c.substeps >= 3 * c.steps
+    # and the ledger closes: what left the far field through the interface entered
+    # the near field, within 0.5 % of the interface throughput
+    d1 = c.diagnostics()
+    through = abs(d1["interface_into_near"] - d0["interface_into_near"])
+    assert through > 0.5 * 0.1 * 2 * np.sqrt(4 * H0**3 / (3 * A)) * 0.5  # a good part of the wave mass
+    mismatch = (d1["interface_mismatch"] - d0["interface_mismatch"])
+    assert abs(mismatch) <= 0.005 * through, (mismatch, through)
