@@ -32,14 +32,27 @@ class Interrupted(Exception):
     pass
 
 
+def _components(model):
+    """{name: model} of a model made of parts (the Coupler), else {model.name: model}."""
+    return getattr(model, "components", None) or {model.name: model}
+
+
+def _datasets(model):
+    ds = model.to_dataset()
+    return ds if isinstance(ds, dict) else {model.name: ds}
+
+
 def _has_shoreline(model, scene):
-    """True when the far field starts with a wet-dry transition (a beach or an island)."""
+    """True when a model (or a part of it) starts with a wet-dry transition (a beach, an island)."""
     if not hasattr(model, "highest_wet_bed") or scene.initial.level is None:
         return False
-    h = model.h
-    wet = h > scene.output.wet_depth
-    rises = float(np.max(model.bed)) > scene.initial.level
-    return bool(rises and np.any(wet) and np.any(~wet))
+    for m in _components(model).values():
+        if not (hasattr(m, "h") and hasattr(m, "bed")):
+            continue
+        wet = m.h > scene.output.wet_depth
+        if float(np.max(m.bed)) > scene.initial.level and np.any(wet) and np.any(~wet):
+            return True
+    return False
 
 
 CHECKPOINT = "checkpoint.npz"
@@ -112,7 +125,8 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
         summary["resumed"] = summary.get("resumed", 0) + 1
         diag0 = loop["diag0"]
         shoreline = loop["shoreline"]
-        writer = SeriesWriter.reopen(out / f"{model.name}.nc", loop["snapshots"])
+        writers = {name: SeriesWriter.reopen(out / f"{name}.nc", loop["snapshots"])
+                   for name in _components(model)}
     else:
         summary = {
             "name": scene.name,
@@ -120,7 +134,7 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
             "status": "running",
             "reason": None,
             "duration": duration,
-            "models": {model.name: model.describe()},
+            "models": {name: m.describe() for name, m in _components(model).items()},
             "wall_seconds": {},
             "steps": {},
         }
@@ -129,9 +143,10 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
             {"name": scene.name, "source": scene.source, "raw": scene.raw}, indent=1))
         (out / CHECKPOINT).unlink(missing_ok=True)
         write_summary(out / "summary.json", summary)
-        writer = SeriesWriter(out / f"{model.name}.nc", model.to_dataset(),
-                              title=f"wavecouple {model.name}: {scene.name}",
-                              attrs={"scene": scene.name})
+        writers = {name: SeriesWriter(out / f"{name}.nc", ds,
+                                      title=f"wavecouple {name}: {scene.name}",
+                                      attrs={"scene": scene.name})
+                   for name, ds in _datasets(model).items()}
         loop = {"next_snap": 0, "runup": -math.inf, "runup_time": None, "diag0": diag0,
                 "shoreline": shoreline, "snapshots": 0, "step_seconds": 0.0, "wall": 0.0}
         if shoreline:
@@ -167,9 +182,11 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
     steps_here = 0
 
     def snapshot(next_snap):
-        writer.append(model.to_dataset())
+        for name, ds in _datasets(model).items():
+            writers[name].append(ds)
         loop.update(next_snap=next_snap, runup=runup, runup_time=runup_time,
-                    snapshots=writer.records, wall=wall0 + wallclock.perf_counter() - t0,
+                    snapshots=next(iter(writers.values())).records,
+                    wall=wall0 + wallclock.perf_counter() - t0,
                     step_seconds=loop["step_seconds0"] + step_seconds)
         _write_checkpoint(out, model, loop, gauges)
 
@@ -232,22 +249,35 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
             signal.signal(s, h)
         if bar is not None:
             bar.close()
-        writer.close()
+        for w in writers.values():
+            w.close()
         if gauges is not None:
             write_gauges(out / "gauges.nc", gauges, scene.output.gauge_every)
         diag1 = model.diagnostics()
         summary["status"] = status
         summary["reason"] = reason
         summary["time_reached"] = model.time
-        summary["snapshots"] = writer.records
+        summary["snapshots"] = next(iter(writers.values())).records
         summary["wall_seconds"] = {"total": wall + build_seconds, "build": build_seconds,
                                    model.name: step_total, "output": wall - step_total}
-        summary["steps"] = {model.name: getattr(model, "steps", None)}
-        if hasattr(model, "retries"):
-            summary["steps"][f"{model.name}_positivity_retries"] = model.retries
+        parts = _components(model)
+        summary["steps"] = {}
+        for name, m in parts.items():
+            summary["steps"][name] = getattr(m, "steps", None)
+            if hasattr(m, "retries"):
+                summary["steps"][f"{name}_positivity_retries"] = m.retries
+            if len(parts) > 1 and hasattr(m, "step_seconds"):
+                summary["wall_seconds"][name] = m.step_seconds
+        if len(parts) > 1:
+            summary["steps"][model.name] = getattr(model, "steps", None)
+            summary["steps"]["substeps"] = getattr(model, "substeps", None)
         summary["ledger"] = {model.name: ledger(diag0, diag1)}
-        if hasattr(model, "regimes"):
-            summary["boundary_regimes"] = {model.name: model.regimes()}
+        if len(parts) > 1:
+            for name in parts:
+                summary["ledger"][name] = ledger(diag0[name], diag1[name])
+        regimes = {name: m.regimes() for name, m in parts.items() if hasattr(m, "regimes")}
+        if regimes:
+            summary["boundary_regimes"] = regimes
         if shoreline:
             summary["runup_max"] = runup - scene.initial.level
             summary["runup_time"] = runup_time
@@ -275,7 +305,8 @@ def ledger(d0, d1):
     change = d1["volume"] - d0["volume"]
     defect = change - inflow["left"] - inflow["right"] - clipped
     scale = max(abs(d0["volume"]), abs(inflow["left"]) + abs(inflow["right"]), 1e-300)
-    return {"volume_start": d0["volume"], "volume_end": d1["volume"], "inflow": inflow,
+    extra = {k: d1[k] - d0.get(k, 0.0) for k in d1 if k.startswith("interface_")}
+    return {"volume_start": d0["volume"], "volume_end": d1["volume"], "inflow": inflow, **extra,
             "clipped_roundoff": clipped, "defect": defect, "defect_relative": defect / scale,
             "most_negative_stage_depth": d1.get("most_negative_stage_depth", 0.0),
             "energy_start": d0.get("energy"), "energy_end": d1.get("energy"),

@@ -36,6 +36,7 @@ boundaries, what each model booked through the interface, and the defect
 (total change minus net outer inflow) in ``diagnostics()``.
 """
 import math
+import time as wallclock
 
 import numpy as np
 
@@ -67,6 +68,8 @@ class Coupler:
         self.substeps = 0
         self._near_avg = near.interface_state(self.near_side)
         self.components = {far.name: far, near.name: near}
+        far.step_seconds = 0.0
+        near.step_seconds = 0.0
 
     # sides as outward normals: left = -1, right = +1
     @staticmethod
@@ -88,7 +91,9 @@ class Coupler:
         far_then = self.far.interface_state(self.far_side)
         # 1. far field, with the near field's averaged invariant held over its step
         self.far.set_external(self.far_side, *self._into(self._near_avg, self.far_side))
+        ts = wallclock.perf_counter()
         self.far.step(dt)
+        self.far.step_seconds += wallclock.perf_counter() - ts
         far_now = self.far.interface_state(self.far_side)
         # 2. near field subcycles, the far field's invariant interpolated in time
         w0, h0, u0 = self._into(far_then, self.near_side)
@@ -96,6 +101,7 @@ class Coupler:
         n = max(1, math.ceil(dt / max(self.near.max_dt(), dt / self.max_substeps) - 1e-9))
         sub = dt / n
         acc_h = acc_u = 0.0
+        ts = wallclock.perf_counter()
         for k in range(n):
             f = (k + 0.5) / n
             self.near.set_external(self.near_side, (1 - f) * w0 + f * w1, (1 - f) * h0 + f * h1,
@@ -104,6 +110,7 @@ class Coupler:
             h, u = self.near.interface_state(self.near_side)
             acc_h += h * sub
             acc_u += u * sub
+        self.near.step_seconds += wallclock.perf_counter() - ts
         # 3. what the near field sends back: its interface state over the far step
         self._near_avg = (acc_h / dt, acc_u / dt)
         self.time = t0 + dt
@@ -141,7 +148,28 @@ class Coupler:
             "interface_into_near": near_iface,
             "interface_mismatch": far_iface + near_iface,
             "clipped": df.get("clipped", 0.0) + dn.get("clipped", 0.0),
+            self.far.name: df,
+            self.near.name: dn,
         }
+
+    def highest_wet_bed(self, wet_depth):
+        return max(m.highest_wet_bed(wet_depth) for m in (self.far, self.near)
+                   if hasattr(m, "highest_wet_bed"))
+
+    def state_dict(self):
+        out = {f"far.{k}": v for k, v in self.far.state_dict().items()}
+        out.update({f"near.{k}": v for k, v in self.near.state_dict().items()})
+        out["coupler"] = np.array([self.time, self._near_avg[0], self._near_avg[1], self.steps,
+                                   self.substeps, self.far.step_seconds, self.near.step_seconds])
+        return out
+
+    def load_state(self, state):
+        self.far.load_state({k[4:]: v for k, v in state.items() if k.startswith("far.")})
+        self.near.load_state({k[5:]: v for k, v in state.items() if k.startswith("near.")})
+        t, h, u, steps, sub, fs, ns = state["coupler"]
+        self.time, self._near_avg = float(t), (float(h), float(u))
+        self.steps, self.substeps = int(steps), int(sub)
+        self.far.step_seconds, self.near.step_seconds = float(fs), float(ns)
 
     def eta_at(self, xs, out=None):
         """Surface at gauges: from the model whose region holds each x."""

@@ -75,3 +75,44 @@ def test_solitary_wave_crosses_the_interface(near_cells):
     assert through > 0.5 * 0.1 * 2 * np.sqrt(4 * H0**3 / (3 * A)) * 0.5  # a good part of the wave mass
     mismatch = (d1["interface_mismatch"] - d0["interface_mismatch"])
     assert abs(mismatch) <= 0.005 * through, (mismatch, through)
+
+
+def test_coupled_run_through_the_run_loop(tmp_path):
+    # Given the coupled far-far pair driven by the one run loop (as a scene's model)
+    from cases.runloop import resume_run, run_scene
+    from cases.scene import validate
+    import xarray as xr
+    raw = {"duration": 20.0, "initial": {"level": 0.0},
+           "farfield": {"x": [0.0, 200.0], "cells": 400, "left": {"type": "open"},
+                        "right": {"type": "open"}},
+           "output": {"every": 2.0, "gauges": [50.0, 150.0]}}
+    scene = validate(raw, name="coupled_pair")
+
+    def make():
+        far = ShallowWater1D(0, 100, 400, gravity=G, left=Open(), right=External())
+        near = ShallowWater1D(100, 200, 800, gravity=G, left=External(), right=Open())
+        near.name = "nearfield"
+        initial(far)
+        near.set_state(np.full(800, H0))
+        return Coupler(far, near, gravity=G)
+    s = run_scene(scene, tmp_path / "a", progress=False, model=make())
+    # Then both models' files are written, the gauges read each model in its region,
+    # and the summary has a ledger per model and one across the interface
+    assert s["status"] == "completed", s["reason"]
+    assert (tmp_path / "a" / "farfield.nc").exists() and (tmp_path / "a" / "nearfield.nc").exists()
+    with xr.open_dataset(tmp_path / "a" / "gauges.nc") as g:
+        assert float(g["eta"].sel(gauge=1).max()) > 0.5 * A  # the wave reached x = 150 m
+    led = s["ledger"]
+    assert set(led) >= {"coupled", "farfield", "nearfield"}
+    assert abs(led["coupled"]["interface_mismatch"]) <= 0.005 * abs(
+        led["coupled"]["interface_into_near"])
+    assert s["steps"]["substeps"] >= 1.8 * s["steps"]["coupled"]  # the near grid is 2x finer
+    assert s["wall_seconds"]["farfield"] > 0 and s["wall_seconds"]["nearfield"] > 0
+    # and an interrupted coupled run resumes to the same state
+    cut = run_scene(scene, tmp_path / "b", progress=False, model=make(), _stop_after=40)
+    assert cut["status"] == "interrupted"
+    from cases import runloop
+    done = runloop.run_scene(scene, tmp_path / "b", progress=False, model=make(), resume=True)
+    with xr.open_dataset(tmp_path / "a" / "nearfield.nc") as a, \
+            xr.open_dataset(tmp_path / "b" / "nearfield.nc") as b:
+        np.testing.assert_array_equal(a["h"].values, b["h"].values)
