@@ -489,13 +489,15 @@ def validate(raw, name="scene", source=None):
     initial = _initial(raw.get("initial"), extent)
     output = _output(raw.get("output"), duration, extent)
     if far is not None:
-        _check_boundary_data(far, bed, initial)
+        _check_boundary_data(far, bed, initial, near)
+    if far is not None and near is not None:
+        _check_coupling(far, near)
     return Scene(name=nm, description=desc, duration=duration, gravity=gravity, bed=bed,
                  initial=initial, farfield=far, nearfield=near, output=output,
                  reference=_reference(raw.get("reference")), source=source, raw=raw)
 
 
-def _check_boundary_data(far, bed, initial):
+def _check_boundary_data(far, bed, initial, near=None):
     for side, spec in (("left", far.left), ("right", far.right)):
         xb = far.x[0] if side == "left" else far.x[1]
         zb = float(bed(xb))
@@ -513,9 +515,40 @@ def _check_boundary_data(far, bed, initial):
             if spec.wave["amplitude"] > 2.0 * h0:
                 raise SceneError(f"{path}wave.amplitude = {spec.wave['amplitude']:g}: more than twice "
                                  f"the still depth {h0:g} m at the boundary")
-        if spec.type in ("farfield", "nearfield"):
-            raise SceneError(f"{path}type = {spec.type!r}: coupling to the near field is not "
-                             f"available in this version; use wall, open, discharge, level or wave")
+        if spec.type == "nearfield" and near is None:
+            raise SceneError(f"{path}type = 'nearfield': the scene has no [nearfield] to couple "
+                             f"to; add one, or use wall, open, discharge, level or wave")
+
+
+def _check_coupling(far, near):
+    """A far field and a near field meet at one x, with that side of each typed for the other."""
+    fx, nx = far.x, tuple(near["x"])
+    tol = 1e-9 * max(abs(fx[1] - fx[0]), abs(nx[1] - nx[0]))
+    if fx[0] < nx[1] - tol and nx[0] < fx[1] - tol:
+        raise SceneError(f"farfield.x = {list(fx)} and nearfield.x = {list(nx)}: the regions "
+                         f"overlap; they must meet at one x (farfield.x[1] == nearfield.x[0], or "
+                         f"the mirror image)")
+    if abs(fx[1] - nx[0]) <= tol:
+        far_side, near_side = "right", "left"
+    elif abs(nx[1] - fx[0]) <= tol:
+        far_side, near_side = "left", "right"
+    else:
+        raise SceneError(f"farfield.x = {list(fx)} and nearfield.x = {list(nx)}: the regions are "
+                         f"disjoint; they must meet at one x (farfield.x[1] == nearfield.x[0], "
+                         f"or the mirror image)")
+    if getattr(far, far_side).type != "nearfield":
+        raise SceneError(f"farfield.{far_side}.type = {getattr(far, far_side).type!r}: the side "
+                         f"that meets the near field must be of type 'nearfield'")
+    other = "left" if far_side == "right" else "right"
+    if getattr(far, other).type == "nearfield":
+        raise SceneError(f"farfield.{other}.type = 'nearfield': only the side at the interface "
+                         f"x = {fx[1] if far_side == 'right' else fx[0]:g} is coupled")
+    side = near.get(near_side)
+    kind = side.get("type") if isinstance(side, dict) else None
+    if kind != "farfield":
+        raise SceneError(f"nearfield.{near_side}.type = {kind!r}: the side that meets the far "
+                         f"field must be of type 'farfield'")
+    return far_side, near_side
 
 
 def resolve(scene):
