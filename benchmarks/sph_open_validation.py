@@ -150,21 +150,47 @@ def bump_shock(dx=0.02, duration=40.0):
 def pulse(kind, method="riemann", dx=0.02, duration=12.0):
     extra = [("nearfield.right.method", method)] if method != "riemann" else []
     sc, m = _model(f"sph_pulse_{kind}", dx, duration, extra)
-    ts, es = [], []
+    ts, es, us = [], [], []
+
+    near = []
 
     def cb(mm):
+        col = mm.columns(np.array([3.0, 7.0]))
         ts.append(mm.time)
-        es.append(float(mm.eta_at(np.array([3.0]))[0]))
+        es.append(float(col.eta[0]))
+        us.append(float(col.u[0]))
+        near.append((float(col.eta[1]) - 0.2, float(col.u[1])))
     d0 = m.diagnostics()
     _run(m, sc.duration, 0.02, cb)
-    t, e = np.array(ts), np.array(es) - 0.2
+    t, e, u = np.array(ts), np.array(es) - 0.2, np.array(us)
     c = math.sqrt(G * 0.22)
     t_split = (5.0 + 2.5) / c + 1.7  # incident crest at x = 3 at 5/c; the tail passed
+    is_late = (t >= t_split) & (t <= 15.0 / c + 1.5)
     inc = float(np.max(e[t < t_split]))
-    late = e[(t >= t_split) & (t <= 15.0 / c + 1.5)]
+    late = e[is_late]
     ref = float(late[np.argmax(np.abs(late))])
+    # the same windows on the linear characteristic split of the gauge, eta = eta_+ + eta_-,
+    # eta_+- = (eta +- h0 u / c0) / 2: the left-going part alone is the reflection, free of
+    # what the raw surface also holds there (the generator's trailing right-going waves,
+    # a slow drift of the mean level), which at dx = 4 cm is 10-15 % of the incident peak
+    c0 = math.sqrt(G * 0.2)
+    e_p, e_m = 0.5 * (e + 0.2 * u / c0), 0.5 * (e - 0.2 * u / c0)
+    inc_s = float(np.max(e_p[t < t_split]))
+    late_m = e_m[is_late]
+    ref_s = float(late_m[np.argmax(np.abs(late_m))])
+    # the same split at x = 7 m, 1 m from the boundary: the pulse's attenuation on the 10 m
+    # round trip to x = 3 m (about 12 % at dx = 2 cm: a wall there gives ~0.88) drops out;
+    # windows: incident up to 0.5 s after its crest passes x = 7 m, reflected the 3 s after that
+    e7, u7 = np.array(near).T
+    n_p, n_m = 0.5 * (e7 + 0.2 * u7 / c0), 0.5 * (e7 - 0.2 * u7 / c0)
+    t7 = 9.0 / c + 0.5  # the crest (from -2 m) at x = 7 m, plus 0.5 s
+    inc_n = float(np.max(n_p[t < t7]))
+    late_n = n_m[(t >= t7) & (t <= t7 + 3.0)]
+    ref_n = float(late_n[np.argmax(np.abs(late_n))])
     return {"case": f"pulse_{kind}", "method": method, "dx": m.dx, "incident": inc, "reflected": ref,
-            "coefficient": ref / inc, "ledger": _ledger(m, d0), "steps": m.steps}
+            "coefficient": ref / inc, "incident_split": inc_s, "reflected_split": ref_s,
+            "coefficient_split": ref_s / inc_s, "incident_near": inc_n, "reflected_near": ref_n,
+            "coefficient_near": ref_n / inc_n, "ledger": _ledger(m, d0), "steps": m.steps}
 
 
 def throughput(dx=0.02, steps=600):

@@ -60,7 +60,8 @@ loops are in gather form (each particle writes only its own sums) and run with
 Open-boundary buffer particles (kind BUFFER) are neighbours of the fluid but
 not integrated: the pair loop moves them by dt times their imposed velocity
 and leaves the rest to ``model``'s between-step update (``openbc`` gives the
-state they carry).
+state they carry; ``open_measure``, ``open_convert`` and ``open_set_buffers``
+at the end of this file do its per-step work).
 
 Layout: state ``S[NV_STATE, capacity]`` (rows below, sorted), work
 ``SW[NV_WORK, capacity]`` (the next state, unsorted), ``kind`` and ``pid``
@@ -550,6 +551,69 @@ def _column_point(xc, zc, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, reach
     return srho, sv, su
 
 
+@njit(cache=True)
+def _sample_line(xs_k, zb_k, z_top, dz, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, reach, h, m,
+                 rho0, x_left, x_right, mirror_left, mirror_right):
+    """(eta, depth, u) on the vertical line x = xs_k from the bed zb_k up to z_top (``sample_columns``)."""
+    thr = 0.5 * rho0
+    xc = xs_k
+    z0 = zb_k
+    n = int(math.ceil((z_top - z0) / dz)) + 1
+    if n < 2:
+        n = 2
+    depth = 0.0
+    integ = 0.0
+    eta = math.nan
+    seg_lo = math.nan
+    u_lo = 0.0
+    first_seg = True
+    r_prev, sv, su = _column_point(xc, z0, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz,
+                                   reach, h, m, x_left, x_right, mirror_left, mirror_right)
+    u_prev = su / sv if sv > 0.0 else 0.0
+    if r_prev > thr:
+        seg_lo = z0
+        u_lo = u_prev
+    for j in range(1, n):
+        zc = z0 + j * dz
+        rr, sv, su = _column_point(xc, zc, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz,
+                                   reach, h, m, x_left, x_right, mirror_left, mirror_right)
+        uu = su / sv if sv > 0.0 else 0.0
+        wet0 = r_prev > thr
+        wet1 = rr > thr
+        zl = zc - dz
+        if wet0 and wet1:
+            integ += 0.5 * (u_prev + uu) * dz
+        elif wet0 != wet1:
+            f = (thr - r_prev) / (rr - r_prev)
+            zx = zl + f * dz
+            ux = u_prev + f * (uu - u_prev)
+            if wet0:  # wet -> dry going up: a surface
+                integ += 0.5 * (u_prev + ux) * (zx - zl)
+                lo = seg_lo
+                if first_seg and lo - z0 < h:
+                    integ += u_lo * (lo - z0)
+                    lo = z0
+                depth += zx - lo
+                first_seg = False
+                eta = zx
+            else:  # dry -> wet: the bottom of a segment
+                integ += 0.5 * (ux + uu) * (zc - zx)
+                seg_lo = zx
+                u_lo = ux
+        r_prev = rr
+        u_prev = uu
+    if r_prev > thr:  # wet up to the top of the line
+        lo = seg_lo
+        if first_seg and lo - z0 < h:
+            integ += u_lo * (lo - z0)
+            lo = z0
+        depth += z0 + (n - 1) * dz - lo
+        eta = z0 + (n - 1) * dz
+    if math.isnan(eta):
+        return z0, 0.0, 0.0
+    return eta, depth, (integ / depth if depth > 0.0 else 0.0)
+
+
 @njit(cache=True, parallel=True)
 def sample_columns(xs, zb, z_top, dz, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, reach, h, m,
                    rho0, x_left, x_right, mirror_left, mirror_right, out_eta, out_depth, out_u):
@@ -564,66 +628,229 @@ def sample_columns(xs, zb, z_top, dz, S, kind, cell_start, gx0, gz0, inv_cs, ncx
     within h of it), u the wet-length average of the Shepard-interpolated
     velocity. A dry line gives eta = zb, depth 0, u = 0.
     """
-    thr = 0.5 * rho0
     for k in prange(xs.shape[0]):
-        xc = xs[k]
-        z0 = zb[k]
-        n = int(math.ceil((z_top - z0) / dz)) + 1
-        if n < 2:
-            n = 2
-        depth = 0.0
-        integ = 0.0
-        eta = math.nan
-        seg_lo = math.nan
-        u_lo = 0.0
-        first_seg = True
-        r_prev, sv, su = _column_point(xc, z0, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz,
-                                       reach, h, m, x_left, x_right, mirror_left, mirror_right)
-        u_prev = su / sv if sv > 0.0 else 0.0
-        if r_prev > thr:
-            seg_lo = z0
-            u_lo = u_prev
-        for j in range(1, n):
-            zc = z0 + j * dz
-            rr, sv, su = _column_point(xc, zc, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz,
-                                       reach, h, m, x_left, x_right, mirror_left, mirror_right)
-            uu = su / sv if sv > 0.0 else 0.0
-            wet0 = r_prev > thr
-            wet1 = rr > thr
-            zl = zc - dz
-            if wet0 and wet1:
-                integ += 0.5 * (u_prev + uu) * dz
-            elif wet0 != wet1:
-                f = (thr - r_prev) / (rr - r_prev)
-                zx = zl + f * dz
-                ux = u_prev + f * (uu - u_prev)
-                if wet0:  # wet -> dry going up: a surface
-                    integ += 0.5 * (u_prev + ux) * (zx - zl)
-                    lo = seg_lo
-                    if first_seg and lo - z0 < h:
-                        integ += u_lo * (lo - z0)
-                        lo = z0
-                    depth += zx - lo
-                    first_seg = False
-                    eta = zx
-                else:  # dry -> wet: the bottom of a segment
-                    integ += 0.5 * (ux + uu) * (zc - zx)
-                    seg_lo = zx
-                    u_lo = ux
-            r_prev = rr
-            u_prev = uu
-        if r_prev > thr:  # wet up to the top of the line
-            lo = seg_lo
-            if first_seg and lo - z0 < h:
-                integ += u_lo * (lo - z0)
-                lo = z0
-            depth += z0 + (n - 1) * dz - lo
-            eta = z0 + (n - 1) * dz
-        if math.isnan(eta):
-            out_eta[k] = z0
-            out_depth[k] = 0.0
-            out_u[k] = 0.0
-        else:
-            out_eta[k] = eta
-            out_depth[k] = depth
-            out_u[k] = integ / depth if depth > 0.0 else 0.0
+        out_eta[k], out_depth[k], out_u[k] = _sample_line(
+            xs[k], zb[k], z_top, dz, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, reach, h, m,
+            rho0, x_left, x_right, mirror_left, mirror_right)
+
+
+@njit(cache=True)
+def column_pressure_surface(xc, zb, depth, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, reach, h,
+                            m, rho0, g):
+    """The surface the fluid's pressure implies on the line x = xc: mean of z + p(z) / (rho0 g).
+
+    p(z) is the Shepard interpolation sum_b V_b p_b W / sum_b V_b W of the FLUID
+    particles at z = zb + f depth, f = 0.3, 0.4, ..., 0.7 (the middle of the
+    column, where neither the bed nor the surface truncates the support much
+    and the two truncation biases of Shepard's p nearly cancel). NaN where the
+    column is dry. The open boundaries compare it with the kernel-sum surface
+    (``sample_columns``): their difference is how much the SPH free surface sits
+    above the hydrostatic surface of the fluid's own pressure.
+    """
+    if not depth > 0.0:
+        return math.nan
+    supp2 = 4.0 * h * h
+    x = S[X]
+    z = S[Z]
+    acc = 0.0
+    nacc = 0
+    for q in range(5):
+        zc = zb + (0.3 + 0.1 * q) * depth
+        sv = 0.0
+        sp = 0.0
+        ix, iz = cell_of(xc, zc, gx0, gz0, inv_cs, ncx, ncz)
+        for jz in range(max(iz - reach, 0), min(iz + reach + 1, ncz)):
+            row = jz * ncx
+            b0 = cell_start[row + max(ix - reach, 0)]
+            b1 = cell_start[row + min(ix + reach, ncx - 1) + 1]
+            for b in range(b0, b1):
+                if kind[b] != FLUID:
+                    continue
+                dx = xc - x[b]
+                dz = zc - z[b]
+                r2 = dx * dx + dz * dz
+                if r2 >= supp2:
+                    continue
+                vb = m * S[IRHO, b] * kernel_w(math.sqrt(r2), h)
+                sv += vb
+                sp += vb * S[P, b]
+        if sv > 0.0:
+            acc += zc + sp / sv / (rho0 * g)
+            nacc += 1
+    return acc / nacc if nacc else math.nan
+
+
+# ---------------------------------------------------------------- open boundaries (issue 5): between steps
+@njit(cache=True)
+def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, dx, layers, zb_b, h_b,
+                 acc, n_in, n_out, add_x, add_z, add_side, band_lo, band_hi):
+    """Conversions, deletions and creations of the open sides (``model._open_update`` steps 3-5).
+
+    For each open side s (0 left, 1 right; outward normal sgn = -1, +1; d = sgn (x - x_b)
+    the distance outside): FLUID with d > 0 becomes BUFFER (``n_out``); BUFFER of the
+    side (left of ``mid``: left) with d <= 0 becomes FLUID (``n_in``); BUFFER beyond
+    d > wb is freed (its volume back into ``acc``). Then, in bins of dx from the
+    boundary, a top particle above z_b + h_b + band_hi dx is freed, one below
+    z_b + h_b - band_lo dx gets a new particle dx above it (``model`` passes 1/2 and 3/2); and while the outermost buffer column has moved
+    a whole dx in, a column is seeded behind it from the bed up holding the
+    accumulated flux (whole particles, at most ceil(h_b/dx) + 1). Freed slots are
+    marked FREE and their numbers pushed on ``free_ids``; new particles are only
+    listed (``add_x``, ``add_z``, ``add_side``) for the caller to create.
+    Returns (n_free, n_removed, n_add).
+    """
+    d2 = dx * dx
+    n_rm = 0
+    n_add = 0
+    top_k = np.empty(layers, dtype=np.int64)
+    top_z = np.empty(layers)
+    for s in range(2):
+        if not is_open[s]:
+            continue
+        sgn = -1.0 if s == 0 else 1.0
+        xb = x_b[s]
+        dmax = -math.inf
+        for b in range(layers):
+            top_k[b] = -1
+            top_z[b] = -math.inf
+        for a in range(n_used):
+            ka = kind[a]
+            if ka != FLUID and ka != BUFFER:
+                continue
+            xa = S[X, a]
+            d = sgn * (xa - xb)
+            if ka == FLUID:
+                if d > 0.0:
+                    kind[a] = BUFFER
+                    n_out[s] += 1
+                    ka = BUFFER
+                else:
+                    continue
+            mine = (xa < mid) if s == 0 else (xa >= mid)
+            if not mine:
+                continue
+            if d <= 0.0:
+                kind[a] = FLUID
+                n_in[s] += 1
+                continue
+            if d > wb:
+                free_ids[n_free] = pid[a]
+                n_free += 1
+                kind[a] = FREE
+                pid[a] = -1
+                n_rm += 1
+                acc[s] += d2
+                continue
+            if d > dmax:
+                dmax = d
+            b = int(math.floor(d / dx))
+            if b < 0:
+                b = 0
+            if b > layers - 1:
+                b = layers - 1
+            if S[Z, a] > top_z[b]:
+                top_z[b] = S[Z, a]
+                top_k[b] = a
+        eta_b = zb_b[s] + h_b[s]
+        for b in range(layers):
+            k = top_k[b]
+            if k < 0:
+                continue
+            if top_z[b] > eta_b + band_hi * dx:
+                free_ids[n_free] = pid[k]
+                n_free += 1
+                kind[k] = FREE
+                pid[k] = -1
+                n_rm += 1
+                acc[s] += d2
+            elif top_z[b] < eta_b - band_lo * dx and n_add < add_x.shape[0]:
+                add_x[n_add] = S[X, k]
+                add_z[n_add] = top_z[b] + dx
+                add_side[n_add] = s
+                n_add += 1
+                acc[s] -= d2
+        if dmax == -math.inf:
+            dmax = -0.5 * dx
+        hb = h_b[s]
+        nmax = int(math.ceil(hb / dx)) + 1
+        while dmax + 1.5 * dx <= wb + 1e-6 * dx:
+            dmax += dx
+            nc = int(math.floor(acc[s] / d2 + 0.5))
+            nc = min(max(nc, 0), nmax, add_x.shape[0] - n_add)
+            acc[s] -= nc * d2
+            for j in range(nc):
+                add_x[n_add] = xb + sgn * dmax
+                add_z[n_add] = zb_b[s] + (j + 0.5) * dx
+                add_side[n_add] = s
+                n_add += 1
+        lim = hb * dx + d2
+        acc[s] = min(max(acc[s], -lim), lim)
+    return n_free, n_rm, n_add
+
+
+@njit(cache=True)
+def open_set_buffers(S, kind, n_used, is_open, mid, eta_p, u_b, rho0, g, b_eos):
+    """Every BUFFER particle (left of ``mid``: the left side's) gets u_b, w = 0 and the hydrostatic pressure.
+
+    p = rho0 g (eta_p - z), clipped at 0, eta_p the side's pressure surface;
+    rho from the inverse Tait EOS; the lagged terms are zeroed.
+    """
+    for a in range(n_used):
+        if kind[a] != BUFFER:
+            continue
+        s = 0 if S[X, a] < mid else 1
+        if not is_open[s]:
+            continue
+        p = rho0 * g * (eta_p[s] - S[Z, a])
+        if p < 0.0:
+            p = 0.0
+        rho = tait_density(p, rho0, b_eos)
+        ub = u_b[s]
+        S[U, a] = ub
+        S[U1, a] = ub
+        S[W, a] = 0.0
+        S[W1, a] = 0.0
+        S[RHO, a] = rho
+        S[RHO1, a] = rho
+        S[ADX, a] = 0.0
+        S[ADZ, a] = 0.0
+        S[DD, a] = 0.0
+        S[P, a] = p
+        S[PR, a] = p / (rho * rho)
+        S[IRHO, a] = 1.0 / rho
+
+
+@njit(cache=True)
+def open_measure(is_open, xm, zbm, z_cap, z_ceiling, dz, S, kind, cell_start, gx0, gz0, inv_cs, ncx,
+                 ncz, reach, h, m, rho0, g, x_left, x_right, wgt, h_i, u_i, dsurf, use_dsurf):
+    """The inside state of each open side on its measuring line x = xm[s], relaxed by weight wgt[s].
+
+    Depth and depth-mean velocity as ``sample_columns`` (rho > 0.5 rho0), the line
+    from the bed zbm[s] up to zbm[s] + z_cap[s] (the full line to the ceiling when
+    the water reaches that high; water detached above it is not counted):
+    h_i += wgt (depth - h_i), the same for u_i; and the offset kernel-sum surface
+    minus pressure surface (``column_pressure_surface``) into dsurf (taken whole
+    at the first measurement, NaN before) when ``use_dsurf``.
+    """
+    for s in range(2):
+        if not is_open[s]:
+            continue
+        zt = min(z_ceiling, zbm[s] + z_cap[s])
+        eta, depth, u = _sample_line(xm[s], zbm[s], zt, dz, S, kind, cell_start, gx0, gz0, inv_cs,
+                                     ncx, ncz, reach, h, m, rho0, x_left, x_right, not is_open[0],
+                                     not is_open[1])
+        if zt < z_ceiling and eta > zt - 2.0 * dz:
+            eta, depth, u = _sample_line(xm[s], zbm[s], z_ceiling, dz, S, kind, cell_start, gx0, gz0,
+                                         inv_cs, ncx, ncz, reach, h, m, rho0, x_left, x_right,
+                                         not is_open[0], not is_open[1])
+        w = wgt[s]
+        h_i[s] += w * (depth - h_i[s])
+        u_i[s] += w * (u - u_i[s])
+        if use_dsurf:
+            eta_p = column_pressure_surface(xm[s], zbm[s], depth, S, kind, cell_start, gx0, gz0,
+                                            inv_cs, ncx, ncz, reach, h, m, rho0, g)
+            if math.isfinite(eta_p):
+                raw = eta - eta_p
+                if math.isfinite(dsurf[s]):
+                    dsurf[s] += w * (raw - dsurf[s])
+                else:
+                    dsurf[s] = raw

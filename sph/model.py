@@ -316,6 +316,9 @@ class WCSPH2D:
         self._ub = np.zeros(2)
         self._hi = np.zeros(2)
         self._ui = np.zeros(2)
+        # kernel-sum surface minus the fluid's hydrostatic pressure surface on the measuring
+        # line (relaxed; NaN until the first measurement): the buffer's pressure is offset by it
+        self._dsurf = np.full(2, np.nan)
         self._regime = np.full(2, -1, dtype=np.int64)
         self._regime_counts = np.zeros((2, 4), dtype=np.int64)
         self._flux = np.zeros(2)      # int u_in h_b dt, the boundary-state inflow (m^2)
@@ -355,6 +358,23 @@ class WCSPH2D:
             hb, ub, reg = OB.boundary_state(self._ob_kind[s_], self._ob_method[s_], sgn, h0, u0, zb_b,
                                             p, 0.0, self.g)
             self._hb[s_], self._ub[s_], self._regime[s_] = hb, ub, reg
+        self._open_flags = np.array(self._open, dtype=np.bool_)
+        # the buffer's top band (step 4 of _open_update): add below eta_b - 3dx/2, remove above eta_b + dx/2
+        self._band = (1.5, 0.5)
+        self._open_sides = [s_ for s_ in range(2) if self._open[s_]]
+        self._ob_wgt = np.zeros(2)
+        # the measuring lines, one kernel support inside, and the bed under them
+        self._ob_xm = np.array([self.x_start + 2.0 * self.h, self.x_end - 2.0 * self.h])
+        self._ob_zbm = np.array([K.bed_at(x, self._bed_x0, self._bed_dx, self._bed_z) for x in self._ob_xm])
+        self._x_mid = 0.5 * (self.x_start + self.x_end)
+        # room for the particles one update may create: a top particle per bin and the
+        # seeded columns (at most ceil(h_b / dx) + 1 each) of both sides, for depths up
+        # to the ceiling
+        n_col = int(math.ceil((self.z_ceiling - min(self._ob_zb)) / self.dx)) + 2
+        n_add = 2 * self.layers * (n_col + 1)
+        self._add_x = np.zeros(n_add)
+        self._add_z = np.zeros(n_add)
+        self._add_side = np.zeros(n_add, dtype=np.int64)
         if any(self._open):
             self._set_buffers(range(2), self._buffer_sides())
 
@@ -366,18 +386,35 @@ class WCSPH2D:
         left = P.S[K.X, :n] < 0.5 * (self.x_start + self.x_end)
         return np.flatnonzero(buf & left), np.flatnonzero(buf & ~left)
 
+    def _buffer_surface(self, s_):
+        """Surface of the buffer's hydrostatic pressure: z_b + h_b - delta (see ``_set_buffers``)."""
+        d = self._dsurf[s_]
+        return self._ob_zb[s_] + self._hb[s_] - (d if math.isfinite(d) else 0.0)
+
     def _set_buffers(self, sides, slots):
         """Buffer particles carry u_b (depth-uniform), w = 0 and the hydrostatic p of the boundary depth.
 
-        p = rho0 g (z_b + h_b - z) (clipped at 0), rho from the inverse Tait EOS,
-        so the pressure the fluid sees is the one its own EOS would give.
+        p = rho0 g (z_b + h_b - delta - z) (clipped at 0), rho from the inverse
+        Tait EOS, so the pressure the fluid sees is the one its own EOS would
+        give. delta is what the fluid itself shows on the measuring line: its
+        kernel-sum surface (the measured depth h_i) minus the surface of its
+        hydrostatic pressure (``kernels.column_pressure_surface``), a few mm that
+        depend on the resolution (measured in settled still tanks: +3.1 mm at
+        dx = 4 cm, +6.9 mm at 5 cm, -1.0 mm at 2 cm). Without it a buffer of
+        depth h_b holds the fluid next to it at a kernel depth h_b + delta:
+        the measured h_i reads high by delta, and the Riemann u_b (which grows
+        with sqrt(h_i) - sqrt(h_b)) runs 2-3 % fast at an outflow side. Measured
+        with it (``benchmarks/sph_open_validation.py``, dx = 2 cm): the uniform
+        channel's outlet passes 0.4 % fewer particles than int u_b h_b (2.2-2.9 %
+        without), its volume drifts -0.09 % (-1.05 %), and a pulse leaving
+        through an ``open`` side reflects -0.06 (+0.38 without, dx = 4 cm).
         """
         S = self.particles.S
         for s_ in sides:
             if not self._open[s_]:
                 continue
             k = slots[s_]
-            eta_b = self._ob_zb[s_] + self._hb[s_]
+            eta_b = self._buffer_surface(s_)
             p = np.maximum(self.rho0 * self.g * (eta_b - S[K.Z, k]), 0.0)
             rho = self.rho0 * (p / self.b_eos + 1.0) ** (1.0 / K.GAMMA)
             S[K.U, k] = self._ub[s_]
@@ -399,8 +436,10 @@ class WCSPH2D:
         1. Flux: the buffer carried (h_b, u_b) during the step: int u_in h_b dt
            (u_in = -s u_b the inward velocity) is the boundary-state inflow.
         2. Measurement on the vertical line one kernel support (2h) inside the
-           fluid (``columns``: rho > 0.5 rho0), relaxed over ``filter_time``;
-           then (h_b, u_b, regime) from ``openbc.boundary_state``.
+           fluid (``kernels.open_measure``, the rule of ``columns``: rho > 0.5 rho0),
+           relaxed over ``filter_time``, with the offset of the fluid's kernel-sum
+           surface above its pressure surface (see ``_set_buffers``); then
+           (h_b, u_b, regime) from ``openbc.boundary_state``.
         3. Conversions: fluid past the boundary becomes buffer; buffer inside
            the region becomes fluid; buffer past the outer edge (``layers`` dx
            out) is freed. Invariant: the fluid region holds only FLUID.
@@ -416,11 +455,15 @@ class WCSPH2D:
            follows int u_in h_b dt particle by particle instead of adding
            whole rows (which is off by up to half a row in discharge).
         6. Buffer particles get u_b, w = 0 and the hydrostatic pressure.
+
+        Steps 2-6 run in numba (``kernels.open_measure``, ``open_convert``,
+        ``open_set_buffers``): one pass over the slots per step; only the rare
+        creations go through ``Particles.add``. (In numpy they cost ~0.35 ms a
+        step, 1.47x the closed tank per particle-step at dx = 2 cm; now ~1.15x.)
         """
         P = self.particles
         S = P.S
         dx = self.dx
-        d2 = dx * dx
         wb = self.layers * dx
         for s_ in range(2):
             if self._open[s_]:
@@ -428,81 +471,43 @@ class WCSPH2D:
                 f = -sgn * self._ub[s_] * self._hb[s_] * dt
                 self._flux[s_] += f
                 self._acc[s_] += f
-        sides = [s_ for s_ in range(2) if self._open[s_]]
-        xm = np.array([self.x_start + 2.0 * self.h if s_ == 0 else self.x_end - 2.0 * self.h
-                       for s_ in sides])
-        col = self.columns(xm)
-        for j, s_ in enumerate(sides):
-            sgn = -1.0 if s_ == 0 else 1.0
+        sides = self._open_sides
+        wgt = self._ob_wgt
+        for s_ in sides:
             tau = self._ob_tau[s_]
-            wgt = 1.0 - math.exp(-dt / tau) if tau > 0.0 else 1.0
-            self._hi[s_] += wgt * (col.depth[j] - self._hi[s_])
-            self._ui[s_] += wgt * (col.u[j] - self._ui[s_])
+            wgt[s_] = 1.0 - math.exp(-dt / tau) if tau > 0.0 else 1.0
+        z_cap = 2.0 * np.maximum(self._hi, self._hb) + 4.0 * self.h
+        K.open_measure(self._open_flags, self._ob_xm, self._ob_zbm, z_cap, self.z_ceiling,
+                       self.column_dz, S, P.kind, self._cell_start, *self._grid(), self.h, self.mass,
+                       self.rho0, self.g, self.x_start, self.x_end, wgt, self._hi, self._ui,
+                       self._dsurf, True)
+        for s_ in sides:
+            sgn = -1.0 if s_ == 0 else 1.0
             hb, ub, reg = OB.boundary_state(self._ob_kind[s_], self._ob_method[s_], sgn, self._hi[s_],
                                             self._ui[s_], self._ob_zb[s_], self._ob_params[s_],
                                             self.time, self.g)
             self._hb[s_], self._ub[s_], self._regime[s_] = hb, ub, reg
             self._regime_counts[s_, reg] += 1
-        n = P.n_used
-        kind = P.kind[:n]
-        x = S[K.X, :n]
-        z = S[K.Z, :n]
-        mid = 0.5 * (self.x_start + self.x_end)
-        adds = []
-        for s_ in sides:
-            sgn = -1.0 if s_ == 0 else 1.0
-            d = sgn * (x - self._ob_xb[s_])
-            mine = (x < mid) if s_ == 0 else (x >= mid)
-            out = (kind == K.FLUID) & (d > 0.0)
-            self._n_out[s_] += int(np.count_nonzero(out))
-            kind[out] = K.BUFFER
-            inn = (kind == K.BUFFER) & mine & (d <= 0.0)
-            self._n_in[s_] += int(np.count_nonzero(inn))
-            kind[inn] = K.FLUID
-            gone = np.flatnonzero((kind == K.BUFFER) & mine & (d > wb))
-            if gone.size:
-                P.remove(gone)
-                self._acc[s_] += gone.size * d2
-            idx = np.flatnonzero((kind == K.BUFFER) & mine)
-            eta_b = self._ob_zb[s_] + self._hb[s_]
-            ax, az = [], []
-            if idx.size:
-                bins = np.clip(np.floor(d[idx] / dx), 0, self.layers - 1).astype(np.int64)
-                for b in range(self.layers):
-                    sel = idx[bins == b]
-                    if sel.size == 0:
-                        continue
-                    k = sel[np.argmax(z[sel])]
-                    if z[k] > eta_b + 0.5 * dx:
-                        P.remove(np.array([k]))
-                        self._acc[s_] += d2
-                    elif z[k] < eta_b - 1.5 * dx:
-                        ax.append(x[k])
-                        az.append(z[k] + dx)
-                        self._acc[s_] -= d2
-                dmax = float(np.max(d[idx]))
-            else:
-                dmax = -0.5 * dx
-            zb_b = self._ob_zb[s_]
-            hb = self._hb[s_]
-            while dmax + 1.5 * dx <= wb + 1e-6 * dx:
-                dmax += dx
-                nmax = int(math.ceil(hb / dx)) + 1
-                nc = min(max(int(math.floor(self._acc[s_] / d2 + 0.5)), 0), nmax)
-                self._acc[s_] -= nc * d2
-                ax.extend([self._ob_xb[s_] + sgn * dmax] * nc)
-                az.extend(list(zb_b + (np.arange(nc) + 0.5) * dx))
-            lim = hb * dx + d2
-            self._acc[s_] = min(max(self._acc[s_], -lim), lim)
-            adds.append((s_, ax, az))
-        self._set_buffers(range(2), self._buffer_sides())
-        for s_, ax, az in adds:
-            if ax:
-                eta_b = self._ob_zb[s_] + self._hb[s_]
-                az = np.array(az)
-                pb = np.maximum(self.rho0 * self.g * (eta_b - az), 0.0)
+        n_free, n_rm, n_add = K.open_convert(
+            S, P.kind, P.pid, P.n_used, P.free_ids, P.n_free_ids, self._open_flags, self._ob_xb,
+            self._x_mid, wb, dx, self.layers, self._ob_zb, self._hb, self._acc, self._n_in,
+            self._n_out, self._add_x, self._add_z, self._add_side, self._band[0], self._band[1])
+        if n_rm:
+            P.n_free_ids = n_free
+            P.deleted += n_rm
+            P.dirty = True
+        eta_p = np.array([self._buffer_surface(0), self._buffer_surface(1)])
+        K.open_set_buffers(S, P.kind, P.n_used, self._open_flags, self._x_mid, eta_p, self._ub,
+                           self.rho0, self.g, self.b_eos)
+        if n_add:
+            for s_ in sides:
+                sel = self._add_side[:n_add] == s_
+                if not np.any(sel):
+                    continue
+                az = self._add_z[:n_add][sel]
+                pb = np.maximum(self.rho0 * self.g * (eta_p[s_] - az), 0.0)
                 rho = self.rho0 * (pb / self.b_eos + 1.0) ** (1.0 / K.GAMMA)
-                sl = P.add(K.BUFFER, np.array(ax), az, u=self._ub[s_], w=0.0, rho=rho)
+                sl = P.add(K.BUFFER, self._add_x[:n_add][sel], az, u=self._ub[s_], w=0.0, rho=rho)
                 P.S[K.LXX, sl] = self._l_lattice
                 P.S[K.LZZ, sl] = self._l_lattice
 
@@ -602,8 +607,9 @@ class WCSPH2D:
         n = P.n_used
         return {"S": P.S[:K.NV_WORK, :n], "kind": P.kind[:n], "pid": P.pid[:n],
                 "free_ids": P.free_ids[:P.n_free_ids],
-                "counts": np.array([n, P.created, P.deleted, self.steps, self._since_euler]),
-                "open": np.concatenate([self._hb, self._ub, self._hi, self._ui, self._flux, self._acc]),
+                "counts": np.array([n, P.created, P.deleted, self.steps, self._since_euler, int(P.dirty)]),
+                "open": np.concatenate([self._hb, self._ub, self._hi, self._ui, self._flux, self._acc,
+                                        self._dsurf]),
                 "open_counts": np.concatenate([self._regime, self._regime_counts.ravel(), self._n_in,
                                                self._n_out]),
                 "scalars": np.array([self.time, np.nan if self._dt_prev is None else self._dt_prev,
@@ -611,7 +617,9 @@ class WCSPH2D:
 
     def load_state(self, state):
         P = self.particles
-        n, created, deleted, steps, since = (int(v) for v in state["counts"])
+        counts = [int(v) for v in state["counts"]]
+        n, created, deleted, steps, since = counts[:5]
+        dirty = bool(counts[5]) if len(counts) > 5 else True
         if n > P.capacity or state["S"].shape[0] != K.NV_WORK:
             raise ValueError(f"checkpoint has {n} particles; this model holds {P.capacity}")
         P.S[:K.NV_WORK, :n] = state["S"]
@@ -628,13 +636,21 @@ class WCSPH2D:
         self.time, self._vmax, self._amax = t, vmax, amax
         self._dt_prev = None if math.isnan(dtp) else dtp
         if "open" in state:
-            o = np.asarray(state["open"], float).reshape(6, 2)
-            self._hb[:], self._ub[:], self._hi[:], self._ui[:], self._flux[:], self._acc[:] = o
+            o = np.asarray(state["open"], float).reshape(-1, 2)
+            self._hb[:], self._ub[:], self._hi[:], self._ui[:], self._flux[:], self._acc[:] = o[:6]
+            self._dsurf[:] = o[6] if o.shape[0] > 6 else np.nan
             c = np.asarray(state["open_counts"], np.int64)
             self._regime[:] = c[:2]
             self._regime_counts[:] = c[2:10].reshape(2, 4)
             self._n_in[:], self._n_out[:] = c[10:12], c[12:14]
         self._sort_from_state()
+        if any(self._open) and not dirty:
+            # the saved model's buffers hold the hydrostatic p of _set_buffers, not the p the
+            # sort derives from their density: restore them (and the walls that see them)
+            eta_p = np.array([self._buffer_surface(0), self._buffer_surface(1)])
+            K.open_set_buffers(P.S, P.kind, P.n_used, self._open_flags, self._x_mid, eta_p, self._ub,
+                               self.rho0, self.g, self.b_eos)
+            self._wall_pressure()
 
     def check(self):
         """Raise BlowUp naming time, place and quantity: NaN, a particle through a wall or the bed, density out of range."""

@@ -103,16 +103,39 @@ def test_uniform_channel_creates_and_deletes_and_the_ledger_closes_exactly():
     assert np.unique(ids).size == ids.size
     # the regimes are reported
     assert m.regimes() == {"left": {"subcritical inflow": m.steps}, "right": {"subcritical outflow": m.steps}}
-    # buffer particles carry u_b and the hydrostatic pressure of the boundary depth
+    # buffer particles carry u_b and the hydrostatic pressure of the boundary depth, offset by
+    # the few mm the fluid's own kernel surface sits above its pressure surface (model._set_buffers)
     S = P.S
     n = P.n_used
     buf = np.flatnonzero((P.kind[:n] == K.BUFFER) & (S[K.X, :n] < 0))
     assert np.allclose(S[K.U, buf], m._ub[0])
-    p = np.maximum(m.rho0 * G * (m._hb[0] - S[K.Z, buf]), 0)
+    assert np.all(np.isfinite(m._dsurf)) and np.all(np.abs(m._dsurf) < 0.3 * m.dx)
+    p = np.maximum(m.rho0 * G * (m._hb[0] - m._dsurf[0] - S[K.Z, buf]), 0)
     assert np.allclose(S[K.P, buf], p, rtol=1e-9, atol=1e-6)
     # and the stream stays close to uniform
     c = m.columns(np.array([0.3, 0.6, 0.9]))
     assert np.all(np.abs(c.depth - 0.2) < 0.02) and np.all(np.abs(c.u - 0.5) < 0.1)
+
+
+def test_boundary_measurement_follows_the_column_rule_and_reads_the_surface_offset():
+    # Given a coarse open channel after a few tenths of a second of flow
+    m = channel(OpenBoundary("discharge", q=0.1), OpenBoundary("level", level=0.2))
+    run_to(m, 0.3)
+    P = m.particles
+    c = m.columns(m._ob_xm)
+    # When the numba measurement reads both measuring lines unrelaxed (weight 1), on the full
+    # line and on the line capped at twice the depth plus two kernel supports
+    for cap in (np.full(2, 10.0), 2.0 * np.maximum(m._hi, m._hb) + 4.0 * m.h):
+        hi, ui, ds = np.zeros(2), np.zeros(2), np.full(2, np.nan)
+        K.open_measure(m._open_flags, m._ob_xm, m._ob_zbm, cap, m.z_ceiling, m.column_dz, P.S, P.kind,
+                       m._cell_start, *m._grid(), m.h, m.mass, m.rho0, m.g, m.x_start, m.x_end,
+                       np.ones(2), hi, ui, ds, True)
+        # Then it is exactly the rule of columns (rho > 0.5 rho0, velocity averaged over the water)
+        assert np.array_equal(hi, c.depth) and np.array_equal(ui, c.u)
+        # and the kernel-sum surface sits above the fluid's hydrostatic pressure surface by an
+        # offset the buffers' pressure takes off: unrelaxed and in the start-up transient it is
+        # noisy (here 4 and 15 mm), under half a dx; relaxed, a few mm (the channel test)
+        assert np.all(np.isfinite(ds)) and np.all(np.abs(ds) < 0.5 * m.dx)
 
 
 def test_checkpoint_of_an_open_channel_resumes_bit_for_bit():
