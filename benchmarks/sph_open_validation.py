@@ -194,6 +194,7 @@ def pulse(kind, method="riemann", dx=0.02, duration=12.0):
 
 
 def throughput(dx=0.02, steps=600):
+    steps = int(steps)
     out = {"case": "throughput", "dx": dx}
     for label, extra in (("open", []), ("closed", [("nearfield.left", {"type": "wall"}),
                                                    ("nearfield.right", {"type": "wall"})])):
