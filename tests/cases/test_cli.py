@@ -17,6 +17,7 @@ import cases.runloop
 from cases.build import build
 from cases.cli import main
 from cases.scene import shipped_scenes
+from _helpers import assert_clean_error
 
 TINY = """\
 # A dam break in a closed 10 m basin.
@@ -50,14 +51,6 @@ def bad_scene(tmp_path):
     p = tmp_path / "bad.toml"
     p.write_text(TINY.format(gauges="").replace("cells = 100", "cells = 2"))
     return p
-
-
-def assert_clean_error(captured, *fragments):
-    err = captured.err
-    assert err.startswith("wavecouple: error:"), err
-    assert "Traceback" not in err and "Traceback" not in captured.out
-    for f in fragments:
-        assert f in err, f"{f!r} not in {err!r}"
 
 
 # ---------------------------------------------------------------------------

@@ -15,6 +15,7 @@ import pytest
 from cases import study as st
 from cases.cli import main
 from cases.scene import UNSET, SceneError
+from _helpers import assert_clean_error
 
 # the Ritter dam break, short: the front travels 2 sqrt(g) t = 1.9 m in 0.3 s
 RITTER = ["dam_break_ritter", "--set", "duration=0.3", "--set", "output.every=0.15"]
@@ -41,14 +42,6 @@ every = 0.1
 def read_csv(path):
     with open(path, newline="") as f:
         return list(csv.DictReader(f))
-
-
-def assert_clean_error(captured, *fragments):
-    err = captured.err
-    assert err.startswith("wavecouple: error:"), err
-    assert "Traceback" not in err and "Traceback" not in captured.out
-    for f in fragments:
-        assert f in err, f"{f!r} not in {err!r}"
 
 
 # ---------------------------------------------------------------------------
