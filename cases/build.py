@@ -3,8 +3,8 @@ import math
 
 import numpy as np
 
-from waves1d import (BreakingEtaOverH, Discharge, DispersionSGN, FrictionManning, Level,
-                     Open, ShallowWater1D, Wall, Wave)
+from waves1d import (BreakingEtaOverH, Discharge, DispersionSGN, External, FrictionManning,
+                     Level, Open, ShallowWater1D, Wall, Wave)
 
 from .scene import SceneError
 
@@ -44,6 +44,8 @@ def _boundary(spec):
         return Discharge(spec.q, float("nan") if spec.level is None else spec.level)
     if spec.type == "level":
         return Level(spec.level)
+    if spec.type == "nearfield":
+        return External()
     if spec.type == "wave":
         w = spec.wave
         return Wave(w["kind"], w["amplitude"], crest=w.get("crest", float("nan")),
@@ -55,7 +57,8 @@ def build_farfield(scene):
     far = scene.farfield
     dispersion = breaking = None
     if far.dispersion is not None:
-        dispersion = DispersionSGN(far.dispersion["alpha"], far.dispersion["solver"])
+        dispersion = DispersionSGN(far.dispersion["alpha"], far.dispersion["solver"],
+                                   far.dispersion.get("taper"))
     if far.breaking is not None:
         level = scene.initial.level if scene.initial.level is not None else 0.0
         breaking = BreakingEtaOverH(far.breaking["eta_over_h"], far.breaking["slope"], level)
@@ -92,11 +95,38 @@ def build_farfield(scene):
     return model
 
 
+def build_coupled(scene):
+    """The far field and the near field of a coupled scene, joined by a ``coupling.Coupler``."""
+    from coupling.coupler import Coupler
+    from .nearfield import build_nearfield
+    from .scene import _check_coupling
+    far_side, near_side = _check_coupling(scene.farfield, scene.nearfield)
+    sol = scene.initial.solitary
+    if sol is not None:
+        x0, x1 = scene.farfield.x
+        if not x0 <= sol.crest <= x1:
+            raise SceneError(f"initial.solitary.crest = {sol.crest:g}: in a coupled scene the "
+                             f"wave starts in the far field, x in [{x0:g}, {x1:g}]")
+    far = build_farfield(scene)
+    near = build_nearfield(scene)
+    if sol is not None:
+        xi = scene.farfield.x[1] if far_side == "right" else scene.farfield.x[0]
+        eta_i, _ = solitary_wave(np.array([xi]), sol.amplitude,
+                                 max(float(scene.initial.level_at(sol.crest) - scene.bed(sol.crest)),
+                                     1e-12), sol.crest, scene.gravity)
+        if eta_i[0] > 1e-3 * sol.amplitude:
+            raise SceneError(f"initial.solitary.crest = {sol.crest:g}: the wave reaches the "
+                             f"interface x = {xi:g} at t = 0 ({eta_i[0]:.3g} m of "
+                             f"{sol.amplitude:g}); start it further from the near field (its "
+                             f"surface there must be below 0.1 % of the amplitude)")
+    return Coupler(far, near, far_side=1 if far_side == "right" else 0,
+                   near_side=0 if near_side == "left" else 1, gravity=scene.gravity)
+
+
 def build(scene):
-    """The model a scene runs: the far field, or (later) the near field or the coupler."""
+    """The model a scene runs: the far field, the near field, or the two coupled."""
     if scene.nearfield is not None and scene.farfield is not None:
-        raise SceneError("scene: a far field and a near field together need the coupler, "
-                         "which is not available in this version; keep one of the two")
+        return build_coupled(scene)
     if scene.nearfield is not None:
         from .nearfield import build_nearfield
         return build_nearfield(scene)

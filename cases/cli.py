@@ -73,27 +73,34 @@ def cmd_check(args):
         print(f"  {first}")
     print(f"  duration {scene.duration:g} s, gravity {scene.gravity:g} m/s^2, "
           f"snapshots every {scene.output.every:g} s")
-    d = model.describe()
-    if scene.farfield is not None:
-        print(f"  far field: x = [{scene.farfield.x[0]:g}, {scene.farfield.x[1]:g}] m, "
-              f"{d['cells']} cells of {d['dx']:.4g} m, CFL {d['cfl']:g}")
-        print(f"    scheme: {d['scheme']}")
-        n_units, unit = d["cells"], "cell-updates"
-    else:
-        x = scene.nearfield["x"]
-        p = d["particles"]
-        print(f"  near field (SPH): x = [{x[0]:g}, {x[1]:g}] m, dx = {d['dx']:g} m, "
-              f"h = {d['h']:.4g} m, {p['fluid']:,} fluid and {p['wall']:,} wall particles, "
-              f"c0 = {d['sound_speed']:.4g} m/s, CFL {d['cfl']:g}")
-        print(f"    integrator: {d['integrator']}")
-        n_units, unit = p["fluid"], "particle-steps"
-    print(f"    terms: {', '.join(d['terms'])}")
-    print(f"    left: {d['left']}; right: {d['right']}")
-    dt = model.max_dt()
-    if 0.0 < dt < float("inf"):
-        steps = scene.duration / dt
-        print(f"    first step {dt:.3g} s: about {steps:,.0f} steps, "
-              f"{steps * n_units:.3g} {unit}")
+    parts = getattr(model, "components", None) or {model.name: model}
+    for name, m in parts.items():
+        d = m.describe()
+        if name == "farfield":
+            fx = scene.farfield.x
+            print(f"  far field: x = [{fx[0]:g}, {fx[1]:g}] m, "
+                  f"{d['cells']} cells of {d['dx']:.4g} m, CFL {d['cfl']:g}")
+            print(f"    scheme: {d['scheme']}")
+            n_units, unit = d["cells"], "cell-updates"
+        else:
+            x = scene.nearfield["x"]
+            p = d["particles"]
+            print(f"  near field (SPH): x = [{x[0]:g}, {x[1]:g}] m, dx = {d['dx']:g} m, "
+                  f"h = {d['h']:.4g} m, {p['fluid']:,} fluid and {p['wall']:,} wall particles, "
+                  f"c0 = {d['sound_speed']:.4g} m/s, CFL {d['cfl']:g}")
+            print(f"    integrator: {d['integrator']}")
+            n_units, unit = p["fluid"], "particle-steps"
+        print(f"    terms: {', '.join(d['terms'])}")
+        print(f"    left: {d['left']}; right: {d['right']}")
+        dt = m.max_dt()
+        if 0.0 < dt < float("inf"):
+            steps = scene.duration / dt
+            print(f"    first step {dt:.3g} s: about {steps:,.0f} steps, "
+                  f"{steps * n_units:.3g} {unit}")
+    if len(parts) > 1:
+        sub = parts["farfield"].max_dt() / parts["nearfield"].max_dt()
+        print(f"  coupled at x = {scene.farfield.x[1] if model.far_side == 1 else scene.farfield.x[0]:g} m: "
+              f"about {sub:.3g} SPH substeps per far-field step")
     if scene.output.gauges:
         print(f"  gauges at x = {', '.join(f'{g:g}' for g in scene.output.gauges)} m")
     if scene.reference:

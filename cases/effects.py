@@ -75,9 +75,15 @@ def _waves(scene):
 
 
 def report(scene, model):
-    """Lines of text: the numbers, and the terms needed, lacking or droppable."""
+    """Lines of text: the numbers, and the terms needed, lacking or droppable (each model of the scene)."""
     if scene.farfield is None:
         return report_nearfield(scene, model)
+    if scene.nearfield is not None:  # coupled: both models' reports
+        return _report_farfield(scene, model.far) + [""] + report_nearfield(scene, model.near)
+    return _report_farfield(scene, model)
+
+
+def _report_farfield(scene, model):
     g = scene.gravity
     lines = ["effects this scene calls for:"]
     far = scene.farfield

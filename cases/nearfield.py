@@ -51,7 +51,8 @@ COUPLED_TYPES = ("farfield", "nearfield")
 SIDE_KEYS = {"wall": {"type"}, "open": {"type", "method", "filter_time"},
              "discharge": {"type", "q", "level", "method", "filter_time"},
              "level": {"type", "level", "method", "filter_time"},
-             "wave": {"type", "wave", "method", "filter_time"}}
+             "wave": {"type", "wave", "method", "filter_time"},
+             "farfield": {"type", "method", "filter_time"}}
 MAX_PARTICLES = 5_000_000
 
 
@@ -188,8 +189,9 @@ def validate_nearfield(d):
         if not isinstance(b, dict):
             raise SceneError(f"{path} = {b!r}: must be a table such as {{type = \"wall\"}}")
         kind = b.get("type")
-        if kind in COUPLED_TYPES:
-            raise SceneError(f"{path}.type = {kind!r}: the coupled side comes with the coupling issue")
+        if kind == "nearfield":
+            raise SceneError(f"{path}.type = 'nearfield': a [nearfield] side coupled to the far "
+                             f"field is of type 'farfield'")
         if not isinstance(kind, str) or kind not in SIDE_KEYS:
             raise SceneError(f"{path}.type = {kind!r}: allowed {', '.join(map(repr, SIDE_KEYS))}")
         extra = sorted(set(b) - SIDE_KEYS[kind])
@@ -253,8 +255,8 @@ def _side(b, path, kind):
     return out
 
 
-def _surface(scene):
-    """Initial surface elevation eta_0(x) from [initial] (level, or the dam's two levels)."""
+def _still_surface(scene):
+    """Still-water surface eta_0(x) from [initial] (level, or the dam's two levels)."""
     ini = scene.initial
     if ini.dam is not None:
         dam = ini.dam
@@ -263,17 +265,58 @@ def _surface(scene):
     return lambda x: np.full(np.shape(x), level, dtype=float)
 
 
+def _surface(scene):
+    """Initial surface eta_0(x) and velocity u_0(x) from [initial], solitary wave included.
+
+    The solitary wave (``initial.solitary``) is the far field's exact SGN
+    profile and its depth-mean velocity u = c eta / (d + eta) on the still
+    depth d at the crest, carried depth-uniform by the particles (hydrostatic
+    pressure: the particles' own vertical velocity and non-hydrostatic
+    pressure develop in the first steps).
+    """
+    still = _still_surface(scene)
+    u0 = float(scene.initial.velocity)
+    sol = scene.initial.solitary
+    if sol is None:
+        return still, u0
+    from .build import solitary_wave
+    d = float(scene.initial.level_at(sol.crest) - scene.bed(np.array([sol.crest]))[0])
+    if not d > 0.0:
+        raise SceneError(f"initial.solitary.crest = {sol.crest:g}: the bed is dry there")
+    if sol.amplitude > 2.0 * d:
+        raise SceneError(f"initial.solitary.amplitude = {sol.amplitude:g}: more than twice "
+                         f"the still depth {d:g} m at the crest")
+    g = scene.gravity
+
+    def surface(x):
+        x = np.asarray(x, float)
+        eta, _ = solitary_wave(x, sol.amplitude, d, sol.crest, g)
+        s0 = still(x)
+        wet = s0 > scene.bed(x)
+        return np.where(wet, s0 + eta, s0)
+
+    def velocity(x):
+        x = np.asarray(x, float)
+        _, us = solitary_wave(x, sol.amplitude, d, sol.crest, g)
+        wet = still(x) > scene.bed(x)
+        return np.where(wet, u0 + us, 0.0)
+
+    return surface, velocity
+
+
 def build_nearfield(scene):
     """The SPH near field of a validated scene, in its initial state."""
     from sph import (DensityDiffusionFourtakas, DensityDiffusionMolteni, KernelGradientCorrection,
                      OpenBoundary, ViscosityArtificial, ViscosityLaminar, WCSPH2D)
 
     spec = validate_nearfield(scene.nearfield)
-    if scene.initial.solitary is not None:
-        raise SceneError("initial.solitary: not available with [nearfield] yet; use level or dam")
     x0, x1 = spec["x"]
     dx = spec["dx"]
-    surface = _surface(scene)
+    if scene.farfield is not None:
+        # coupled: the near field starts from the still state; a wave starts in the far field
+        surface, velocity = _still_surface(scene), float(scene.initial.velocity)
+    else:
+        surface, velocity = _surface(scene)
     xc = x0 + (np.arange(int(round((x1 - x0) / dx))) + 0.5) * dx
     depth = np.maximum(surface(xc) - scene.bed(xc), 0.0)
     n_est = int(np.sum(np.floor(depth / dx + 1e-9)))
@@ -317,9 +360,10 @@ def build_nearfield(scene):
         if b["type"] == "level" and not b["level"] > float(scene.bed(np.array([xb]))[0]):
             raise SceneError(f"nearfield.{side}.level = {b['level']:g}: at or below the bed at "
                              f"x = {xb:g}; an imposed level must leave water at the boundary")
-        sides.append(OpenBoundary(b["type"], q=b["q"], level=b["level"], wave=b["wave"],
+        sides.append(OpenBoundary("external" if b["type"] == "farfield" else b["type"],
+                                  q=b["q"], level=b["level"], wave=b["wave"],
                                   method=b["method"], filter_time=b["filter_time"]))
-    return WCSPH2D(x0, x1, dx, bed=scene.bed, left=sides[0], right=sides[1], surface=surface, velocity=scene.initial.velocity,
+    return WCSPH2D(x0, x1, dx, bed=scene.bed, left=sides[0], right=sides[1], surface=surface, velocity=velocity,
                    gravity=scene.gravity, density=spec["density"], sound_speed=spec["sound_speed"],
                    smoothing_ratio=spec["smoothing_ratio"], cfl=spec["cfl"], viscosity=visc,
                    density_diffusion=diff, kernel_gradient_correction=kgc, top=spec["top"],

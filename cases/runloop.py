@@ -47,6 +47,10 @@ def _has_shoreline(model, scene):
     if not hasattr(model, "highest_wet_bed") or scene.initial.level is None:
         return False
     for m in _components(model).values():
+        if hasattr(m, "has_shoreline"):
+            if m.has_shoreline(scene.initial.level):
+                return True
+            continue
         if not (hasattr(m, "h") and hasattr(m, "bed")):
             continue
         wet = m.h > scene.output.wet_depth

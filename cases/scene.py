@@ -13,7 +13,11 @@ Keys this project adds to the contract (all optional):
   ``order`` (SSP Runge-Kutta order 1, 2, 3; default 2), ``dry_depth``
   (m, default 1e-10: cells at or below it are dry, with zero velocity).
 - ``[farfield.dispersion]``: ``solver`` "banded" (default) or "fipy" (the same
-  elliptic operator assembled with FiPy: an independent check, slow).
+  elliptic operator assembled with FiPy: an independent check, slow); ``taper``
+  (m, default ten initial depths at the side; 0: none): the dispersive source is
+  ramped to zero over this length towards open, level, discharge and coupled
+  sides, whose shallow-water Riemann invariants would otherwise reflect part of
+  a dispersive wave (``waves1d.dispersion.DispersionSGN``).
 - ``[farfield.breaking]``: ``eta_over_h`` (default 0.8) and ``slope`` (default
   0.577): the dispersive terms are dropped where (eta - level)/h or |d eta/dx|
   exceeds them (``waves1d.dispersion.BreakingEtaOverH``).
@@ -404,14 +408,15 @@ def _farfield(d):
         spec.friction = {"model": "manning",
                          "n": _number(f, "n", "farfield.friction.", required=True, nonnegative=True)}
     if "dispersion" in d:
-        f = _table(d["dispersion"], "farfield.dispersion.", {"model", "alpha", "solver"},
+        f = _table(d["dispersion"], "farfield.dispersion.", {"model", "alpha", "solver", "taper"},
                    "farfield.dispersion")
         model = _choice(f, "model", "farfield.dispersion.", ("sgn",), default="sgn")
         spec.dispersion = {"model": model,
                            "alpha": _number(f, "alpha", "farfield.dispersion.", default=1.153,
                                             positive=True),
                            "solver": _choice(f, "solver", "farfield.dispersion.",
-                                             ("banded", "fipy"), default="banded")}
+                                             ("banded", "fipy"), default="banded"),
+                           "taper": _number(f, "taper", "farfield.dispersion.", nonnegative=True)}
     if "breaking" in d:
         if "dispersion" not in d:
             raise SceneError("farfield.breaking: needs farfield.dispersion (breaking switches the "
@@ -482,6 +487,12 @@ def validate(raw, name="scene", source=None):
         _extent(near, "x", "nearfield.")
         from .nearfield import validate_nearfield  # here: nearfield imports this module
         validate_nearfield(near)
+        if far is None:
+            for side in ("left", "right"):
+                if near[side].get("type") == "farfield":
+                    raise SceneError(f"nearfield.{side}.type = 'farfield': the scene has no "
+                                     f"[farfield] to couple to; add one, or use wall, open, "
+                                     f"discharge, level or wave")
     extents = [e for e in (far.x if far else None,
                            tuple(near["x"]) if near else None) if e is not None]
     extent = (min(e[0] for e in extents), max(e[1] for e in extents))
@@ -548,6 +559,10 @@ def _check_coupling(far, near):
     if kind != "farfield":
         raise SceneError(f"nearfield.{near_side}.type = {kind!r}: the side that meets the far "
                          f"field must be of type 'farfield'")
+    near_other = near.get("right" if near_side == "left" else "left")
+    if isinstance(near_other, dict) and near_other.get("type") == "farfield":
+        raise SceneError(f"nearfield.{'right' if near_side == 'left' else 'left'}.type = "
+                         f"'farfield': only the side at the interface x = {nx[0] if near_side == 'left' else nx[1]:g} is coupled")
     return far_side, near_side
 
 

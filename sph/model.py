@@ -59,8 +59,9 @@ class WCSPH2D:
     surface : callable or float or None
         Initial surface elevation eta_0(x) (m), vectorised: fluid fills
         z_b < z < eta_0 (whole rows of dx); NaN or below the bed is dry.
-    velocity : float
-        Initial horizontal velocity of the fluid (m/s).
+    velocity : float or callable
+        Initial horizontal velocity of the fluid (m/s), or u_0(x) vectorised
+        (depth-uniform: e.g. a long wave's u = c eta / (h + eta)).
     gravity, density : float
         g (m/s^2) and the reference density rho0 (kg/m^3).
     sound_speed : float or None
@@ -154,6 +155,8 @@ class WCSPH2D:
         self.mass = self.rho0 * dx * dx
         bed_fn = bed if callable(bed) else (lambda x, _b=float(bed): np.full_like(np.asarray(x, float), _b))
         self._bed_fn = bed_fn
+        vel_fn = velocity if callable(velocity) else (
+            lambda x, _v=float(velocity): np.full_like(np.asarray(x, float), _v))
 
         # ---------------------------------------------------------- lattice
         L = self.layers
@@ -242,14 +245,14 @@ class WCSPH2D:
         rho_f = K.tait_density(0.0, self.rho0, self.b_eos) * np.ones(n_f)
         p_h = self.rho0 * self.g * (feta - fz)
         rho_f = self.rho0 * (p_h / self.b_eos + 1.0) ** (1.0 / K.GAMMA)
-        P.add(K.FLUID, fx, fz, u=float(velocity), w=0.0, rho=rho_f)
+        P.add(K.FLUID, fx, fz, u=np.asarray(vel_fn(fx), float), w=0.0, rho=rho_f)
         P.add(K.WALL, wx, wz, u=0.0, w=0.0, rho=self.rho0)
         if bux.size:
             p_b = self.rho0 * self.g * (bueta - buz)
-            P.add(K.BUFFER, bux, buz, u=float(velocity), w=0.0,
+            P.add(K.BUFFER, bux, buz, u=np.asarray(vel_fn(bux), float), w=0.0,
                   rho=self.rho0 * (p_b / self.b_eos + 1.0) ** (1.0 / K.GAMMA))
         self.n_fluid0 = n_f
-        self._init_open(velocity, eta0, zb_c)
+        self._init_open(vel_fn, eta0, zb_c)
 
         # ---------------------------------------------------------- cell grid (cells of side 2h / reach)
         self._reach = int(cell_reach)
@@ -296,14 +299,14 @@ class WCSPH2D:
         self.steps = 0
         self._dt_prev = None
         self._since_euler = 0
-        self._vmax = abs(float(velocity))
+        self._vmax = float(np.max(np.abs(vel_fn(fx)))) if fx.size else 0.0
         self._amax = self.g
         self._sort_from_state()
         if self.kgc is not None:
             self._initial_correction()
 
     # ------------------------------------------------------------------ open boundaries
-    def _init_open(self, velocity, eta0, zb_c):
+    def _init_open(self, vel_fn, eta0, zb_c):
         """Per-side open-boundary data: kind, parameters, boundary state, ledger counters."""
         self._ob_kind = np.zeros(2, dtype=np.int64)
         self._ob_method = np.zeros(2, dtype=np.int64)
@@ -319,6 +322,7 @@ class WCSPH2D:
         # kernel-sum surface minus the fluid's hydrostatic pressure surface on the measuring
         # line (relaxed; NaN until the first measurement): the buffer's pressure is offset by it
         self._dsurf = np.full(2, np.nan)
+        self.dsurf_time = 1.0
         self._regime = np.full(2, -1, dtype=np.int64)
         self._regime_counts = np.zeros((2, 4), dtype=np.int64)
         self._flux = np.zeros(2)      # int u_in h_b dt, the boundary-state inflow (m^2)
@@ -333,7 +337,7 @@ class WCSPH2D:
             zb_b = float(self._bed_fn(np.array([xb]))[0])
             e_b = float(eta0[0] if s_ == 0 else eta0[-1]) if eta0.size else -np.inf
             h0 = max(e_b - zb_b, 0.0) if np.isfinite(e_b) else 0.0
-            u0 = float(velocity)
+            u0 = float(vel_fn(np.array([xb]))[0]) if h0 > 0.0 else 0.0
             p = np.zeros(OB.N_PARAMS)
             if b.kind == "open":
                 p[0], p[1] = h0, u0
@@ -341,6 +345,9 @@ class WCSPH2D:
                 p[0], p[1] = b.q, b.level
             elif b.kind == "level":
                 p[0] = b.level
+            elif b.kind == "external":
+                # until a coupler sets them: the invariant and state of the water at t = 0
+                p[0], p[1], p[2] = -sgn * u0 - 2.0 * math.sqrt(self.g * h0), h0, u0
             else:
                 w = b.wave
                 if w["kind"] == "solitary":
@@ -477,10 +484,18 @@ class WCSPH2D:
             tau = self._ob_tau[s_]
             wgt[s_] = 1.0 - math.exp(-dt / tau) if tau > 0.0 else 1.0
         z_cap = 2.0 * np.maximum(self._hi, self._hb) + 4.0 * self.h
+        d_old = self._dsurf.copy()
         K.open_measure(self._open_flags, self._ob_xm, self._ob_zbm, z_cap, self.z_ceiling,
                        self.column_dz, S, P.kind, self._cell_start, *self._grid(), self.h, self.mass,
                        self.rho0, self.g, self.x_start, self.x_end, wgt, self._hi, self._ui,
                        self._dsurf, True)
+        # the surface offset is a static calibration (see _set_buffers): relaxed over
+        # dsurf_time, not over the measurement's filter time, so that the non-hydrostatic
+        # pressure of a passing wave does not enter the buffer's pressure
+        for s_ in sides:
+            if math.isfinite(d_old[s_]) and wgt[s_] > 0.0 and self.dsurf_time > 0.0:
+                wd = 1.0 - math.exp(-dt / self.dsurf_time)
+                self._dsurf[s_] = d_old[s_] + (wd / wgt[s_]) * (self._dsurf[s_] - d_old[s_])
         for s_ in sides:
             sgn = -1.0 if s_ == 0 else 1.0
             hb, ub, reg = OB.boundary_state(self._ob_kind[s_], self._ob_method[s_], sgn, self._hi[s_],
@@ -510,6 +525,32 @@ class WCSPH2D:
                 sl = P.add(K.BUFFER, self._add_x[:n_add][sel], az, u=self._ub[s_], w=0.0, rho=rho)
                 P.S[K.LXX, sl] = self._l_lattice
                 P.S[K.LZZ, sl] = self._l_lattice
+
+    def interface_state(self, side):
+        """(h, u) measured on the line 2h inside ``side`` (0 left, 1 right): what a coupler reads.
+
+        The depth and depth-mean velocity of ``_open_update``'s step 2 (density
+        > 0.5 rho0 on the vertical line, velocity averaged over the water
+        column, relaxed over ``filter_time``): the state whose outgoing
+        invariant the boundary takes from inside.
+        """
+        if not self._open[side]:
+            raise ValueError(f"side {side} is a wall, not an open (coupled) side")
+        return float(self._hi[side]), float(self._ui[side])
+
+    def set_external(self, side, w_in, h_ext, u_ext):
+        """Data of an ``external`` side (0 left, 1 right), set by a coupler before each step.
+
+        ``w_in`` = u_n - 2 sqrt(g h) of the outside state in the outward frame of
+        ``coupling.invariants`` (u_n = s u, s = -1 left, +1 right): the invariant
+        that enters through the side; (h_ext, u_ext) the outside state, imposed
+        whole in supercritical inflow.
+        """
+        if self._ob_kind[side] != OB.EXTERNAL:
+            raise ValueError(f"side {side} is not an external (coupled) side")
+        self._ob_params[side, 0] = w_in
+        self._ob_params[side, 1] = h_ext
+        self._ob_params[side, 2] = u_ext
 
     def regimes(self):
         """Steps spent in each boundary regime, per open side (walls report nothing)."""
@@ -600,6 +641,52 @@ class WCSPH2D:
         self.steps += 1
         if self._open[0] or self._open[1]:
             self._open_update(dt)
+
+    def settle(self, duration, damping_time=None):
+        """Relax the initial lattice: step for ``duration`` (s) with the velocities damped, then restart the clock.
+
+        The lattice of the initial state is close to, not at, equilibrium: its
+        release sets the water sloshing by a fraction of a millimetre (a few
+        % of dx), which an open or coupled side sends out as waves. Settling
+        steps the model with every fluid velocity multiplied by
+        exp(-dt / damping_time) after each step (default: a tenth of
+        ``duration``), open sides holding their data of t = 0, then sets the
+        time, the step and particle counters, the boundary fluxes and the
+        regime counts back to zero: the run starts from the settled state and
+        its ledger from the settled volume. Measured on the 2 m channel of
+        ``coupled_solitary`` (dx = 1 cm, 0.15 m deep): the interface velocity
+        of the still water falls from +-3 mm/s to +-? mm/s.
+        """
+        duration = float(duration)
+        if not duration >= 0.0:
+            raise ValueError(f"settle duration = {duration!r}: must be >= 0")
+        if duration == 0.0:
+            return
+        if any(self._ob_kind[s_] == OB.WAVE for s_ in self._open_sides):
+            raise ValueError("settle: a wave side generates its wave from t = 0; settle a model "
+                             "with wall, open, discharge, level or external sides only")
+        tau = 0.1 * duration if damping_time is None else float(damping_time)
+        S = self.particles.S
+        while self.time < duration - 1e-12:
+            dt = min(self.max_dt(), duration - self.time)
+            self.step(dt)
+            f = self.fluid()
+            k = math.exp(-dt / tau)
+            for row in (K.U, K.W, K.U1, K.W1):
+                S[row, f] *= k
+        P = self.particles
+        self.time = 0.0
+        self.steps = 0
+        self._since_euler = 0
+        self._dt_prev = None
+        self._vmax = float(np.max(np.abs(S[K.U, self.fluid()]))) if self.n_fluid else 0.0
+        self._flux[:] = 0.0
+        self._n_in[:] = 0
+        self._n_out[:] = 0
+        self._regime_counts[:] = 0
+        P.created = 0
+        P.deleted = 0
+        self.settled = duration
 
     def state_dict(self):
         """The full state, for a checkpoint: resuming from it continues bit for bit."""
@@ -755,6 +842,37 @@ class WCSPH2D:
         u = np.empty(xs.shape)
         self._columns_into(xs, out, depth, u)
         return out
+
+    def has_shoreline(self, level):
+        """True when the bed rises above the still level ``level`` inside the region and water is there."""
+        zb = self.bed_at(self.xs)
+        return bool(np.max(zb) > level and np.min(zb) < level and self.n_fluid0 > 0)
+
+    def highest_wet_bed(self, wet_depth=None):
+        """Bed elevation (m) at the most landward water: the runup of the particles.
+
+        A fluid particle wets the bed under it when its centre lies within 2 dx
+        of the bed (one particle is the thinnest layer SPH can hold, dx thick)
+        and it is not alone: another fluid particle lies within 1.5 dx
+        (isolated drops of spray do not count). ``wet_depth``, the far field's
+        threshold, has no meaning at the particle scale and is ignored.
+        """
+        f = self.fluid()
+        if f.size == 0:
+            return -math.inf
+        S = self.particles.S
+        x, z = S[K.X, f], S[K.Z, f]
+        zb = self.bed_at(x)
+        near = np.flatnonzero(z - zb < 2.0 * self.dx)
+        if near.size == 0:
+            return -math.inf
+        order = near[np.argsort(zb[near])[::-1]]
+        r2 = (1.5 * self.dx) ** 2
+        for k in order[:16]:
+            d2 = (x - x[k]) ** 2 + (z - z[k]) ** 2
+            if np.count_nonzero(d2 <= r2) >= 2:  # itself and one more
+                return float(zb[k])
+        return float(zb[order[min(16, order.size) - 1]])
 
     def bed_at(self, xs):
         return np.interp(xs, self._bed_x0 + self._bed_dx * np.arange(self._bed_z.size), self._bed_z)

@@ -23,11 +23,13 @@ Boundary kinds and their data (``params``, the same layout as the far field):
 | DISCHARGE | [q, level or NaN] | h from q and w_out (``depth_from_discharge``) | (level - z_b, q / h) when given |
 | LEVEL | [level] | h = level - z_b, u_n = w_out - 2 sqrt(g h) | h imposed, u from inside |
 | WAVE | [kind, a, crest or period, h0, x_b, direction, c_p] | w_in of still state + incident wave | the incident state |
+| EXTERNAL | [w_in, h_ext, u_ext] (set by a coupler) | w_in as given | (h_ext, u_ext) |
 
 ``method`` IMPOSED is the talk's first attempt, kept for comparison: a
 discharge or wave side imposes its velocity (q / h_data, or the incident wave's)
 and extrapolates the depth from inside; a level or open side imposes its depth
-(a hydrostatic pressure) and extrapolates the velocity.
+(a hydrostatic pressure) and extrapolates the velocity; an external (coupled)
+side imposes the outside velocity and extrapolates the depth.
 
 Every function is a small pure numba scalar helper that the tests call directly.
 """
@@ -35,8 +37,9 @@ import math
 
 from numba import njit
 
-OPEN, DISCHARGE, LEVEL, WAVE = 1, 2, 3, 4
-KIND_CODES = {"open": OPEN, "discharge": DISCHARGE, "level": LEVEL, "wave": WAVE}
+OPEN, DISCHARGE, LEVEL, WAVE, EXTERNAL = 1, 2, 3, 4, 5
+KIND_CODES = {"open": OPEN, "discharge": DISCHARGE, "level": LEVEL, "wave": WAVE,
+              "external": EXTERNAL}
 RIEMANN, IMPOSED = 0, 1
 METHODS = {"riemann": RIEMANN, "imposed": IMPOSED}
 SOLITARY, SINE = 0, 1
@@ -152,9 +155,16 @@ def boundary_state(kind, method, side, h_i, u_i, zb_b, params, t, g):
             return h_i, u_in, reg
         if kind == LEVEL:
             return max(params[0] - zb_b, 0.0), u_i, reg
+        if kind == EXTERNAL:
+            return h_i, params[2], reg  # the outside velocity, the depth from inside
         return params[0], u_i, reg  # OPEN: the still depth
     if reg == SUPERCRITICAL_OUTFLOW:
         return h_i, u_i, reg
+    if kind == EXTERNAL:
+        if reg == SUPERCRITICAL_INFLOW:
+            return params[1], params[2], reg
+        hb, unb = state_from_invariants(w_out, params[0], g)
+        return hb, side * unb, reg
     if kind == OPEN:
         if reg == SUPERCRITICAL_INFLOW:
             return params[0], params[1], reg

@@ -141,7 +141,9 @@ class OpenBoundary:
     "discharge" (``q`` m^2/s towards +x; ``level`` m for supercritical inflow),
     "level" (``level`` m), "wave" (``wave`` = {"kind": "solitary", "amplitude",
     "crest"} or {"kind": "sine", "amplitude", "period"}); the same tables as the
-    far field (CASE_FORMAT.md). ``method``: "riemann" (the founding talk's
+    far field (CASE_FORMAT.md); "external": the coupled side, whose entering
+    invariant (and outside state for supercritical inflow) a coupler sets
+    through ``WCSPH2D.set_external`` before every step. ``method``: "riemann" (the founding talk's
     table, ``openbc.boundary_state``) or "imposed" (fixed velocity at a
     discharge/wave side, fixed depth at a level/open side, the rest extrapolated:
     the talk's first attempt, for comparison). ``filter_time`` (s): the
@@ -155,8 +157,9 @@ class OpenBoundary:
 
     def __init__(self, kind, q=math.nan, level=math.nan, wave=None, method="riemann",
                  filter_time=None):
-        if kind not in ("open", "discharge", "level", "wave"):
-            raise ValueError(f"open boundary kind = {kind!r}: allowed 'open', 'discharge', 'level', 'wave'")
+        if kind not in ("open", "discharge", "level", "wave", "external"):
+            raise ValueError(f"open boundary kind = {kind!r}: allowed 'open', 'discharge', 'level', "
+                             f"'wave', 'external'")
         if method not in ("riemann", "imposed"):
             raise ValueError(f"method = {method!r}: allowed 'riemann', 'imposed'")
         if kind == "discharge" and not math.isfinite(q):
@@ -174,5 +177,6 @@ class OpenBoundary:
     def describe(self):
         extra = {"open": "", "discharge": f", q = {self.q:g} m^2/s"
                  + ("" if math.isnan(self.level) else f", level {self.level:g} m if supercritical"),
-                 "level": f", level {self.level:g} m", "wave": f", wave {self.wave}"}[self.kind]
+                 "level": f", level {self.level:g} m", "wave": f", wave {self.wave}",
+                 "external": ": coupled, invariant set by the coupler"}[self.kind]
         return f"{self.kind}{extra} (buffer zone, {self.method} boundary state)"

@@ -39,7 +39,8 @@ from numba import njit
 
 from .layout import NG, WALL
 
-N_DISP_SCRATCH = 10
+N_DISP_SCRATCH = 11
+TAPER_ROW = 10  # scratch row of the per-cell weight of the source (1: full SGN, 0: Saint-Venant)
 
 
 @dataclass(frozen=True)
@@ -51,14 +52,30 @@ class DispersionSGN:
     solver: "banded" (default: tridiagonal Thomas solve inside the numba step)
     or "fipy" (the same operator assembled with FiPy, ``dispersion_fipy.py``:
     an independent check, much slower).
+    taper: length (m) over which the dispersive source is ramped to zero
+    towards every open, level, discharge or coupled (external) side, as
+    w = sin^2(pi d / (2 L)) at distance d < L from the side (``TAPER_ROW``);
+    None (default): ten times the initial depth at that side; 0: no taper.
+    The Riemann-invariant boundary is that of the shallow-water equations:
+    a wave that reaches it still dispersive does not satisfy its relation
+    between depth and velocity and is partly reflected (a solitary wave
+    a/h = 0.1 leaving through an open side reflects 3.6-6.4 % of its
+    amplitude without the taper; 0.33 % with L = 6.7 h, 0.16 % with 10 h:
+    ``tests/waves1d/test_dispersion.py``). Over the taper the wave travels
+    as a shallow-water wave, so the ramp should be short against the
+    distance over which it would steepen. Wave (generating) sides have no
+    taper: their incoming invariant already uses the model's own phase speed.
     """
 
     alpha: float = 1.153
     solver: str = "banded"
+    taper: float = None
 
     def __post_init__(self):
         if not (self.alpha > 0 and math.isfinite(self.alpha)):
             raise ValueError(f"dispersion alpha = {self.alpha!r}: must be a finite number > 0")
+        if self.taper is not None and not (self.taper >= 0 and math.isfinite(self.taper)):
+            raise ValueError(f"dispersion taper = {self.taper!r}: must be a finite length >= 0 (m)")
         if self.solver not in ("banded", "fipy"):
             raise ValueError(f"dispersion solver = {self.solver!r}: allowed 'banded', 'fipy'")
 
@@ -195,6 +212,7 @@ def sgn_apply(h, dx, g, h_dry, alpha, breaking, level, slope_max, scratch, d, sr
     n_tot = h.shape[0]
     hh = scratch[0]
     ee = scratch[1]
+    taper = scratch[TAPER_ROW]
     inv2 = 0.5 / dx
     first = NG
     last = n_tot - NG - 1
@@ -213,7 +231,7 @@ def sgn_apply(h, dx, g, h_dry, alpha, breaking, level, slope_max, scratch, d, sr
                 ek = (ee[min(k + 1, n_tot - 1)] - ee[max(k - 1, 0)]) * inv2
                 if abs(ek) > slope_max:
                     on = False
-        src[i] = hh[i] * (g / alpha * ex - di) if on else 0.0
+        src[i] = taper[i] * hh[i] * (g / alpha * ex - di) if on else 0.0
     for i in range(first):
         src[i] = 0.0
         src[n_tot - 1 - i] = 0.0

@@ -10,7 +10,7 @@ import numpy as np
 
 from . import kernels as K
 from .riemann import FLUXES, LIMITERS, REGIME_NAMES
-from .dispersion import N_DISP_SCRATCH, BreakingEtaOverH, DispersionSGN, model_wavenumber
+from .dispersion import N_DISP_SCRATCH, TAPER_ROW, BreakingEtaOverH, DispersionSGN, model_wavenumber
 from .terms import Boundary, FrictionManning, Wall
 
 
@@ -130,6 +130,7 @@ class ShallowWater1D:
         self._fipy = None
         n_d = n_tot if dispersion is not None else 1
         self._dscratch = np.zeros((N_DISP_SCRATCH, n_d))
+        self._dscratch[TAPER_ROW] = 1.0
         self._dsrc = np.zeros(n_d)
         self.time = 0.0
         self.steps = 0
@@ -173,8 +174,26 @@ class ShallowWater1D:
         self.q[K.HU, self.interior] = np.where(h > self.dry_depth, h * u, 0.0)
         self.time = float(time)
         self._init_boundaries()
+        self._fill_taper()
         self._fill_ghosts()
         self._speed = K.max_wave_speed(self.q[0], self.q[1], self.dry_depth) * math.sqrt(self.g)
+
+    def _fill_taper(self):
+        """Weights of the dispersive source near open sides (see ``DispersionSGN.taper``)."""
+        if self.dispersion is None:
+            return
+        w = np.ones(self.cells)
+        for s, (bnd, i) in enumerate(((self.left, 0), (self.right, self.cells - 1))):
+            if bnd.kind not in (K.OPEN, K.EXTERNAL, K.LEVEL, K.DISCHARGE):
+                continue
+            length = self.dispersion.taper
+            if length is None:
+                length = 10.0 * float(self.h[i])
+            if not length > 0.0:
+                continue
+            d = (self.x - self.x_start) if s == 0 else (self.x_end - self.x)
+            w *= np.where(d < length, np.sin(0.5 * np.pi * np.clip(d / length, 0.0, 1.0)) ** 2, 1.0)
+        self._dscratch[TAPER_ROW, K.NG:K.NG + self.cells] = w
 
     def _init_boundaries(self):
         """Boundary parameter vectors from the state at the boundary cells."""
