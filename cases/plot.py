@@ -63,6 +63,8 @@ def plot_run(run_dir, max_curves=8):
     near = run / "nearfield.nc"
     if near.exists():
         written += _plot_nearfield(near, run, name, max_curves)
+    if far.exists() and near.exists():
+        written.append(_plot_coupled(far, near, run, name, summary, max_curves))
     gauges = run / "gauges.nc"
     if gauges.exists():
         with xr.open_dataset(gauges) as ds:
@@ -140,3 +142,46 @@ def _plot_nearfield(path, run, name, max_curves):
         plt.close(fig)
         written.append(p)
     return written
+
+
+def _plot_coupled(far_path, near_path, run, name, summary, max_curves):
+    """Both models' surfaces on one axis at the same snapshot times, the interface marked, the runup."""
+    import matplotlib.pyplot as plt
+    import xarray as xr
+    with xr.open_dataset(far_path) as f, xr.open_dataset(near_path) as nf:
+        t = f["time"].values
+        n = min(t.size, nf["time"].size)
+        pick = np.unique(np.linspace(0, n - 1, min(max_curves, n)).round().astype(int))
+        x, zb, eta, h = f["x"].values, f["zb"].values, f["eta"].values, f["h"].values
+        xs, zs, es = nf["xs"].values, nf["zb"].values, nf["eta"].values
+        fig, ax = plt.subplots(figsize=(11, 4.5))
+        xa = np.concatenate([x, xs])
+        za = np.concatenate([zb, zs])
+        order = np.argsort(xa)
+        base = float(np.min(za))
+        ax.fill_between(xa[order], base - 0.1 * abs(base) - 0.01, za[order], color="0.75", label="bed")
+        cmap = plt.get_cmap("viridis")
+        for j, k in enumerate(pick):
+            c = cmap(j / max(1, len(pick) - 1))
+            ax.plot(x, np.where(h[k] > 1e-6, eta[k], np.nan), color=c, lw=1.2,
+                    label=f"t = {t[k]:.3g} s")
+            wet = es[k] > zs + 1e-9
+            ax.plot(xs, np.where(wet, es[k], np.nan), color=c, lw=1.2, ls="--")
+        xi = x[-1] + 0.5 * (x[1] - x[0]) if xs[0] >= x[-1] else x[0] - 0.5 * (x[1] - x[0])
+        ax.axvline(xi, color="k", lw=0.8, ls=":")
+        ax.text(xi, ax.get_ylim()[1], " interface", va="top", fontsize=8)
+        title = f"{name}: far field (solid) and SPH near field (dashed)"
+        if "runup_max" in summary:
+            title += f"; maximum runup {summary['runup_max']:.4g} m"
+            err = summary.get("error", {})
+            if "R_over_d_lab" in err:
+                title += f" (R/d = {err['R_over_d']:.3g}, laboratory {err['R_over_d_lab']:.3g})"
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("elevation (m)")
+        ax.legend(fontsize=8, ncol=2, loc="lower left")
+        fig.tight_layout()
+        p = run / "coupled_surface.png"
+        fig.savefig(p, dpi=120)
+        plt.close(fig)
+    return p

@@ -32,8 +32,10 @@ supercritical flow each model's boundary switches to imposing the full outside
 state or to extrapolating, by the founding talk's table (DESIGN.md).
 
 Ledger: the volume per unit width of each model, what crossed the outer
-boundaries, what each model booked through the interface, and the defect
-(total change minus net outer inflow) in ``diagnostics()``.
+boundaries, what each model booked through the interface (their sum is the
+coupling's own defect, ``interface_mismatch``), the gross volume through the
+interface (``interface_throughput``, the sum of |what crossed| per far step),
+and the defect (total change minus net outer inflow) in ``diagnostics()``.
 """
 import math
 import time as wallclock
@@ -66,6 +68,7 @@ class Coupler:
         self.time = far.time
         self.steps = 0
         self.substeps = 0
+        self.throughput = 0.0  # gross volume through the interface, sum of |per far step|
         self._near_avg = near.interface_state(self.near_side)
         self.components = {far.name: far, near.name: near}
         far.step_seconds = 0.0
@@ -91,9 +94,13 @@ class Coupler:
         far_then = self.far.interface_state(self.far_side)
         # 1. far field, with the near field's averaged invariant held over its step
         self.far.set_external(self.far_side, *self._into(self._near_avg, self.far_side))
+        before = self.far.diagnostics_inflow(self.far_side) if hasattr(
+            self.far, "diagnostics_inflow") else None
         ts = wallclock.perf_counter()
         self.far.step(dt)
         self.far.step_seconds += wallclock.perf_counter() - ts
+        if before is not None:
+            self.throughput += abs(self.far.diagnostics_inflow(self.far_side) - before)
         far_now = self.far.interface_state(self.far_side)
         # 2. near field subcycles, the far field's invariant interpolated in time
         w0, h0, u0 = self._into(far_then, self.near_side)
@@ -147,6 +154,7 @@ class Coupler:
             "interface_into_far": far_iface,
             "interface_into_near": near_iface,
             "interface_mismatch": far_iface + near_iface,
+            "interface_throughput": self.throughput,
             "clipped": df.get("clipped", 0.0) + dn.get("clipped", 0.0),
             self.far.name: df,
             self.near.name: dn,
@@ -160,13 +168,16 @@ class Coupler:
         out = {f"far.{k}": v for k, v in self.far.state_dict().items()}
         out.update({f"near.{k}": v for k, v in self.near.state_dict().items()})
         out["coupler"] = np.array([self.time, self._near_avg[0], self._near_avg[1], self.steps,
-                                   self.substeps, self.far.step_seconds, self.near.step_seconds])
+                                   self.substeps, self.far.step_seconds, self.near.step_seconds,
+                                   self.throughput])
         return out
 
     def load_state(self, state):
         self.far.load_state({k[4:]: v for k, v in state.items() if k.startswith("far.")})
         self.near.load_state({k[5:]: v for k, v in state.items() if k.startswith("near.")})
-        t, h, u, steps, sub, fs, ns = state["coupler"]
+        c = state["coupler"]
+        t, h, u, steps, sub, fs, ns = c[:7]
+        self.throughput = float(c[7]) if len(c) > 7 else 0.0
         self.time, self._near_avg = float(t), (float(h), float(u))
         self.steps, self.substeps = int(steps), int(sub)
         self.far.step_seconds, self.near.step_seconds = float(fs), float(ns)

@@ -340,6 +340,10 @@ class ShallowWater1D:
         """Water volume per unit width (m^2)."""
         return float(np.sum(self.h) * self.dx)
 
+    def diagnostics_inflow(self, side):
+        """Volume (m^2) that entered through ``side`` (0 left, 1 right) so far: the ledger's slot, cheaply."""
+        return float(self.ledger[K.L_IN_LEFT if side == 0 else K.L_IN_RIGHT])
+
     def diagnostics(self):
         h = self.h
         u = self.u
