@@ -261,7 +261,83 @@ def wall_pressure(S, kind, pid, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx,
 
 
 # ---------------------------------------------------------------- the pair loop and the update
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy")
+def _pair_sums(xa, za, ua, wa, rhoa, irhoa, pra, ix, iz, x, z, u, w, rho, pr, irho, lxx, lxz, lzz,
+               kind, cell_start, ncx, ncz, reach, supp2, q2c, eta2, visc_coef, alpha, nu, delta,
+               hydro_dg, kgc_det_min, moment, wall_visc):
+    """The gather sums of one fluid particle over its neighbours (``force_and_update``).
+
+    Returns (acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz), every sum
+    without the kernel constant 35/(4 pi h^4) (the caller multiplies): the
+    pressure sum, the continuity sum, the lagged viscous and diffusive sums,
+    the moment matrix of the correction (only when ``moment``) and the
+    correction's sum_b (...) F L_b x_ab (the moment only when ``moment`` is
+    not None; walls see the viscous terms only when ``wall_visc`` is not
+    None): None or not at each call site, so every combination compiles to
+    its own loop without those branches. Candidates are the contiguous index
+    ranges of 2 reach + 1 cells of each cell row; the index runs unsigned
+    (numba then skips the negative-index wraparound of every array access).
+    """
+    acx = 0.0
+    acz = 0.0
+    dc = 0.0
+    adx = 0.0
+    adz = 0.0
+    dd = 0.0
+    mxx = 0.0
+    mxz = 0.0
+    mzz = 0.0
+    scx = 0.0
+    scz = 0.0
+    c0_ = max(ix - reach, 0)
+    c1_ = min(ix + reach, ncx - 1) + 1
+    for jz in range(max(iz - reach, 0), min(iz + reach + 1, ncz)):
+        row = jz * ncx
+        b0 = np.uint64(cell_start[row + c0_])
+        b1 = np.uint64(cell_start[row + c1_])
+        for b in range(b0, b1):
+            dx = xa - x[b]
+            dz = za - z[b]
+            r2 = dx * dx + dz * dz
+            if r2 >= supp2:
+                continue
+            tq = 1.0 - math.sqrt(r2 * q2c)
+            f = tq * tq * tq
+            fp = (pra + pr[b]) * f
+            acx += fp * dx
+            acz += fp * dz
+            if kgc_det_min is not None:
+                scx += fp * (lxx[b] * dx + lxz[b] * dz)
+                scz += fp * (lxz[b] * dx + lzz[b] * dz)
+                if moment is not None:
+                    fv = f * irho[b]
+                    mxx += fv * dx * dx
+                    mxz += fv * dx * dz
+                    mzz += fv * dz * dz
+            dvx = ua - u[b]
+            dvz = wa - w[b]
+            vx = dvx * dx + dvz * dz
+            dc -= f * vx
+            if alpha is not None:
+                if vx < 0.0 and (wall_visc is not None or kind[b] != WALL):
+                    pi_ab = visc_coef * vx * f / ((r2 + eta2) * (rhoa + rho[b]))
+                    adx += pi_ab * dx
+                    adz += pi_ab * dz
+            if nu is not None:
+                if wall_visc is not None or kind[b] != WALL:
+                    lam = -nu * (irhoa + irho[b]) * r2 * f / (r2 + eta2)
+                    adx += lam * dvx
+                    adz += lam * dvz
+            if delta is not None:
+                if kind[b] != WALL:
+                    dr = rho[b] - rhoa
+                    if hydro_dg is not None:
+                        dr -= hydro_dg * dz
+                    dd += dr * f * irho[b]
+    return acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
 def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, kind_w, pid_w,
                      stats, gx0, gz0, inv_cs, ncx, ncz, reach, h, m, g, c0, dt, dt_span, euler,
                      alpha, nu, delta, hydro_dg, kgc_det_min, kgc_update, wall_viscosity):
@@ -280,12 +356,15 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
     hands them out dynamically (``numba.set_parallel_chunksize(1)``), so a
     thread slowed by another process does not hold the other back.
     ``kgc_update``: recompute the correction's moment matrix in this step
-    (else carry L over).
+    (else carry L over). The pair sums are ``_pair_sums``, compiled once per
+    (kgc_update, wall_viscosity) pattern; error_model="numpy": a float
+    division never raises (no division here can be by zero: r^2 + 0.01 h^2 > 0,
+    rho > 0), which drops a test per pair.
     """
     supp2 = 4.0 * h * h
+    q2c = 0.25 / (h * h)
     eta2 = 0.01 * h * h
     fc = 35.0 / (4.0 * math.pi * h ** 4)
-    inv_h = 1.0 / h
     x = S[X]
     z = S[Z]
     u = S[U]
@@ -302,6 +381,8 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
     visc_coef = 0.0
     if alpha is not None:
         visc_coef = -alpha * c0 * h * 2.0
+    moment = kgc_det_min is not None and kgc_update
+    fcm = fc * m
     chunk = 64
     n_chunks = (nf + chunk - 1) // chunk
     for ch in prange(n_chunks):
@@ -323,84 +404,45 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
             ua = u[a]
             wa = w[a]
             rhoa = rho[a]
-            irhoa = irho[a]
-            pra = pr[a]
+            ix, iz = cell_of(xa, za, gx0, gz0, inv_cs, ncx, ncz)
+            if moment:
+                if wall_viscosity:
+                    sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
+                                      irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
+                                      q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
+                                      1, 1)
+                else:
+                    sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
+                                      irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
+                                      q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
+                                      1, None)
+            else:
+                if wall_viscosity:
+                    sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
+                                      irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
+                                      q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
+                                      None, 1)
+                else:
+                    sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
+                                      irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
+                                      q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
+                                      None, None)
+            acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz = sums
             axx = lxx[a]
             axz = lxz[a]
             azz = lzz[a]
-            ix, iz = cell_of(xa, za, gx0, gz0, inv_cs, ncx, ncz)
-            acx = 0.0
-            acz = 0.0
-            dc = 0.0
-            adx = 0.0
-            adz = 0.0
-            dd = 0.0
-            mxx = 0.0
-            mxz = 0.0
-            mzz = 0.0
-            scx = 0.0
-            scz = 0.0
-            for jz in range(max(iz - reach, 0), min(iz + reach + 1, ncz)):
-                row = jz * ncx
-                b0 = cell_start[row + max(ix - reach, 0)]
-                b1 = cell_start[row + min(ix + reach, ncx - 1) + 1]
-                for b in range(b0, b1):
-                    dx = xa - x[b]
-                    dz = za - z[b]
-                    r2 = dx * dx + dz * dz
-                    if r2 >= supp2:
-                        continue
-                    tq = 1.0 - 0.5 * math.sqrt(r2) * inv_h
-                    f = fc * tq * tq * tq
-                    is_wall = kind[b] == WALL
-                    fp = (pra + pr[b]) * f
-                    acx += fp * dx
-                    acz += fp * dz
-                    if kgc_det_min is not None:
-                        bxx = lxx[b]
-                        bxz = lxz[b]
-                        bzz = lzz[b]
-                        scx += fp * (bxx * dx + bxz * dz)
-                        scz += fp * (bxz * dx + bzz * dz)
-                        if kgc_update:
-                            fv = f * irho[b]
-                            mxx += fv * dx * dx
-                            mxz += fv * dx * dz
-                            mzz += fv * dz * dz
-                    dvx = ua - u[b]
-                    dvz = wa - w[b]
-                    vx = dvx * dx + dvz * dz
-                    dc -= f * vx
-                    if alpha is not None:
-                        vneg = vx if vx < 0.0 else 0.0
-                        if not wall_viscosity:
-                            vneg = 0.0 if is_wall else vneg
-                        pi_ab = visc_coef * vneg / ((r2 + eta2) * (rhoa + rho[b]))
-                        adx += pi_ab * f * dx
-                        adz += pi_ab * f * dz
-                    if nu is not None:
-                        lam = -nu * (irhoa + irho[b]) * r2 * f / (r2 + eta2)
-                        if not wall_viscosity:
-                            lam = 0.0 if is_wall else lam
-                        adx += lam * dvx
-                        adz += lam * dvz
-                    if delta is not None:
-                        dr = rho[b] - rhoa
-                        if hydro_dg is not None:
-                            dr -= hydro_dg * dz
-                        dd += (0.0 if is_wall else dr) * f * irho[b]
             if kgc_det_min is not None:
                 # sum_b (...) F (L_a + L_b)/2 x_ab = (L_a sum_b (...) F x_ab + sum_b (...) F L_b x_ab) / 2
                 cx = 0.5 * (axx * acx + axz * acz + scx)
                 acz = 0.5 * (axz * acx + azz * acz + scz)
                 acx = cx
             # totals
-            acx = m * acx
-            acz = m * acz - g
-            dc = m * dc
-            adx = m * adx
-            adz = m * adz
-            dd = diff_coef * dd
+            acx = fcm * acx
+            acz = fcm * acz - g
+            dc = fcm * dc
+            adx = fcm * adx
+            adz = fcm * adz
+            dd = fc * diff_coef * dd
             if euler:
                 ax_t = acx + adx
                 az_t = acz + adz
@@ -427,8 +469,9 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
             SW[ADZ, a] = adz
             SW[DD, a] = dd
             if kgc_det_min is not None:
-                if kgc_update:
-                    l1, l2, l3 = invert_moment(mxx * m, mxz * m, mzz * m, kgc_det_min)
+                if moment:
+                    fm = fc * m
+                    l1, l2, l3 = invert_moment(mxx * fm, mxz * fm, mzz * fm, kgc_det_min)
                     SW[LXX, a] = l1
                     SW[LXZ, a] = l2
                     SW[LZZ, a] = l3
