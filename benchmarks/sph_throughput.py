@@ -16,7 +16,12 @@ Reports:
    "none" has no optional term at all: what an absent term costs is nothing);
 4. set-up (particle generation) and the first step (compilation, or loading
    the numba cache) reported apart from the timed steps;
-5. bytes per particle: every array the model owns, divided by its capacity.
+5. bytes per particle: every array the model owns, divided by its capacity;
+6. the parts of a step at 20k on 1 and 2 threads: the wall pass
+   (``kernels.wall_pressure``), the pair loop with the update
+   (``kernels.force_and_update``, with and without the refresh of the
+   kernel-gradient correction, done every ``kgc.every`` steps), the sort
+   (``kernels.sort_by_cell``, serial), each timed alone on the same state.
 
 Method: dt fixed at max_dt() of the state after the first step; the timed
 region is a bare loop of ``step(dt)`` with the garbage collector off, about
@@ -29,6 +34,7 @@ load average printed with it.
 """
 import argparse
 import gc
+import math
 import os
 import statistics
 import time
@@ -85,6 +91,35 @@ def measure(m, target, repeats):
     return max(rates), statistics.median(rates)
 
 
+def parts(m, repeats):
+    """Best time (s) of each part of a step, each called alone on the same state."""
+    from sph import kernels as K
+    P = m.particles
+    dt = m.max_dt()
+
+    def force(update):
+        K.force_and_update(P.S, P.kind, P.pid, m._cell_start, m._fluid_idx, m.n_fluid,
+                           m._wall_idx, m.n_wall, P.SW, P.kind_w, P.pid_w, m._stats,
+                           *m._grid(), m.h, m.mass, m.g, m.c0, dt, 2.0 * dt, False,
+                           m._alpha, m._nu, m._delta, m._hydro_dg, m._kgc, update, m.wall_viscosity)
+
+    fns = {"wall pass": m._wall_pressure, "pair loop": lambda: force(False),
+           "pair loop + KGC refresh": lambda: force(True), "sort": lambda: m._sort(P.n_used)}
+    best = dict.fromkeys(fns, math.inf)
+    gc.disable()
+    try:
+        for _ in range(3 * repeats):
+            for k, fn in fns.items():
+                t0 = time.perf_counter()
+                for _ in range(10):
+                    fn()
+                best[k] = min(best[k], (time.perf_counter() - t0) / 10)
+    finally:
+        gc.enable()
+    m._sort(P.n_used)
+    return best
+
+
 def model_bytes(m):
     arrays = [m._cell_start, m._perm, m._cellw, m._fluid_idx, m._wall_idx, m._stats]
     return m.particles.nbytes() + sum(a.nbytes for a in arrays)
@@ -114,6 +149,13 @@ def main():
         print(f"  {threads} thread{'s' if threads > 1 else ' '}: {best / 1e6:6.2f} M fluid particle-steps/s "
               f"(median {med / 1e6:.2f})  [load {os.getloadavg()[0]:.2f}]")
     print(f"  bytes per particle: {model_bytes(m) / m.particles.capacity:.0f}")
+    print(f"  parts of a step (each alone, best of {3 * repeats}; KGC refresh every {m.kgc_every} steps):")
+    for threads in (1, 2):
+        numba.set_num_threads(threads)
+        b = parts(m, repeats)
+        print(f"    {threads} thread{'s' if threads > 1 else ' '}: " + ", ".join(f"{k} {v * 1e3:.2f} ms"
+                                                                      for k, v in b.items())
+              + f"  [load {os.getloadavg()[0]:.2f}]")
     numba.set_num_threads(2)
 
     print("\nscaling (2 threads): cost per particle-step relative to 20k")

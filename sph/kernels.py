@@ -233,8 +233,8 @@ def wall_pressure(S, kind, pid, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx,
         sp = 0.0
         for jz in range(max(iz - reach, 0), min(iz + reach + 1, ncz)):
             row = jz * ncx
-            b0 = cell_start[row + max(ix - reach, 0)]
-            b1 = cell_start[row + min(ix + reach, ncx - 1) + 1]
+            b0 = np.uint64(cell_start[row + max(ix - reach, 0)])
+            b1 = np.uint64(cell_start[row + min(ix + reach, ncx - 1) + 1])
             for b in range(b0, b1):
                 if kind[b] == WALL:
                     continue
