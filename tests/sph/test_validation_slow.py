@@ -55,30 +55,39 @@ def test_still_tank_full_resolution_acceptance():
 
 
 def _front_run():
+    """(T, Z) of the foremost fluid particle every 20 steps, and (T, Z_particle, Z_water) every 400.
+
+    Z_water is the leading edge of connected water by the model's own
+    free-surface rule (``columns``: water where the SPH density exceeds 0.5 rho0),
+    on columns dx/2 apart over the last 0.5 a behind the foremost particle.
+    """
     scene = load_scene("sph_dam_break")
     m = build_nearfield(scene)
     a = 1.0
     ts = math.sqrt(2 * G / a)
-    out = []
+    out, water = [], []
     while m.time * ts < 3.3:
         m.step(m.max_dt())
         m.check()
         if m.steps % 20 == 0:
-            out.append((m.time * ts, m.particles.S[K.X, m.fluid()].max() / a))
-    return np.array(out)
+            xf = m.particles.S[K.X, m.fluid()].max()
+            out.append((m.time * ts, xf / a))
+            if m.steps % 400 == 0:
+                xs = np.arange(xf - 0.5 * a, min(xf + 2 * m.h, 4.0 * a), 0.5 * m.dx)
+                wet = xs[m.columns(xs).depth > 0.0]
+                water.append((m.time * ts, xf / a, (wet.max() if wet.size else np.nan) / a))
+    return np.array(out), np.array(water)
 
 
 @pytest.mark.slow
 def test_dam_break_front_against_koshizuka_oka_and_martin_moyce():
     # Given the shipped dam break (free-slip walls, the front = the foremost fluid particle)
-    front = _front_run()
+    front, water = _front_run()
     # Then the front position follows Koshizuka & Oka's own MPS solution of the
-    # same collapse within 5 % over its range T <= 3 (the issue's 5 %), and the front
+    # same collapse within 5 % over its range T <= 3 (the issue's 5 %; measured
+    # 2.5 % at T = 0.6, below 1 % after T = 0.8), and the front
     # speed dZ/dT over 1.5 <= Z <= 3.8 matches Martin & Moyce (n^2 = 2, a = 2.25 in)
     # within 5 % (their gate delays the start, so speed, not position).
-    # Against Koshizuka & Oka's *experiment* the front runs 10-20 % ahead for
-    # 0.8 < T < 2.7 (measured; the experiment's release is not instantaneous):
-    # see the closing note of issue 4. That comparison is printed, not asserted.
     mps = np.loadtxt(DATA / "pysph_ko_mps_data.txt")
     sel = (mps[:, 0] > 0.5) & (mps[:, 0] <= 3.0)
     z = np.interp(mps[sel, 0], front[:, 0], front[:, 1])
@@ -88,6 +97,30 @@ def test_dam_break_front_against_koshizuka_oka_and_martin_moyce():
     fr = front[(front[:, 1] >= 1.5) & (front[:, 1] <= 3.8)]
     s_sim = np.polyfit(fr[:, 0], fr[:, 1], 1)[0]
     assert abs(s_sim / s_mm - 1.0) < 0.05
+    # And the front is connected water, not spray: the leading edge by the model's
+    # free-surface rule (rho > 0.5 rho0 on columns) lies within 2 dx of the foremost
+    # particle (measured: within 0.3 % of Z, i.e. < 1 dx, at every sample)
+    assert np.all(np.abs(water[:, 2] - water[:, 1]) < 2 * 0.01)
+    # And with the time origin fitted (the release delay of the gate), the front
+    # position follows Martin & Moyce within 5 % over their points up to Z = 3.9 (the
+    # issue's 5 %; measured 1.4 % with dT = 0.295, i.e. 16 ms at their a = 2.25 in)
+    sel = mm[:, 1] <= 3.9
+    shifts = np.arange(0.0, 0.6, 0.005)
+    errs = [np.max(np.abs(np.interp(mm[sel, 0] - s, *front.T) / mm[sel, 1] - 1.0)) for s in shifts]
+    k = int(np.argmin(errs))
+    assert errs[k] < 0.05 and 0.1 < shifts[k] < 0.5
+    # Against Koshizuka & Oka's *experiment* (pysph_ko_data.txt, frames 1/30 s apart
+    # at a = 14.6 cm) the front runs 9-22 % ahead for 0.7 < T < 3.1, measured; the
+    # same in dx = a/50 (within 1.5 % of dx = a/100), with a no-slip bed and water's
+    # viscosity (within 0.5 %), or no-slip with the artificial viscosity acting on the
+    # bed (3 % slower): the gap is not numerical. That experiment's front speed over
+    # 1.5 <= Z <= 3.6 is 1.05, against 1.28 for Martin & Moyce, 1.32 for the MPS and
+    # 1.23 here, so no time origin brings it within 5 % (best: 9 % at dT = 0.27).
+    # dualsphysics_EXP_X-DamTipPosition_Koshizuka_Oka1996.txt, labelled Koshizuka &
+    # Oka, is Martin & Moyce's data as Koshizuka & Oka plotted it (within 3 % of
+    # pysph_mm_data_1/2). See the closing note of issue 4. Printed, not asserted.
     ko = np.loadtxt(DATA / "pysph_ko_data.txt")
-    print("T, Z_KO experiment, Z_sim, rel:", [(t, zk, round(float(np.interp(t, *front.T)), 3))
-                                              for t, zk in ko])
+    print("T, Z_KO experiment, Z_sim:", [(t, zk, round(float(np.interp(t, *front.T)), 3))
+                                         for t, zk in ko])
+    print(f"Martin & Moyce with the time origin fitted: dT = {shifts[k]:.3f}, max error "
+          f"{errs[k] * 100:.1f} %")
