@@ -275,6 +275,8 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
         if len(parts) > 1:
             summary["steps"][model.name] = getattr(model, "steps", None)
             summary["steps"]["substeps"] = getattr(model, "substeps", None)
+            if hasattr(model, "overhead"):
+                summary["coupling_overhead"] = model.overhead()
         summary["ledger"] = {model.name: ledger(diag0, diag1)}
         if len(parts) > 1:
             for name in parts:

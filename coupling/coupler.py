@@ -69,6 +69,7 @@ class Coupler:
         self.steps = 0
         self.substeps = 0
         self.throughput = 0.0  # gross volume through the interface, sum of |per far step|
+        self.exchange_seconds = 0.0
         self._near_avg = near.interface_state(self.near_side)
         self.components = {far.name: far, near.name: near}
         far.step_seconds = 0.0
@@ -109,15 +110,21 @@ class Coupler:
         sub = dt / n
         acc_h = acc_u = 0.0
         ts = wallclock.perf_counter()
+        inner = 0.0
         for k in range(n):
             f = (k + 0.5) / n
             self.near.set_external(self.near_side, (1 - f) * w0 + f * w1, (1 - f) * h0 + f * h1,
                                    (1 - f) * u0 + f * u1)
+            tk = wallclock.perf_counter()
             self.near.step(sub)
+            inner += wallclock.perf_counter() - tk
             h, u = self.near.interface_state(self.near_side)
             acc_h += h * sub
             acc_u += u * sub
-        self.near.step_seconds += wallclock.perf_counter() - ts
+        loop = wallclock.perf_counter() - ts
+        self.near.step_seconds += loop
+        # the exchange itself: interpolation, set_external, interface_state, averaging
+        self.exchange_seconds += loop - inner
         # 3. what the near field sends back: its interface state over the far step
         self._near_avg = (acc_h / dt, acc_u / dt)
         self.time = t0 + dt
@@ -196,6 +203,13 @@ class Coupler:
 
     def to_dataset(self):
         return {name: m.to_dataset() for name, m in self.components.items()}
+
+    def overhead(self):
+        """Wall time of the coupling itself (s): the exchange in the substep loop and the near field's boundary sampling."""
+        return {"exchange": self.exchange_seconds,
+                "sampling": float(getattr(self.near, "measure_seconds", 0.0)),
+                "near_steps": self.near.step_seconds,
+                "substeps_per_step": self.substeps / self.steps if self.steps else None}
 
     def describe(self):
         return {"far": self.far.describe(), "near": self.near.describe(),

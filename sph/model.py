@@ -21,6 +21,7 @@ slopes of about 1:2.
 """
 import math
 from collections import namedtuple
+from time import perf_counter as _clock
 
 import numba
 import numpy as np
@@ -322,6 +323,7 @@ class WCSPH2D:
         # kernel-sum surface minus the fluid's hydrostatic pressure surface on the measuring
         # line (relaxed; NaN until the first measurement): the buffer's pressure is offset by it
         self._dsurf = np.full(2, np.nan)
+        self.measure_seconds = 0.0  # wall time of the boundary measurement (what a coupler samples)
         self.dsurf_time = 1.0
         self._regime = np.full(2, -1, dtype=np.int64)
         self._regime_counts = np.zeros((2, 4), dtype=np.int64)
@@ -485,10 +487,12 @@ class WCSPH2D:
             wgt[s_] = 1.0 - math.exp(-dt / tau) if tau > 0.0 else 1.0
         z_cap = 2.0 * np.maximum(self._hi, self._hb) + 4.0 * self.h
         d_old = self._dsurf.copy()
+        t_m = _clock()
         K.open_measure(self._open_flags, self._ob_xm, self._ob_zbm, z_cap, self.z_ceiling,
                        self.column_dz, S, P.kind, self._cell_start, *self._grid(), self.h, self.mass,
                        self.rho0, self.g, self.x_start, self.x_end, wgt, self._hi, self._ui,
                        self._dsurf, True)
+        self.measure_seconds += _clock() - t_m
         # the surface offset is a static calibration (see _set_buffers): relaxed over
         # dsurf_time, not over the measurement's filter time, so that the non-hydrostatic
         # pressure of a passing wave does not enter the buffer's pressure
