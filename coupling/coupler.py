@@ -31,9 +31,12 @@ depth and velocity agree at the interface up to the exchange's time lag; in
 supercritical flow each model's boundary switches to imposing the full outside
 state or to extrapolating, by the founding talk's table (DESIGN.md).
 
-Ledger: the volume per unit width of each model, what crossed the outer
-boundaries, what each model booked through the interface (their sum is the
-coupling's own defect, ``interface_mismatch``), the gross volume through the
+Ledger: the volume per unit width of each model (the near field's buffer
+zone water included: its particles and the boundary flux owed to it, so that
+the near field's inventory changes by its boundary-state flux particle by
+particle), what crossed the outer boundaries, what each model booked through
+the interface (their sum is the coupling's own defect, ``interface_mismatch``;
+``interface_into_near_fluid`` is the particle count that became fluid), the gross volume through the
 interface (``interface_throughput``, the sum of |what crossed| per far step),
 and the defect (total change minus net outer inflow) in ``diagnostics()``.
 """
@@ -144,14 +147,21 @@ class Coupler:
         side_name = ("left", "right")
         far_iface = df[f"inflow_{side_name[self.far_side]}"]
         near_iface = dn[f"inflow_{side_name[self.near_side]}"]
+        # the near field's buffer zone holds water on its way in or out (particles and the
+        # flux owed to it): the coupled inventory counts it, and what the near field booked
+        # through the interface is its boundary-state flux (buffer and fluid together)
+        storage = dn.get("buffer_storage", 0.0)
+        near_state = dn.get(f"boundary_flux_{side_name[self.near_side]}", near_iface)
         # outer boundaries: the far field's other side and the near field's other side
         outer_far = df[f"inflow_{side_name[1 - self.far_side]}"]
-        outer_near = dn[f"inflow_{side_name[1 - self.near_side]}"]
+        other = side_name[1 - self.near_side]
+        outer_near = dn.get(f"boundary_flux_{other}", dn[f"inflow_{other}"])
         left, right = (outer_far, outer_near) if self.far_side == 1 else (outer_near, outer_far)
         return {
-            "volume": df["volume"] + dn["volume"],
+            "volume": df["volume"] + dn["volume"] + storage,
             "volume_far": df["volume"],
             "volume_near": dn["volume"],
+            "volume_near_buffer": storage,
             "momentum": df.get("momentum", 0.0) + dn.get("momentum", 0.0),
             "energy": df.get("energy", 0.0) + dn.get("energy", 0.0),
             "inflow_left": left,
@@ -159,8 +169,9 @@ class Coupler:
             # through the interface, as each model booked it (into the far field,
             # into the near field): their sum is the coupling's own mass defect
             "interface_into_far": far_iface,
-            "interface_into_near": near_iface,
-            "interface_mismatch": far_iface + near_iface,
+            "interface_into_near": near_state,
+            "interface_into_near_fluid": near_iface,
+            "interface_mismatch": far_iface + near_state,
             "interface_throughput": self.throughput,
             "clipped": df.get("clipped", 0.0) + dn.get("clipped", 0.0),
             self.far.name: df,

@@ -804,6 +804,9 @@ class WCSPH2D:
             "energy_kinetic": float(np.sum(0.5 * (u * u + w * w)) * a),
             "inflow_left": float(self._n_in[0] - self._n_out[0]) * a,
             "inflow_right": float(self._n_in[1] - self._n_out[1]) * a,
+            # water the buffer zones hold: their particles and the boundary flux owed to them
+            # (``acc``): boundary flux = change of fluid + buffer storage, particle by particle
+            "buffer_storage": float(P.count(K.BUFFER) * a + np.sum(self._acc)),
             "boundary_flux_left": float(self._flux[0]),
             "boundary_flux_right": float(self._flux[1]),
             "particles_in_left": int(self._n_in[0]),

@@ -119,11 +119,22 @@ def test_solitary_wave_enters_the_sph_region():
     # and the crest arrives in the SPH region with its height (within 10 %: the
     # particles' surface is resolved to a fraction of dx = 0.67 a)
     assert peak["near_in"] == pytest.approx(a, rel=0.10), peak
-    # and what left the far field through the interface entered the near field,
-    # within 2 % of the wave's volume plus one particle column (the buffer holds
-    # water not yet converted into fluid)
+    # and what left the far field through the interface entered the near field: the
+    # near field's inventory (fluid and buffer-zone water) changes by exactly its
+    # boundary-state flux, particle by particle (round-off), and the two models'
+    # bookings differ by <= 0.5 % of the gross throughput (issue 6's ledger figure;
+    # the exchange's time lag; measured 0.1 % on the flagship)
+    n0, n1 = d0["nearfield"], d1["nearfield"]
+    booked = sum(n1[f"boundary_flux_{k}"] - n0[f"boundary_flux_{k}"] for k in ("left", "right"))
+    change = n1["volume"] - n0["volume"] + n1["buffer_storage"] - n0["buffer_storage"]
+    assert booked == pytest.approx(change, abs=1e-12)
     into_near = d1["interface_into_near"] - d0["interface_into_near"]
     into_far = d1["interface_into_far"] - d0["interface_into_far"]
     wave_volume = 2.0 * a / math.sqrt(3.0 * a / (4 * 0.15 ** 2 * 0.165))  # int a sech^2(kx) dx
     assert into_near > 0.5 * wave_volume
-    assert abs(into_near + into_far) <= 0.02 * into_near + 0.15 * m.near.dx, (into_near, into_far)
+    through = d1["interface_throughput"] - d0["interface_throughput"]
+    assert abs(into_near + into_far) <= 0.005 * through, (into_near, into_far, through)
+    # and the coupled ledger closes with it: total change = what crossed the outer sides
+    outer = (d1["inflow_left"] - d0["inflow_left"]) + (d1["inflow_right"] - d0["inflow_right"])
+    defect = d1["volume"] - d0["volume"] - outer
+    assert abs(defect - (into_near + into_far)) <= 1e-12

@@ -1,0 +1,130 @@
+#!/usr/bin/env python
+"""Figures of the coupled model (issue 6): reflection at the interface, depth agreement, ledger, flagship.
+
+Cases (``python benchmarks/coupled_validation.py CASE [options]``):
+
+- ``solitary``: the scene ``coupled_solitary`` (a/h = 0.1 on 0.15 m, SGN far
+  field on [-6, 0] m, SPH on [0, 2] m ending in an open side). Three runs:
+  the coupled scene; the same scene without the wave (the SPH region's own
+  still-water noise as the far field sees it); the far field alone on
+  [-6, 8] m (no interface: the reference). Reflected amplitude: the largest
+  |eta_coupled - eta_reference - eta_still| at the far-field gauge x = -1.5 m
+  after the incident wave has passed it (t > 3.2 s, before anything from the
+  SPH region's far end can come back), over the incident amplitude; also
+  without subtracting the still-water run. RMS(h_SPH - h_far) at the
+  interface while the wave crosses (h_far: the far field's boundary cell;
+  h_SPH: the depth measured 2h inside the SPH region), and the ledger: the
+  volume each model booked through the interface, their mismatch against the
+  gross throughput. ``--dx`` sets the SPH spacing (default the scene's 1 cm).
+- ``flagship RUN_DIR [FULL_RUN_DIR]``: reads the run folders of
+  ``flagship_solitary_breaking`` (and of ``flagship_full_sph``) written by
+  ``wavecouple run`` and prints runup against the laboratory, the ledger, the
+  coupling overhead and the subcycling ratio, and the runup and wall time
+  against the full-SPH reference.
+
+Prints figures; asserts nothing.
+"""
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _run(scene, t_end, record):
+    from cases.build import build
+    m = build(scene)
+    rec = []
+    t0 = time.perf_counter()
+    while m.time < t_end - 1e-12:
+        m.step(min(m.max_dt(), t_end - m.time))
+        rec.append(record(m))
+    return m, np.array(rec), time.perf_counter() - t0
+
+
+def solitary(dx=None, gauge=-1.5, t_end=5.0):
+    from cases.scene import UNSET, load_scene
+    over = [] if dx is None else [("nearfield.dx", dx)]
+    a, h0 = 0.015, 0.15
+
+    def rec_coupled(m):
+        hf, _ = m.far.interface_state(1)
+        hn, _ = m.near.interface_state(0)
+        return m.time, float(m.far.eta_at(np.array([gauge]))[0]), hf, hn, m.throughput
+    sc = load_scene("coupled_solitary", overrides=over)
+    m, c, wall = _run(sc, t_end, rec_coupled)
+    d = m.diagnostics()
+    _, s, _ = _run(load_scene("coupled_solitary", overrides=over + [("initial.solitary", UNSET)]),
+                   t_end, rec_coupled)
+    ref_scene = load_scene("coupled_solitary", overrides=[
+        ("farfield.x", [-6.0, 8.0]), ("farfield.right", {"type": "open"}), ("nearfield", UNSET),
+        ("bed.points", [[-6.0, -h0], [8.0, -h0]])])
+    _, r, _ = _run(ref_scene, t_end, lambda mm: (mm.time, float(mm.eta_at(np.array([gauge]))[0])))
+    t = c[:, 0]
+    ref = np.interp(t, r[:, 0], r[:, 1])
+    still = np.interp(t, s[:, 0], s[:, 1])
+    after = t > 3.2
+    raw = float(np.max(np.abs(c[after, 1] - ref[after]))) / a
+    net = float(np.max(np.abs(c[after, 1] - ref[after] - still[after]))) / a
+    noise = float(np.max(np.abs(s[:, 1]))) / a
+    wave = (c[:, 2] - h0) > 0.05 * a
+    rms = float(np.sqrt(np.mean((c[wave, 2] - c[wave, 3]) ** 2)))
+    print(f"coupled_solitary (SPH dx = {m.near.dx:g} m, {m.near.n_fluid0} fluid particles, "
+          f"{m.substeps / m.steps:.1f} substeps per far step, {wall:.0f} s):")
+    print(f"  reflected / incident at x = {gauge:g} m: {net:.4f} (still-water noise subtracted), "
+          f"{raw:.4f} raw; still-water noise alone {noise:.4f}")
+    print(f"  RMS(h_SPH - h_far) at the interface while the wave crosses: {1000 * rms:.3f} mm = "
+          f"{rms / m.near.dx:.3f} dx = {rms / a:.3f} H")
+    print(f"  ledger: into near {d['interface_into_near']:.6g} m^2, into far {d['interface_into_far']:.6g}, "
+          f"mismatch {d['interface_mismatch']:.3g} = {d['interface_mismatch'] / d['interface_throughput']:.4f} "
+          f"of the throughput {d['interface_throughput']:.4g} m^2 "
+          f"({d['interface_mismatch'] / m.near.dx ** 2:.2f} particle volumes)")
+    ov = m.overhead()
+    print(f"  coupling overhead: exchange {ov['exchange']:.3g} s + sampling {ov['sampling']:.3g} s "
+          f"= {(ov['exchange'] + ov['sampling']) / ov['near_steps']:.4f} of the SPH time")
+
+
+def flagship(run_dir, full_dir=None):
+    s = json.loads((Path(run_dir) / "summary.json").read_text())
+    err = s.get("error", {})
+    print(f"{s['name']}: {s['status']}, wall {s['wall_seconds']['total']:.0f} s "
+          f"(far {s['wall_seconds'].get('farfield', 0):.1f} s, near {s['wall_seconds'].get('nearfield', 0):.1f} s)")
+    if "R_over_d" in err:
+        print(f"  runup R/d = {err['R_over_d']:.4f}, laboratory {err['R_over_d_lab']:.4f}: "
+              f"{100 * err['relative_error']:+.1f} %")
+    led = s["ledger"]["coupled"]
+    thr = led.get("interface_throughput")
+    if thr:
+        print(f"  ledger: defect {led['defect']:.3g} m^2 = {led['defect'] / thr:.4f} of the interface "
+              f"throughput {thr:.4g} m^2; mismatch {led['interface_mismatch']:.3g}")
+    ov = s.get("coupling_overhead")
+    if ov:
+        print(f"  coupling overhead {(ov['exchange'] + ov['sampling']) / ov['near_steps']:.4f} of the SPH "
+              f"time; {ov['substeps_per_step']:.2f} SPH substeps per far-field step")
+    if full_dir:
+        f = json.loads((Path(full_dir) / "summary.json").read_text())
+        rf = f["runup_max"]
+        print(f"  full SPH ({f['status']}): runup {rf:.5g} m vs coupled {s['runup_max']:.5g} m: "
+              f"{100 * (s['runup_max'] / rf - 1):+.1f} %; wall {f['wall_seconds']['total']:.0f} s = "
+              f"{f['wall_seconds']['total'] / s['wall_seconds']['total']:.1f}x the coupled run")
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("case", choices=("solitary", "flagship"))
+    p.add_argument("dirs", nargs="*")
+    p.add_argument("--dx", type=float, default=None)
+    a = p.parse_args(argv)
+    if a.case == "solitary":
+        solitary(a.dx)
+    else:
+        if not a.dirs:
+            sys.exit("flagship: give the run folder of flagship_solitary_breaking (and of flagship_full_sph)")
+        flagship(*a.dirs[:2])
+
+
+if __name__ == "__main__":
+    main()
