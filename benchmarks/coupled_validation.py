@@ -45,9 +45,9 @@ def _run(scene, t_end, record):
     return m, np.array(rec), time.perf_counter() - t0
 
 
-def solitary(dx=None, gauge=-1.5, t_end=5.0):
+def solitary(dx=None, gauge=-1.5, t_end=5.0, extra=()):
     from cases.scene import UNSET, load_scene
-    over = [] if dx is None else [("nearfield.dx", dx)]
+    over = ([] if dx is None else [("nearfield.dx", dx)]) + list(extra)
     a, h0 = 0.015, 0.15
 
     def rec_coupled(m):
@@ -117,9 +117,12 @@ def main(argv=None):
     p.add_argument("case", choices=("solitary", "flagship"))
     p.add_argument("dirs", nargs="*")
     p.add_argument("--dx", type=float, default=None)
+    p.add_argument("--profile", choices=("uniform", "dispersive"), default=None,
+                   help="buffer kinematics at the coupled side (default: the scene's)")
     a = p.parse_args(argv)
     if a.case == "solitary":
-        solitary(a.dx)
+        extra = [] if a.profile is None else [("nearfield.left.profile", a.profile)]
+        solitary(a.dx, extra=extra)
     else:
         if not a.dirs:
             sys.exit("flagship: give the run folder of flagship_solitary_breaking (and of flagship_full_sph)")

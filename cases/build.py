@@ -119,8 +119,11 @@ def build_coupled(scene):
                              f"interface x = {xi:g} at t = 0 ({eta_i[0]:.3g} m of "
                              f"{sol.amplitude:g}); start it further from the near field (its "
                              f"surface there must be below 0.1 % of the amplitude)")
+    from .nearfield import validate_nearfield
+    profile = validate_nearfield(scene.nearfield)[near_side].get("profile", "uniform")
     return Coupler(far, near, far_side=1 if far_side == "right" else 0,
-                   near_side=0 if near_side == "left" else 1, gravity=scene.gravity)
+                   near_side=0 if near_side == "left" else 1, gravity=scene.gravity,
+                   profile=profile)
 
 
 def build(scene):

@@ -52,7 +52,7 @@ SIDE_KEYS = {"wall": {"type"}, "open": {"type", "method", "filter_time"},
              "discharge": {"type", "q", "level", "method", "filter_time"},
              "level": {"type", "level", "method", "filter_time"},
              "wave": {"type", "wave", "method", "filter_time"},
-             "farfield": {"type", "method", "filter_time"}}
+             "farfield": {"type", "method", "filter_time", "profile"}}
 MAX_PARTICLES = 5_000_000
 
 
@@ -221,6 +221,12 @@ def _side(b, path, kind):
         return "wall"
     out = {"type": kind, "method": b.get("method", "riemann"), "q": math.nan, "level": math.nan,
            "wave": None, "filter_time": None}
+    if kind == "farfield":
+        out["profile"] = b.get("profile", "uniform")
+        if out["profile"] not in ("uniform", "dispersive"):
+            raise SceneError(f"{path}.profile = {out['profile']!r}: allowed 'uniform' (depth-uniform "
+                             f"velocity, hydrostatic pressure) or 'dispersive' (the vertical profile "
+                             f"of the far field's Serre-Green-Naghdi kinematics)")
     if out["method"] not in ("riemann", "imposed"):
         raise SceneError(f"{path}.method = {out['method']!r}: allowed 'riemann', 'imposed'")
     if "filter_time" in b:

@@ -20,6 +20,11 @@ Exchange, per far-field step [t, t + Dt] (the order is part of the method):
    far step (held constant over the far step: a lag of one far step). Then
    the far field steps to t + Dt.
 2. The near field subcycles: n = ceil(Dt / near.max_dt()) equal substeps.
+   With ``profile = "dispersive"`` the near field's buffer also gets the
+   vertical profile of the far field's kinematics, (u_x, u_xx, Gamma =
+   u_x^2 - u_xt - u u_xx) at the interface (u_xt from the two ends of the far
+   step), interpolated the same way; "uniform" (default) keeps the buffer
+   depth-uniform and hydrostatic.
    For each, the invariant that travels from the far field into the near field
    is interpolated linearly in time between its values at t and at t + Dt
    (the far field already knows both); the near field steps.
@@ -58,7 +63,8 @@ class Coupler:
 
     name = "coupled"
 
-    def __init__(self, far, near, far_side=1, near_side=0, gravity=9.81, max_substeps=100000):
+    def __init__(self, far, near, far_side=1, near_side=0, gravity=9.81, max_substeps=100000,
+                 profile="uniform"):
         if far_side == near_side:
             raise ValueError("the interface is the far field's right side and the near field's "
                              "left side, or the mirror image")
@@ -68,10 +74,14 @@ class Coupler:
         self.near_side = int(near_side)
         self.g = float(gravity)
         self.max_substeps = int(max_substeps)
+        if profile not in ("uniform", "dispersive"):
+            raise ValueError(f"profile = {profile!r}: allowed 'uniform', 'dispersive'")
+        self.profile = profile
         self.time = far.time
         self.steps = 0
         self.substeps = 0
         self.throughput = 0.0  # gross volume through the interface, sum of |per far step|
+        self._kin = None  # the far field's (u_x, u_xx) at the interface after the last far step
         self.exchange_seconds = 0.0
         self._near_avg = near.interface_state(self.near_side)
         self.components = {far.name: far, near.name: near}
@@ -106,6 +116,14 @@ class Coupler:
         if before is not None:
             self.throughput += abs(self.far.diagnostics_inflow(self.far_side) - before)
         far_now = self.far.interface_state(self.far_side)
+        prof0 = prof1 = None
+        if self.profile == "dispersive":
+            kin1 = self.far.interface_kinematics(self.far_side)
+            kin0 = self._kin if self._kin is not None else kin1
+            uxt = (kin1[0] - kin0[0]) / dt
+            prof0 = np.array([kin0[0], kin0[1], kin0[0] ** 2 - uxt - far_then[1] * kin0[1]])
+            prof1 = np.array([kin1[0], kin1[1], kin1[0] ** 2 - uxt - far_now[1] * kin1[1]])
+            self._kin = kin1
         # 2. near field subcycles, the far field's invariant interpolated in time
         w0, h0, u0 = self._into(far_then, self.near_side)
         w1, h1, u1 = self._into(far_now, self.near_side)
@@ -116,8 +134,12 @@ class Coupler:
         inner = 0.0
         for k in range(n):
             f = (k + 0.5) / n
-            self.near.set_external(self.near_side, (1 - f) * w0 + f * w1, (1 - f) * h0 + f * h1,
-                                   (1 - f) * u0 + f * u1)
+            if prof0 is None:
+                self.near.set_external(self.near_side, (1 - f) * w0 + f * w1, (1 - f) * h0 + f * h1,
+                                       (1 - f) * u0 + f * u1)
+            else:
+                self.near.set_external(self.near_side, (1 - f) * w0 + f * w1, (1 - f) * h0 + f * h1,
+                                       (1 - f) * u0 + f * u1, profile=(1 - f) * prof0 + f * prof1)
             tk = wallclock.perf_counter()
             self.near.step(sub)
             inner += wallclock.perf_counter() - tk
@@ -187,7 +209,8 @@ class Coupler:
         out.update({f"near.{k}": v for k, v in self.near.state_dict().items()})
         out["coupler"] = np.array([self.time, self._near_avg[0], self._near_avg[1], self.steps,
                                    self.substeps, self.far.step_seconds, self.near.step_seconds,
-                                   self.throughput])
+                                   self.throughput] + (list(self._kin) if self._kin is not None
+                                                       else [np.nan, np.nan]))
         return out
 
     def load_state(self, state):
@@ -196,6 +219,7 @@ class Coupler:
         c = state["coupler"]
         t, h, u, steps, sub, fs, ns = c[:7]
         self.throughput = float(c[7]) if len(c) > 7 else 0.0
+        self._kin = (float(c[8]), float(c[9])) if len(c) > 9 and np.isfinite(c[8]) else None
         self.time, self._near_avg = float(t), (float(h), float(u))
         self.steps, self.substeps = int(steps), int(sub)
         self.far.step_seconds, self.near.step_seconds = float(fs), float(ns)

@@ -831,11 +831,17 @@ def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, 
 
 
 @njit(cache=True)
-def open_set_buffers(S, kind, n_used, is_open, mid, eta_p, u_b, rho0, g, b_eos):
-    """Every BUFFER particle (left of ``mid``: the left side's) gets u_b, w = 0 and the hydrostatic pressure.
+def open_set_buffers(S, kind, n_used, is_open, mid, eta_p, u_b, rho0, g, b_eos, zb_b, h_b, prof):
+    """Every BUFFER particle (left of ``mid``: the left side's) gets the boundary kinematics and pressure.
 
-    p = rho0 g (eta_p - z), clipped at 0, eta_p the side's pressure surface;
-    rho from the inverse Tait EOS; the lagged terms are zeroed.
+    Depth-uniform (``prof[s]`` = 0): u = u_b, w = 0, the hydrostatic p = rho0 g
+    (eta_p - z). With the vertical profile of a dispersive (Serre-Green-Naghdi)
+    far field, ``prof[s]`` = (u_x, u_xx, Gamma) at the boundary, zeta = z - z_b
+    in [0, h_b] (flat-bed forms; Serre 1953, Green & Naghdi 1976):
+    u = u_b + (h_b^2 / 6 - zeta^2 / 2) u_xx (depth mean u_b), w = -zeta u_x,
+    p = rho0 g (eta_p - z) + rho0 (h_b^2 - zeta^2) / 2 Gamma with
+    Gamma = u_x^2 - u_xt - u u_xx (minus the vertical acceleration over zeta).
+    p clipped at 0; rho from the inverse Tait EOS; the lagged terms are zeroed.
     """
     for a in range(n_used):
         if kind[a] != BUFFER:
@@ -844,14 +850,21 @@ def open_set_buffers(S, kind, n_used, is_open, mid, eta_p, u_b, rho0, g, b_eos):
         if not is_open[s]:
             continue
         p = rho0 * g * (eta_p[s] - S[Z, a])
+        ub = u_b[s]
+        wb = 0.0
+        if prof[s, 0] != 0.0 or prof[s, 1] != 0.0 or prof[s, 2] != 0.0:
+            hb = h_b[s]
+            zeta = min(max(S[Z, a] - zb_b[s], 0.0), hb)
+            ub += (hb * hb / 6.0 - 0.5 * zeta * zeta) * prof[s, 1]
+            wb = -zeta * prof[s, 0]
+            p += rho0 * 0.5 * (hb * hb - zeta * zeta) * prof[s, 2]
         if p < 0.0:
             p = 0.0
         rho = tait_density(p, rho0, b_eos)
-        ub = u_b[s]
         S[U, a] = ub
         S[U1, a] = ub
-        S[W, a] = 0.0
-        S[W1, a] = 0.0
+        S[W, a] = wb
+        S[W1, a] = wb
         S[RHO, a] = rho
         S[RHO1, a] = rho
         S[ADX, a] = 0.0

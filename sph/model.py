@@ -323,6 +323,8 @@ class WCSPH2D:
         # kernel-sum surface minus the fluid's hydrostatic pressure surface on the measuring
         # line (relaxed; NaN until the first measurement): the buffer's pressure is offset by it
         self._dsurf = np.full(2, np.nan)
+        # vertical profile of the buffer kinematics (u_x, u_xx, Gamma) per side; 0: depth-uniform
+        self._prof = np.zeros((2, 3))
         self.measure_seconds = 0.0  # wall time of the boundary measurement (what a coupler samples)
         self.dsurf_time = 1.0
         self._regime = np.full(2, -1, dtype=np.int64)
@@ -517,7 +519,7 @@ class WCSPH2D:
             P.dirty = True
         eta_p = np.array([self._buffer_surface(0), self._buffer_surface(1)])
         K.open_set_buffers(S, P.kind, P.n_used, self._open_flags, self._x_mid, eta_p, self._ub,
-                           self.rho0, self.g, self.b_eos)
+                           self.rho0, self.g, self.b_eos, self._ob_zb, self._hb, self._prof)
         if n_add:
             for s_ in sides:
                 sel = self._add_side[:n_add] == s_
@@ -542,14 +544,18 @@ class WCSPH2D:
             raise ValueError(f"side {side} is a wall, not an open (coupled) side")
         return float(self._hi[side]), float(self._ui[side])
 
-    def set_external(self, side, w_in, h_ext, u_ext):
+    def set_external(self, side, w_in, h_ext, u_ext, profile=None):
         """Data of an ``external`` side (0 left, 1 right), set by a coupler before each step.
 
         ``w_in`` = u_n - 2 sqrt(g h) of the outside state in the outward frame of
         ``coupling.invariants`` (u_n = s u, s = -1 left, +1 right): the invariant
         that enters through the side; (h_ext, u_ext) the outside state, imposed
-        whole in supercritical inflow.
+        whole in supercritical inflow. ``profile`` = (u_x, u_xx, Gamma): the
+        vertical profile of a dispersive far field for the buffer particles
+        (``kernels.open_set_buffers``); None keeps them depth-uniform and hydrostatic.
         """
+        if profile is not None:
+            self._prof[side] = profile
         if self._ob_kind[side] != OB.EXTERNAL:
             raise ValueError(f"side {side} is not an external (coupled) side")
         self._ob_params[side, 0] = w_in
@@ -740,7 +746,7 @@ class WCSPH2D:
             # sort derives from their density: restore them (and the walls that see them)
             eta_p = np.array([self._buffer_surface(0), self._buffer_surface(1)])
             K.open_set_buffers(P.S, P.kind, P.n_used, self._open_flags, self._x_mid, eta_p, self._ub,
-                               self.rho0, self.g, self.b_eos)
+                               self.rho0, self.g, self.b_eos, self._ob_zb, self._hb, self._prof)
             self._wall_pressure()
 
     def check(self):

@@ -217,7 +217,24 @@ class ShallowWater1D:
         h = float(self.h[i])
         return h, (float(self.hu[i]) / h if h > self.dry_depth else 0.0)
 
-    def set_external(self, side, w_in, h_ext, u_ext):
+    def interface_kinematics(self, side):
+        """(u_x, u_xx) at the cell next to ``side`` (0 left, 1 right), one-sided second-order differences.
+
+        What a coupler needs for the vertical profile of the dispersive
+        (Serre-Green-Naghdi) kinematics in the near field's buffer.
+        """
+        n = self.cells
+        if n < 4:
+            return 0.0, 0.0
+        idx = np.arange(4) if side == 0 else n - 1 - np.arange(4)
+        h = self.h[idx]
+        u = np.where(h > self.dry_depth, self.hu[idx] / np.maximum(h, self.dry_depth), 0.0)
+        sgn = 1.0 if side == 0 else -1.0  # differences taken inwards
+        ux = sgn * (-3.0 * u[0] + 4.0 * u[1] - u[2]) / (2.0 * self.dx)
+        uxx = (2.0 * u[0] - 5.0 * u[1] + 4.0 * u[2] - u[3]) / (self.dx * self.dx)
+        return float(ux), float(uxx)
+
+    def set_external(self, side, w_in, h_ext, u_ext, profile=None):
         """Data of an ``External`` side (0 left, 1 right): incoming invariant and outside state."""
         self._params[side, 0] = w_in
         self._params[side, 1] = h_ext

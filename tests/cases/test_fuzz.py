@@ -82,7 +82,7 @@ CONTRACT_KEYS = (
      "farfield", "farfield.x", "farfield.cells", "farfield.dx", "farfield.cfl",
      "farfield.limiter", "farfield.flux", "farfield.order", "farfield.dry_depth",
      "farfield.dispersion", "farfield.dispersion.model", "farfield.dispersion.alpha",
-     "farfield.dispersion.solver", "farfield.friction", "farfield.friction.model",
+     "farfield.dispersion.solver", "farfield.dispersion.taper", "farfield.friction", "farfield.friction.model",
      "farfield.friction.n", "farfield.breaking", "farfield.breaking.eta_over_h",
      "farfield.breaking.slope",
      "nearfield",
@@ -92,7 +92,8 @@ CONTRACT_KEYS = (
     + [f"{m}.{s}.{k}" for m in ("farfield", "nearfield") for s in ("left", "right")
        for k in BOUNDARY_KEYS]
     # what an open side of the near field adds (cases/nearfield.py)
-    + [f"nearfield.{s}.{k}" for s in ("left", "right") for k in ("method", "filter_time")]
+    + [f"nearfield.{s}.{k}" for s in ("left", "right") for k in ("method", "filter_time",
+                                                                  "profile")]
     + [f"nearfield.{k}" for k in NEARFIELD_KEYS]
 )
 KNOWN = set(CONTRACT_KEYS)
@@ -752,20 +753,23 @@ def _particles_estimate(scene):
     return (x1 - x0 + 20 * dx) / dx * (height / dx + 20)
 
 
-def check_scene(raw, path):
+def check_scene(raw, path, always_build=False):
     """Write, load, build and describe one scene; return "valid" or "SceneError".
 
     Any exception other than SceneError propagates and fails the test; a SceneError
-    must name a key of the contract.
+    must name a key of the contract. A fuzzed scene too large to build quickly is
+    only validated, unless ``always_build`` (the shipped scenes).
     """
     text = dumps(raw)
     assert _nan_free(tomllib.loads(text)) == _nan_free(raw), "the TOML writer lost something"
     path.write_text(text)
     try:
         scene = load_scene(str(path))
-        if scene.farfield is not None and scene.farfield.cells > MAX_BUILT_CELLS:
+        if not always_build and scene.farfield is not None and \
+                scene.farfield.cells > MAX_BUILT_CELLS:
             return "valid (too large to build here)"
-        if scene.nearfield is not None and _particles_estimate(scene) > MAX_BUILT_PARTICLES:
+        if not always_build and scene.nearfield is not None and \
+                _particles_estimate(scene) > MAX_BUILT_PARTICLES:
             return "valid (too large to build here)"
         model = build(scene)
         # what `wavecouple check` computes besides
@@ -811,7 +815,7 @@ def test_shipped_far_field_scenes_round_trip_and_are_valid(fuzz_dir):
     # Given every shipped far-field scene, written back by the test's TOML writer
     for name in FAR_BASES:
         # Then it reads back identical, validates and builds
-        assert check_scene(BASES[name], fuzz_dir / f"{name}.toml") == "valid", name
+        assert check_scene(BASES[name], fuzz_dir / f"{name}.toml", always_build=True) == "valid", name
 
 
 @settings(max_examples=1000, **FUZZ_SETTINGS)

@@ -23,7 +23,6 @@ def with_(**kw):
     (with_(dx=-1), "nearfield.dx = -1: must be > 0"),
     (with_(dx=0.03), "nearfield.dx = 0.03: does not divide the length"),
     (with_(colour="blue"), "nearfield.colour: unknown key"),
-    (with_(left={"type": "farfield"}), "nearfield.left.type = 'farfield': the coupled side"),
     (with_(right={"type": "level"}), "nearfield.right.level: required"),
     (with_(left={"type": "discharge", "level": 0.3}), "nearfield.left.q: required"),
     (with_(left={"type": "open", "q": 1.0}), "nearfield.left.q: unknown key; allowed in a open side"),
