@@ -30,6 +30,12 @@ import numpy as np
 from . import references as ref
 
 
+def _extents(scene):
+    return [tuple(e) for e in (scene.farfield.x if scene.farfield is not None else None,
+                               scene.nearfield["x"] if scene.nearfield is not None else None)
+            if e is not None]
+
+
 def _norm(err, dx, length, norm):
     if norm == "max":
         return float(np.max(np.abs(err)))
@@ -62,6 +68,7 @@ def evaluate(scene, model, summary, series=None, out_dir=None):
         return evaluate_data(scene, model, summary, series, out_dir)
     kind = scene.reference["analytic"]
     norm = scene.reference["norm"]
+    model = getattr(model, "far", model)  # a coupled run: the far field's fields
     far = scene.farfield
     length = far.x[1] - far.x[0]
     x = model.x
@@ -104,8 +111,11 @@ def evaluate(scene, model, summary, series=None, out_dir=None):
     elif kind == "runup_synolakis":
         sol = scene.initial.solitary
         d = scene.initial.level - float(scene.bed(sol.crest))
-        zb = model.bed
-        slope = float(np.max(np.abs(np.diff(zb)))) / dx
+        # the beach slope from the scene's bed (the far field, the near field or both)
+        x0 = min(e[0] for e in _extents(scene))
+        x1 = max(e[1] for e in _extents(scene))
+        xs = np.linspace(x0, x1, 20001)
+        slope = float(np.max(np.abs(np.diff(scene.bed(xs))))) / (xs[1] - xs[0])
         r_ex = ref.synolakis_runup(sol.amplitude / d, 1.0 / slope) * d
         out["runup_exact"] = r_ex
         out["cot_beta"] = 1.0 / slope
