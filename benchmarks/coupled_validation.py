@@ -16,6 +16,11 @@ Cases (``python benchmarks/coupled_validation.py CASE [options]``):
   h_SPH: the depth measured 2h inside the SPH region), and the ledger: the
   volume each model booked through the interface, their mismatch against the
   gross throughput. ``--dx`` sets the SPH spacing (default the scene's 1 cm).
+- ``regular``: the scene ``coupled_regular_waves`` (kh = 0.5) and the far
+  field alone on [-8, 11] m: the amplitude of the forcing harmonic at each
+  gauge over t = 9..13.5 s (after the wave front, before the SPH region's open
+  end can answer), and the reflection from the two far-field gauges
+  (Goda & Suzuki 1976 separation with the model's own wavenumber).
 - ``flagship RUN_DIR [FULL_RUN_DIR]``: reads the run folders of
   ``flagship_solitary_breaking`` (and of ``flagship_full_sph``) written by
   ``wavecouple run`` and prints runup against the laboratory, the ledger, the
@@ -87,6 +92,40 @@ def solitary(dx=None, gauge=-1.5, t_end=5.0, extra=()):
           f"= {(ov['exchange'] + ov['sampling']) / ov['near_steps']:.4f} of the SPH time")
 
 
+def regular(window=(9.0, 13.5)):
+    """Regular waves through the interface: amplitudes in SPH against the far field alone, reflection."""
+    from cases.scene import UNSET, load_scene
+    from cases.validation import _harmonic
+    from waves1d.dispersion import model_wavenumber
+    sc = load_scene("coupled_regular_waves")
+    xs = np.array(sc.output.gauges)
+    wave = sc.farfield.left.wave
+    omega = 2 * math.pi / wave["period"]
+    h0 = 0.15
+    m, c, wall = _run(sc, window[1], lambda mm: (mm.time, *mm.eta_at(xs)))
+    ref_sc = load_scene("coupled_regular_waves", overrides=[
+        ("farfield.x", [-8.0, 11.0]), ("farfield.right", {"type": "open"}), ("nearfield", UNSET),
+        ("bed.points", [[-8.0, -h0], [11.0, -h0]])])
+    _, r, _ = _run(ref_sc, window[1], lambda mm: (mm.time, *mm.eta_at(xs)))
+    amp = []
+    for rec in (c, r):
+        sel = (rec[:, 0] >= window[0]) & (rec[:, 0] <= window[1])
+        amp.append([_harmonic(rec[sel, 0], rec[sel, 1 + k], omega) for k in range(xs.size)])
+    print(f"coupled_regular_waves (kh = 0.5, a = {wave['amplitude']:g} m, SPH dx = {m.near.dx:g} m, "
+          f"{wall:.0f} s):")
+    for k, x in enumerate(xs):
+        print(f"  x = {x:+.2f} m: amplitude coupled {abs(amp[0][k]):.5f} m, far field alone "
+              f"{abs(amp[1][k]):.5f} m: {abs(amp[0][k]) / abs(amp[1][k]) - 1:+.3f}")
+    k_m = model_wavenumber(omega, h0, sc.gravity, sc.farfield.dispersion["alpha"])
+    x1, x2 = xs[0], xs[1]
+    a = np.array([[np.exp(-1j * k_m * x1), np.exp(1j * k_m * x1)],
+                  [np.exp(-1j * k_m * x2), np.exp(1j * k_m * x2)]])
+    inc, refl = np.linalg.solve(a, np.array([amp[0][0], amp[0][1]]))
+    inc_r, refl_r = np.linalg.solve(a, np.array([amp[1][0], amp[1][1]]))
+    print(f"  two-gauge separation at x = {x1:g}, {x2:g} m: reflection {abs(refl) / abs(inc):.4f} "
+          f"(the far field alone: {abs(refl_r) / abs(inc_r):.4f})")
+
+
 def flagship(run_dir, full_dir=None):
     s = json.loads((Path(run_dir) / "summary.json").read_text())
     err = s.get("error", {})
@@ -114,7 +153,7 @@ def flagship(run_dir, full_dir=None):
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("case", choices=("solitary", "flagship"))
+    p.add_argument("case", choices=("solitary", "regular", "flagship"))
     p.add_argument("dirs", nargs="*")
     p.add_argument("--dx", type=float, default=None)
     p.add_argument("--profile", choices=("uniform", "dispersive"), default=None,
@@ -123,6 +162,8 @@ def main(argv=None):
     if a.case == "solitary":
         extra = [] if a.profile is None else [("nearfield.left.profile", a.profile)]
         solitary(a.dx, extra=extra)
+    elif a.case == "regular":
+        regular()
     else:
         if not a.dirs:
             sys.exit("flagship: give the run folder of flagship_solitary_breaking (and of flagship_full_sph)")
