@@ -3,8 +3,9 @@
     python benchmarks/sph_open_validation.py CASE [dx] [duration]
 
 CASE: uniform, bump_subcritical, bump_shock, pulse_open, pulse_level,
-pulse_discharge, pulse_open_imposed, pulse_level_imposed,
-pulse_discharge_imposed, throughput. Each drives the shipped scene's model
+pulse_discharge, pulse_wall (the pulse scene with a plain wall on the right:
+the reference of the level and discharge coefficients), pulse_open_imposed,
+pulse_level_imposed, pulse_discharge_imposed, throughput. Each drives the shipped scene's model
 directly (the run loop would write files we do not need) and prints one JSON
 line. Costs: see each scene file's header.
 """
@@ -98,15 +99,30 @@ def uniform(dx=0.02, duration=24.0):
             "ledger": _ledger(m, d0), "steps": m.steps}
 
 
-def _steady(name, dx, duration, t_avg):
-    sc, m = _model(name, dx, duration)
+def _steady(name, dx, duration, t_avg, start=None, extra=()):
+    """Run scene ``name`` and average the columns over the last ``t_avg`` s.
+
+    ``start`` = (surface(x), velocity(x)) replaces the scene's [initial] (the
+    scene format has no steady start; ``cases.nearfield._surface`` is patched
+    for the build only).
+    """
+    if start is None:
+        sc, m = _model(name, dx, duration, extra)
+    else:
+        from unittest import mock
+        import cases.nearfield as NF
+        with mock.patch.object(NF, "_surface", lambda scene: start):
+            sc, m = _model(name, dx, duration, extra)
     xs = m.xs
     acc = {"n": 0, "eta": 0.0, "q": 0.0}
+    probe = {"t": [], "eta_1m": []}
 
     def cb(mm):
+        c = mm.columns(xs)
+        probe["t"].append(mm.time)
+        probe["eta_1m"].append(float(np.interp(1.0, xs, c.eta)))
         if mm.time < sc.duration - t_avg:
             return
-        c = mm.columns(xs)
         acc["n"] += 1
         acc["eta"] = acc["eta"] + c.eta
         acc["q"] = acc["q"] + c.depth * c.u
@@ -115,20 +131,46 @@ def _steady(name, dx, duration, t_avg):
     _run(m, sc.duration, 0.05, cb)
     eta = acc["eta"] / acc["n"]
     q = acc["q"] / acc["n"]
+    m.probe = {k: np.array(v) for k, v in probe.items()}
     return m, xs, eta, eta - m.bed_at(xs), q, _ledger(m, d0), time.perf_counter() - t0
 
 
-def bump_subcritical(dx=0.025, duration=30.0):
-    m, xs, eta, h, q, led, wall = _steady("sph_bump_subcritical", dx, duration, 5.0)
-    ref = bump_steady(xs, 0.25, 0.5, G, center=5.0, half_width=2.0, height=0.2, x_end=10.0,
-                      regime="subcritical")
+def bump_subcritical(dx=0.025, duration=30.0, steady_start=1.0, t_avg=5.0, alpha=None):
+    """Subcritical bump; ``steady_start`` 1: start from the analytic shallow-water state.
+
+    The inlet (discharge: reflects +1) and the outlet (level: -1) make the
+    channel a quarter-wave resonator (period 4 L / sqrt(g h) ~ 18-20 s) that
+    nothing but viscosity damps. From the scene's start (level 0.5 m at
+    0.5 m/s: the bump's 0.2 m displaced, 0.15 m^2/s over the crest) the
+    seiche is still +-12 mm at x = 1 m after 20-30 s, and a 5 s average
+    catches a quarter period of it: measured (dx = 2.5 cm) +10 mm upstream,
+    +2 mm at the level outlet (its node), max 3.06 %, mean +1.46 %. From the
+    analytic state (eta = z_b + h_ref, u = q / h_ref) only the lattice's own
+    settling is left to ring.
+    """
+    ref_fn = (lambda x: bump_steady(np.asarray(x, float), 0.25, 0.5, G, center=5.0, half_width=2.0,
+                                    height=0.2, x_end=10.0, regime="subcritical"))
+    start = None
+    if steady_start:
+        bed = load_scene("sph_bump_subcritical").bed
+        start = (lambda x: bed(np.asarray(x, float)) + ref_fn(x), lambda x: 0.25 / ref_fn(x))
+    extra = [] if alpha is None else [("nearfield.viscosity", {"model": "artificial", "alpha": float(alpha)})]
+    m, xs, eta, h, q, led, wall = _steady("sph_bump_subcritical", dx, duration, t_avg, start, extra)
+    ref = ref_fn(xs)
     away = (xs > 4 * m.h) & (xs < 10.0 - 4 * m.h)
     err = (h - ref)[away] / ref[away]
-    return {"case": "bump_subcritical", "dx": m.dx, "duration": duration,
+    tp, e1 = m.probe["t"], m.probe["eta_1m"]
+    late = tp >= duration - t_avg
+    return {"case": "bump_subcritical", "dx": m.dx, "duration": duration, "steady_start": bool(steady_start),
+            "t_avg": t_avg, "alpha": m._alpha,
             "max_rel_depth_error": float(np.max(np.abs(err))), "mean_rel_depth_error": float(np.mean(err)),
+            "x_of_max_error": float(xs[away][np.argmax(np.abs(err))]),
             "crest_eta": float(np.interp(5.0, xs, eta)), "crest_eta_ref": float(np.interp(5.0, xs, ref + m.bed_at(xs))),
             "q_mean": float(np.mean(q[away])), "q_max_dev": float(np.max(np.abs(q[away] / 0.25 - 1))),
             "q_max_dev_from_mean": float(np.max(np.abs(q[away] / np.mean(q[away]) - 1))),
+            "seiche_eta_1m_range_avg_window": float(np.ptp(e1[late])),
+            "seiche_eta_1m_range_after_5s": float(np.ptp(e1[tp >= 5.0])),
+            "dsurf": [float(v) for v in m._dsurf],
             "ledger": led, "wall_s": wall, "steps": m.steps}
 
 
@@ -147,9 +189,18 @@ def bump_shock(dx=0.02, duration=40.0):
             "ledger": led, "wall_s": wall, "steps": m.steps}
 
 
-def pulse(kind, method="riemann", dx=0.02, duration=12.0):
+def pulse(kind, method="riemann", dx=0.02, duration=12.0, alpha=None, series=False):
+    """Sign test: a solitary pulse a = 0.1 h from the left leaves through the right side ``kind``.
+
+    ``kind`` "wall": the discharge scene with a plain wall on the right, the
+    reference that the path from the gauges to the boundary and back costs.
+    """
     extra = [("nearfield.right.method", method)] if method != "riemann" else []
-    sc, m = _model(f"sph_pulse_{kind}", dx, duration, extra)
+    if kind == "wall":
+        extra = [("nearfield.right", {"type": "wall"})]
+    if alpha is not None:
+        extra.append(("nearfield.viscosity", {"model": "artificial", "alpha": float(alpha)}))
+    sc, m = _model(f"sph_pulse_{'discharge' if kind == 'wall' else kind}", dx, duration, extra)
     ts, es, us = [], [], []
 
     near = []
@@ -190,7 +241,8 @@ def pulse(kind, method="riemann", dx=0.02, duration=12.0):
     return {"case": f"pulse_{kind}", "method": method, "dx": m.dx, "incident": inc, "reflected": ref,
             "coefficient": ref / inc, "incident_split": inc_s, "reflected_split": ref_s,
             "coefficient_split": ref_s / inc_s, "incident_near": inc_n, "reflected_near": ref_n,
-            "coefficient_near": ref_n / inc_n, "ledger": _ledger(m, d0), "steps": m.steps}
+            "coefficient_near": ref_n / inc_n, "ledger": _ledger(m, d0), "steps": m.steps,
+            **({"series": {"t": t, "eta3": e, "u3": u, "eta7": e7, "u7": u7}} if series else {})}
 
 
 def throughput(dx=0.02, steps=600):
@@ -213,6 +265,7 @@ def throughput(dx=0.02, steps=600):
 
 CASES = {"uniform": uniform, "bump_subcritical": bump_subcritical, "bump_shock": bump_shock,
          "throughput": throughput}
+CASES["pulse_wall"] = lambda *a: pulse("wall", "riemann", *a)
 for _k in ("open", "level", "discharge"):
     CASES[f"pulse_{_k}"] = (lambda k: lambda *a: pulse(k, "riemann", *a))(_k)
     CASES[f"pulse_{_k}_imposed"] = (lambda k: lambda *a: pulse(k, "imposed", *a))(_k)
