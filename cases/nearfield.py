@@ -32,8 +32,17 @@ Keys this project adds (all optional):
 
 The scene's ``[bed]`` gives z_b(x), ``[initial]`` the water: ``level`` or a
 ``dam`` (``left_level`` for x < x_dam, ``right_level`` beyond; at or below the
-bed is dry) and ``velocity``; ``gravity`` is g. ``initial.solitary`` is not
-available in the near field yet.
+bed is dry) and ``velocity``; ``gravity`` is g. ``initial.solitary`` adds the
+solitary wave (surface and depth-uniform velocity) in an SPH-only scene; in a
+coupled scene the wave starts in the far field and the near field starts still.
+
+A ``farfield`` side is the coupled one: an open side whose entering invariant
+the coupler sets from the far field (``method`` and ``filter_time`` as above;
+``profile = "uniform"`` (default: the buffer carries the depth-uniform
+velocity and the hydrostatic pressure) or ``"dispersive"`` (experimental: the
+vertical profile of the far field's Serre-Green-Naghdi kinematics, u(z) with
+its quadratic correction, w(z) linear in z, the non-hydrostatic pressure; its
+Gamma, differenced over one far step, is noisy and slows SPH down)).
 """
 import json
 import math
