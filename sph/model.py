@@ -326,7 +326,7 @@ class WCSPH2D:
         # vertical profile of the buffer kinematics (u_x, u_xx, Gamma) per side; 0: depth-uniform
         self._prof = np.zeros((2, 3))
         self.measure_seconds = 0.0  # wall time of the boundary measurement (what a coupler samples)
-        self.dsurf_time = 1.0
+        self.dsurf_time = 0.0  # > 0: relax the offset over this time instead (s); 0: the filter time
         self._regime = np.full(2, -1, dtype=np.int64)
         self._regime_counts = np.zeros((2, 4), dtype=np.int64)
         self._flux = np.zeros(2)      # int u_in h_b dt, the boundary-state inflow (m^2)
@@ -495,9 +495,10 @@ class WCSPH2D:
                        self.rho0, self.g, self.x_start, self.x_end, wgt, self._hi, self._ui,
                        self._dsurf, True)
         self.measure_seconds += _clock() - t_m
-        # the surface offset is a static calibration (see _set_buffers): relaxed over
-        # dsurf_time, not over the measurement's filter time, so that the non-hydrostatic
-        # pressure of a passing wave does not enter the buffer's pressure
+        # optionally (dsurf_time > 0) the surface offset (see _set_buffers) is relaxed over
+        # dsurf_time instead of the measurement's filter time; tried against the coupled
+        # interface's reflection (no change) and it moved the shock bump's jump by -0.15 m:
+        # off by default
         for s_ in sides:
             if math.isfinite(d_old[s_]) and wgt[s_] > 0.0 and self.dsurf_time > 0.0:
                 wd = 1.0 - math.exp(-dt / self.dsurf_time)
