@@ -21,7 +21,7 @@ Reports:
    (``kernels.wall_pressure``), the pair loop with the update
    (``kernels.force_and_update``, with and without the refresh of the
    kernel-gradient correction, done every ``kgc.every`` steps), the sort
-   (``kernels.sort_by_cell``, serial), each timed alone on the same state.
+   (``kernels.sort_by_cell``: serial counting, parallel scatter), each timed alone on the same state.
 
 Method: dt fixed at max_dt() of the state after the first step; the timed
 region is a bare loop of ``step(dt)`` with the garbage collector off, about

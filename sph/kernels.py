@@ -148,7 +148,7 @@ def invert_moment(mxx, mxz, mzz, det_min):
 
 
 # ---------------------------------------------------------------- neighbour list
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def sort_by_cell(SW, kind_w, pid_w, n_slots, S, kind, pid, cell_start, perm, cellw,
                  fluid_idx, wall_idx, gx0, gz0, inv_cs, ncx, ncz, rho0, b_eos):
     """Counting-sort the work arrays by cell into the state arrays; return (n_used, n_fluid, n_wall).
@@ -158,56 +158,55 @@ def sort_by_cell(SW, kind_w, pid_w, n_slots, S, kind, pid, cell_start, perm, cel
     (ncx*ncz + 2) receives the start of each cell; fluid and buffer particles
     get their pressure from the EOS; ``fluid_idx`` lists fluid and buffer
     particles (the ones that move), ``wall_idx`` the wall particles, both in
-    sorted order.
+    sorted order. The counting is serial (a prefix sum); the scatter of the
+    rows (one row per thread) and the pressure pass run in parallel.
     """
     ncell = ncx * ncz
-    for c in range(ncell + 2):
+    for c in prange(ncell + 2):
         cell_start[c] = 0
-    for i in range(n_slots):
+    for i in prange(n_slots):
         if kind_w[i] == FREE:
-            c = ncell
+            cellw[i] = ncell
         else:
             ix, iz = cell_of(SW[X, i], SW[Z, i], gx0, gz0, inv_cs, ncx, ncz)
-            c = iz * ncx + ix
-        cellw[i] = c
-        cell_start[c + 1] += 1
+            cellw[i] = iz * ncx + ix
+    for i in range(n_slots):
+        cell_start[cellw[i] + 1] += 1
     for c in range(ncell + 1):
         cell_start[c + 1] += cell_start[c]
-    # scatter positions (stable): use perm as the destination index of i
+    # destination of each i (stable), from a cursor per cell
+    cursor = cell_start[:ncell + 1].copy()
     for i in range(n_slots):
         c = cellw[i]
-        perm[i] = cell_start[c]
-        cell_start[c] += 1
-    # restore the starts
-    for c in range(ncell, 0, -1):
-        cell_start[c] = cell_start[c - 1]
-    cell_start[0] = 0
+        perm[i] = cursor[c]
+        cursor[c] += 1
     nv = SW.shape[0]
-    for v in range(nv):
-        src = SW[v]
-        dst = S[v]
-        for i in range(n_slots):
-            dst[perm[i]] = src[i]
-    for i in range(n_slots):
-        k = perm[i]
-        kind[k] = kind_w[i]
-        pid[k] = pid_w[i]
+    for v in prange(nv + 1):
+        if v < nv:
+            for i in range(n_slots):
+                S[v, perm[i]] = SW[v, i]
+        else:
+            for i in range(n_slots):
+                k = perm[i]
+                kind[k] = kind_w[i]
+                pid[k] = pid_w[i]
     n_used = cell_start[ncell]
     nf = 0
     nw = 0
     for k in range(n_used):
-        kk = kind[k]
-        if kk == WALL:
+        if kind[k] == WALL:
             wall_idx[nw] = k
             nw += 1
         else:
             fluid_idx[nf] = k
             nf += 1
-            p = tait_pressure(S[RHO, k], rho0, b_eos)
-            ir = 1.0 / S[RHO, k]
-            S[P, k] = p
-            S[PR, k] = p * ir * ir
-            S[IRHO, k] = ir
+    for t in prange(nf):
+        k = fluid_idx[t]
+        p = tait_pressure(S[RHO, k], rho0, b_eos)
+        ir = 1.0 / S[RHO, k]
+        S[P, k] = p
+        S[PR, k] = p * ir * ir
+        S[IRHO, k] = ir
     cell_start[ncell + 1] = n_slots
     return n_used, nf, nw
 
