@@ -186,7 +186,17 @@ def bump_shock(dx=0.02, duration=40.0):
     return {"case": "bump_shock", "dx": m.dx, "duration": duration, "x_jump": x_jump,
             "x_jump_error": x_jump - 6.666, "q_mean": float(np.mean(q[away])),
             "depth_rel_error_median": float(np.median(np.abs(h - ref)[away] / ref[away])),
+            "depth_rel_error_upstream_mean": _mean_rel(h, ref, (xs > 0.5) & (xs < 3.0)),
+            "depth_rel_error_downstream_mean": _mean_rel(h, ref, (xs > 7.5) & (xs < 9.5)),
+            "eta_outlet_line": float(np.interp(10.0 - 2 * m.h, xs, eta)),
+            "dsurf": [float(v) for v in m._dsurf], "h_measured": [float(v) for v in m._hi],
+            "u_measured": [float(v) for v in m._ui], "h_b": [float(v) for v in m._hb],
+            "u_b": [float(v) for v in m._ub],
             "ledger": led, "wall_s": wall, "steps": m.steps}
+
+
+def _mean_rel(h, ref, sel):
+    return float(np.mean((h - ref)[sel] / ref[sel]))
 
 
 def pulse(kind, method="riemann", dx=0.02, duration=12.0, alpha=None, series=False):

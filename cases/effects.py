@@ -201,8 +201,40 @@ def _froude(scene, model):
     return best
 
 
+NU_WATER = 1.0e-6  # kinematic viscosity of water at 20 C (m^2/s)
+
+
+def _nearfield_speed(scene, depth, g):
+    """Largest speed the near field should expect (m/s) and what sets it.
+
+    Candidates: free fall over the deepest water, sqrt(2 g H) (dam breaks, the
+    swash of a breaking wave); the speed of a shallow-water bore of the
+    incoming wave, sqrt(g (h + a)) (1 + a/h) (a solitary wave's crest
+    particle speed u = c a/(h + a) reaches c at breaking); the inflow
+    speeds of open sides.
+    """
+    cand = [(math.sqrt(2 * g * depth) if depth > 0 else 0.0, "free fall sqrt(2 g H)")]
+    sol = scene.initial.solitary
+    if sol is not None and depth > 0:
+        a = sol.amplitude
+        cand.append((math.sqrt(g * (depth + a)), "the wave's phase speed sqrt(g (H + a))"))
+    for side in ("left", "right"):
+        b = scene.nearfield.get(side, {}) if isinstance(scene.nearfield, dict) else {}
+        if isinstance(b, dict) and b.get("type") == "discharge" and depth > 0:
+            cand.append((abs(float(b.get("q", 0.0))) / max(depth, 1e-9), f"the {side} inflow q/H"))
+    return max(cand)
+
+
 def report_nearfield(scene, model):
-    """The near field's numbers: Mach number, resolution of the depth, Reynolds number."""
+    """The near field's numbers: Mach number, resolution of the depth, Reynolds numbers, bed friction.
+
+    Says which effects the scene's numbers call for and which terms could be
+    dropped: the sound speed against the largest expected speed (weak
+    compressibility needs c0 >= 10 u_max), the Reynolds number of the flow
+    with water's viscosity and with the numerical (artificial) viscosity
+    alpha c0 h / 8 (2D, Monaghan 1992), which tells whether the
+    dissipation is physical or numerical, and what a no-slip bed does with it.
+    """
     d = model.describe()
     g = scene.gravity
     zb = scene.bed
@@ -213,14 +245,40 @@ def report_nearfield(scene, model):
     else:
         lev = scene.initial.level
     depth = float(np.max(np.maximum(lev - zb(xs), 0.0)))
-    u_max = math.sqrt(2 * g * depth) if depth > 0 else 0.0
+    u_max, what = _nearfield_speed(scene, depth, g)
+    c0 = d["sound_speed"]
     lines = ["effects this scene calls for (near field):"]
-    lines.append(f"  deepest water {depth:.3g} m = {depth / d['dx']:.3g} particle spacings; "
-                 f"free-fall speed sqrt(2 g H) = {u_max:.3g} m/s")
+    lines.append(f"  deepest water {depth:.3g} m = {depth / d['dx']:.3g} particle spacings "
+                 f"({'coarse: fewer than 10 across the depth' if depth < 10 * d['dx'] else 'resolved'})")
     if u_max > 0:
-        mach = u_max / d["sound_speed"]
-        lines.append(f"  Mach number {mach:.3g} (weak compressibility needs <= 0.1: density "
-                     f"varies by about Ma^2 = {100 * mach ** 2:.2g} %)")
+        mach = u_max / c0
+        ok = c0 >= 10 * u_max
+        lines.append(f"  largest expected speed {u_max:.3g} m/s ({what}); c0 = {c0:.3g} m/s = "
+                     f"{c0 / u_max:.3g} u_max: " + (
+                         "weakly compressible (>= 10)" if ok else
+                         f"TOO LOW (< 10 u_max: density errors ~Ma^2 = {100 * mach ** 2:.2g} %); "
+                         f"set nearfield.sound_speed >= {10 * u_max:.3g}"))
+        lines.append(f"  Mach number {mach:.3g} (density varies by about Ma^2 = {100 * mach ** 2:.2g} %)")
+        re_phys = u_max * depth / NU_WATER
+        lines.append(f"  Reynolds number U H / nu_water = {re_phys:.3g}: "
+                     + ("turbulent (breaking, bores): SPH resolves the large eddies only"
+                        if re_phys > 1e4 else "laminar to transitional"))
+        nearfield = scene.nearfield if isinstance(scene.nearfield, dict) else {}
+        visc = nearfield.get("viscosity") or {}
+        slip = nearfield.get("slip", "no-slip")
+        if visc.get("model") == "artificial":
+            nu_art = float(visc.get("alpha", 0.0)) * c0 * d["h"] / 8.0
+            if nu_art > 0:
+                re_num = u_max * depth / nu_art
+                lines.append(f"  numerical viscosity alpha c0 h / 8 = {nu_art:.3g} m^2/s = "
+                             f"{nu_art / NU_WATER:.3g} nu_water: numerical Reynolds number {re_num:.3g}")
+                if slip == "no-slip":
+                    lines.append("  no-slip walls: this viscosity acts as bed friction on thin "
+                                 "swash (runup falls as alpha grows); slip = \"free-slip\" "
+                                 "for frictionless comparisons")
+        elif visc.get("model") == "laminar":
+            nu = float(visc.get("nu", NU_WATER))
+            lines.append(f"  laminar viscosity nu = {nu:.3g} m^2/s ({nu / NU_WATER:.3g} nu_water)")
     terms = " ".join(d["terms"])
     lines.append("terms:")
     lines.append("  viscosity: " + ("present" if "viscosity" in terms else
@@ -230,4 +288,5 @@ def report_nearfield(scene, model):
     lines.append("  kernel-gradient correction: " + (
         "present (removes the ~2.5 % hydrostatic bias at h = 1.3 dx)" if "correction" in terms
         else "absent: bed pressure about 2.5 % above hydrostatic at h = 1.3 dx"))
+    lines.append("  surface tension: not needed (Weber number >> 1 at these scales; not modelled)")
     return lines

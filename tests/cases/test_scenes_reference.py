@@ -235,3 +235,19 @@ def test_sph_dam_break_front_against_koshizuka_oka(tmp_path):
     # measured range (measured 3.4 %); against their experiment it runs ahead
     # (measured up to 21 %: the open issue of the near field, reported, not asserted)
     assert err["front_max_relative_error_mps"] <= 0.05
+
+
+def test_nearfield_effects_report_checks_sound_speed_and_viscosity():
+    # Given the SPH dam break (column 2 m high: free fall sqrt(2 g H) = 6.26 m/s)
+    from cases.effects import report
+    scene = load_scene("sph_dam_break", [("nearfield.dx", 0.1)])
+    text = "\n".join(report(scene, build(scene)))
+    # Then the report names the largest expected speed, the c0 ratio (the scene's
+    # c0 is exactly 10 u_max), and the numerical viscosity alpha c0 h / 8 against
+    # water's (alpha = 0.02, c0 = 62.6, h = 1.3 dx = 0.13: 0.0204 m^2/s)
+    assert "6.26 m/s" in text and "weakly compressible" in text
+    assert "alpha c0 h / 8 = 0.0204" in text
+    # and a sound speed below 10 u_max is called too low, with the value to set
+    scene = load_scene("sph_dam_break", [("nearfield.dx", 0.1), ("nearfield.sound_speed", 30.0)])
+    text = "\n".join(report(scene, build(scene)))
+    assert "TOO LOW" in text and "sound_speed >= 62.6" in text
