@@ -602,9 +602,43 @@ def parse_override(text):
 UNSET = object()  # an override value that removes the key (``--unset KEY``)
 
 
+def _move_interface(raw, value):
+    """``--set interface=X``: move the x where a coupled scene's two regions meet (both ends)."""
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        raise SceneError(f"--set interface={value!r}: must be a number (m)")
+    far = raw.get("farfield") if isinstance(raw.get("farfield"), dict) else None
+    near = raw.get("nearfield") if isinstance(raw.get("nearfield"), dict) else None
+    fx = far.get("x") if far else None
+    nx = near.get("x") if near else None
+    ok = (isinstance(fx, list) and isinstance(nx, list) and len(fx) == 2 and len(nx) == 2)
+    if ok and fx[1] == nx[0]:
+        if not fx[0] < value < nx[1]:
+            raise SceneError(f"--set interface={value:g}: must lie inside ({fx[0]:g}, {nx[1]:g}), "
+                             f"between the far field's start and the near field's end")
+        far["x"] = [fx[0], float(value)]
+        near["x"] = [float(value), nx[1]]
+    elif ok and fx[0] == nx[1]:
+        if not nx[0] < value < fx[1]:
+            raise SceneError(f"--set interface={value:g}: must lie inside ({nx[0]:g}, {fx[1]:g}), "
+                             f"between the near field's start and the far field's end")
+        near["x"] = [nx[0], float(value)]
+        far["x"] = [float(value), fx[1]]
+    else:
+        raise SceneError("--set interface: only for a coupled scene whose farfield.x and "
+                         "nearfield.x meet at one x")
+
+
 def apply_overrides(raw, overrides):
+    """Apply (dotted key, value or UNSET) pairs to a copy of a raw scene dict.
+
+    Besides the scene's own keys, ``interface`` moves the meeting x of a coupled
+    scene (the far field's end and the near field's start, or the mirror).
+    """
     raw = copy.deepcopy(raw)
     for key, value in overrides:
+        if key == "interface" and value is not UNSET:
+            _move_interface(raw, value)
+            continue
         parts = key.split(".")
         if value is UNSET:
             d = raw

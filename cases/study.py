@@ -538,15 +538,26 @@ def prepare(study, reference=None, metric=None):
         raise StudyError(f"--metric {metric}: applies to the scene's [reference] figures; "
                          f"--reference finest always uses the L1 of eta against the finest variant")
     path = resolve(study.scene)
-    raw0 = tomllib.loads(path.read_text())
+    raws = {}
     variants = []
     for tag, label, values, overrides in study.variants():
+        # the key "scene" swaps the scene itself (e.g. coupled against full SPH)
+        name = values.get("scene", study.scene)
+        if not isinstance(name, str):
+            raise StudyError(f"variant {label}: scene = {name!r}: must be a scene name or path")
+        overrides = [(k, v) for k, v in overrides if k != "scene"]
         try:
-            raw = apply_overrides(raw0, overrides)
-            validate(raw, name=path.stem, source=str(path))
+            vpath = resolve(name)
+        except SceneError as e:
+            raise StudyError(f"variant {label}: scene: {e}") from None
+        if vpath not in raws:
+            raws[vpath] = tomllib.loads(vpath.read_text())
+        try:
+            raw = apply_overrides(raws[vpath], overrides)
+            validate(raw, name=vpath.stem, source=str(vpath))
         except SceneError as e:
             raise StudyError(f"variant {label}: {e}") from None
-        variants.append((tag, label, values, raw))
+        variants.append((tag, label, values, raw, vpath))
     return base, reference, variants, path
 
 
@@ -611,7 +622,8 @@ def run_study(study, out_dir, reference=None, metric=None, workers=None, schedul
     out = Path(out_dir).resolve()
     client = dask_client(scheduler) if scheduler is not None else None
     (out / "runs").mkdir(parents=True, exist_ok=True)
-    tasks = [(raw, path.stem, str(path), str(out / "runs" / tag)) for tag, _, _, raw in variants]
+    tasks = [(raw, vpath.stem, str(vpath), str(out / "runs" / tag))
+             for tag, _, _, raw, vpath in variants]
     where = f"dask scheduler {scheduler}" if scheduler is not None else \
         f"{max(1, min(workers or os.cpu_count() or 1, len(tasks)))} local processes"
     print(f"study {study.name}: {len(tasks)} variants of {base.name} on {where}", file=log,
@@ -631,7 +643,7 @@ def run_study(study, out_dir, reference=None, metric=None, workers=None, schedul
                  "wall_seconds": {}, "steps": {}, "models": {}}, None) for r in results]
 
     rows = []
-    for (tag, label, values, _), (summary, final) in zip(variants, results):
+    for (tag, label, values, _, _), (summary, final) in zip(variants, results):
         ws = summary.get("wall_seconds", {})
         total = ws.get("total", math.nan)
         build = ws.get("build", math.nan)

@@ -246,9 +246,11 @@ def wall_pressure(S, kind, pid, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx,
                 sw += wk
                 sp += (S[P, b] + S[RHO, b] * g * (z[b] - za)) * wk
         pw = sp / sw if sw > 0.0 else 0.0
-        if pw < 0.0:
+        if pw > 0.0:
+            rw = tait_density(pw, rho0, b_eos)
+        else:  # dry or in tension: rho0 exactly, without the fractional power
             pw = 0.0
-        rw = tait_density(pw, rho0, b_eos)
+            rw = rho0
         S[P, a] = pw
         S[RHO, a] = rw
         S[PR, a] = pw / (rw * rw)

@@ -353,3 +353,28 @@ def test_a_study_on_a_dask_local_cluster(tmp_path, capsys):
     assert err[0] > err[1] > 0
     assert "dask scheduler" in capsys.readouterr().err
     assert (out / "frontier.png").is_file() and (out / "study.nc").is_file()
+
+
+def test_a_study_varies_the_interface_and_the_scene_itself():
+    # Given the shipped flagship studies over the interface position and over the scene
+    # (coupled against full SPH)
+    study = st.load_study(st.STUDIES_DIR / "flagship_interface.toml")
+    _, _, variants, _ = st.prepare(study)
+    # Then 'interface' moves both regions' meeting x together
+    for (_, _, values, raw, _), x in zip(variants, (-2.25, -1.75, -1.4)):
+        assert raw["farfield"]["x"][1] == x and raw["nearfield"]["x"][0] == x
+    study = st.load_study(st.STUDIES_DIR / "flagship_coupled_vs_full.toml")
+    _, _, variants, _ = st.prepare(study)
+    # and 'scene' swaps the scene, the fixed keys applied to each
+    assert [v[4].stem for v in variants] == ["flagship_solitary_breaking", "flagship_full_sph"]
+    assert "farfield" not in variants[1][3] and variants[1][3]["nearfield"]["dx"] == 0.01
+    # and an interface outside the coupled pair, or on an uncoupled scene, is a clear error
+    bad = st.Study(scene="flagship_solitary_breaking", vary=[("interface", [-9.0, -1.5])])
+    with pytest.raises(st.StudyError, match="interface=-9: must lie inside"):
+        st.prepare(bad)
+    bad = st.Study(scene="dam_break_ritter", vary=[("interface", [1.0, 2.0])])
+    with pytest.raises(st.StudyError, match="only for a coupled scene"):
+        st.prepare(bad)
+    bad = st.Study(scene="flagship_solitary_breaking", vary=[("scene", ["no_such_scene", 3])])
+    with pytest.raises(st.StudyError, match="no_such_scene"):
+        st.prepare(bad)
