@@ -174,17 +174,40 @@ def bump_subcritical(dx=0.025, duration=30.0, steady_start=1.0, t_avg=5.0, alpha
             "ledger": led, "wall_s": wall, "steps": m.steps}
 
 
-def bump_shock(dx=0.02, duration=40.0):
-    m, xs, eta, h, q, led, wall = _steady("sph_bump_shock", dx, duration, 5.0)
+def jump_positions(xs, eta):
+    """(steepest rise, mid-height crossing) of a hydraulic jump in x in (5.2, 9.5) m.
+
+    Steepest rise: the largest gradient of the 5-column running mean of eta; it
+    marks the jump's toe, where a resolved jump rises fastest, and moves
+    upstream as the resolution sharpens the toe. Mid-height: where eta first
+    rises through halfway between its lowest value before the jump (the
+    supercritical stream) and its highest after it (the subcritical side),
+    the estimator of a smeared discontinuity's position (for the shallow-water
+    solution both are the shock's x).
+    """
     sel = (xs > 5.2) & (xs < 9.5)
     k = np.convolve(eta, np.ones(5) / 5, mode="same")
     grad = np.gradient(k, xs)
-    x_jump = float(xs[sel][np.argmax(grad[sel])])
+    x_steep = float(xs[sel][np.argmax(grad[sel])])
+    i0 = np.flatnonzero(sel)[0]
+    i_lo = i0 + int(np.argmin(np.where(sel & (xs < x_steep + 1e-12), k, np.inf)[i0:]))
+    after = sel & (xs > xs[i_lo])
+    mid = 0.5 * (k[i_lo] + np.max(k[after]))
+    j = i_lo + int(np.argmax(k[i_lo:] >= mid))
+    x_mid = float(np.interp(mid, [k[j - 1], k[j]], [xs[j - 1], xs[j]]))
+    return x_steep, x_mid
+
+
+def bump_shock(dx=0.02, duration=40.0):
+    m, xs, eta, h, q, led, wall = _steady("sph_bump_shock", dx, duration, 5.0)
+    x_jump, x_mid = jump_positions(xs, eta)
+    np.savez(f"bump_shock_dx{dx:g}.npz", xs=xs, eta=eta, q=q)
     ref = bump_steady(xs, 0.18, 0.33, G, center=5.0, half_width=2.0, height=0.2, x_end=10.0,
                       regime="shock")
     away = (xs > 4 * m.h) & (xs < 10.0 - 4 * m.h)
     return {"case": "bump_shock", "dx": m.dx, "duration": duration, "x_jump": x_jump,
-            "x_jump_error": x_jump - 6.666, "q_mean": float(np.mean(q[away])),
+            "x_jump_error": x_jump - 6.666, "x_jump_mid_height": x_mid,
+            "x_jump_mid_height_error": x_mid - 6.666, "q_mean": float(np.mean(q[away])),
             "depth_rel_error_median": float(np.median(np.abs(h - ref)[away] / ref[away])),
             "depth_rel_error_upstream_mean": _mean_rel(h, ref, (xs > 0.5) & (xs < 3.0)),
             "depth_rel_error_downstream_mean": _mean_rel(h, ref, (xs > 7.5) & (xs < 9.5)),

@@ -235,7 +235,7 @@ def wall_pressure(S, kind, pid, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx,
             b0 = np.uint64(cell_start[row + max(ix - reach, 0)])
             b1 = np.uint64(cell_start[row + min(ix + reach, ncx - 1) + 1])
             for b in range(b0, b1):
-                if kind[b] == WALL:
+                if kind[b] != FLUID:
                     continue
                 dx = xa - x[b]
                 dz = za - z[b]

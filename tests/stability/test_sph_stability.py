@@ -326,16 +326,17 @@ def test_still_tank_for_20_s(ratio, duration):
 
 
 # ---------------------------------------------------------------- supercritical inflow
-KNOWN_INLET_CORNER = pytest.mark.xfail(raises=BlowUp, strict=False, reason=(
-    "reported: at dx = 1 cm the bottom fluid particle of the first column (x = 0.005 m) next to "
-    "the supercritical inlet buffer, still water deeper than the inflow, is driven down from the "
-    "first step (w = -0.35 m/s at 1 ms) and crosses the bed at t = 0.022 s (check() raises)"))
+# At dx = 1 cm this case once sent the bottom fluid particle of the first column (x = 0.005 m)
+# through the bed at t = 0.022 s: the impulsive 2 m/s inflow raises a water-hammer pressure
+# (rho c0 u ~ 50 kPa) in the still water next to the buffer, and the bed's wall particles,
+# extrapolating their pressure from the buffer's hydrostatic particles too, were left at
+# ~1/3 of it: the fluid particle was pushed into the bed. Walls now extrapolate from fluid only.
 
 
 @pytest.mark.parametrize("dx, outlet, duration", [
     (0.02, "open", 1.5), pytest.param(0.02, "open", 2.0, marks=pytest.mark.slow),
     pytest.param(0.02, "level", 2.0, marks=pytest.mark.slow),
-    pytest.param(0.01, "open", 2.0, marks=[pytest.mark.slow, KNOWN_INLET_CORNER])])
+    pytest.param(0.01, "open", 2.0, marks=pytest.mark.slow)])
 def test_supercritical_inflow(dx, outlet, duration):
     # Given still water 0.15 m deep in a 2 m channel and, at t = 0, a supercritical discharge
     # inlet (q = 0.2 m^2/s at 0.1 m: u = 2 m/s, Froude 2.0; its conjugate depth 0.24 m is above
