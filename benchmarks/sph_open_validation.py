@@ -66,7 +66,8 @@ def _ledger(m, d0):
     for s in ("left", "right"):
         crossed, flux = d[f"inflow_{s}"], d[f"boundary_flux_{s}"]
         out[s] = {"by_particles": crossed, "boundary_state_flux": flux,
-                  "relative": (crossed - flux) / max(abs(flux), 1e-300)}
+                  "relative": (crossed - flux) / max(abs(flux), 1e-300),
+                  "account_clipped": d.get(f"buffer_account_clipped_{s}", 0.0)}
     out["regimes"] = m.regimes()
     return out
 

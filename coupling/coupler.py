@@ -44,6 +44,17 @@ the interface (their sum is the coupling's own defect, ``interface_mismatch``;
 ``interface_into_near_fluid`` is the particle count that became fluid), the gross volume through the
 interface (``interface_throughput``, the sum of |what crossed| per far step),
 and the defect (total change minus net outer inflow) in ``diagnostics()``.
+
+Reflux (conservative coupling, as Berger & Colella 1989 correct a coarse grid's
+flux by the fine grid's): the SPH buffer books the boundary-state flux but
+particles come whole; its account of the difference is bounded by one column,
+and what the bound writes off (``buffer_account_clipped``: booked water the
+particles did not carry, or carried water that was not booked) would be
+created or destroyed. After each far step the coupler hands the new write-off
+back to the far field (``add_volume``: spread over the cells within
+``reflux_width`` of the interface, booked as inflow there), so the coupled
+inventory changes only by the outer boundaries' flux and the exchange lag.
+``interface_refluxed`` is the total; ``reflux=False`` turns it off.
 """
 import math
 import time as wallclock
@@ -64,7 +75,7 @@ class Coupler:
     name = "coupled"
 
     def __init__(self, far, near, far_side=1, near_side=0, gravity=9.81, max_substeps=100000,
-                 profile="uniform"):
+                 profile="uniform", reflux=True, reflux_width=None):
         if far_side == near_side:
             raise ValueError("the interface is the far field's right side and the near field's "
                              "left side, or the mirror image")
@@ -84,6 +95,14 @@ class Coupler:
         self._kin = None  # the far field's (u_x, u_xx) at the interface after the last far step
         self.exchange_seconds = 0.0
         self._near_avg = near.interface_state(self.near_side)
+        self.reflux = bool(reflux) and hasattr(far, "add_volume") and hasattr(near, "account_clipped")
+        if reflux_width is None:
+            h_i = max(far.interface_state(self.far_side)[0], 0.0)
+            reflux_width = max(20 * getattr(far, "dx", 0.0), 2.0 * h_i)
+        self.reflux_width = float(reflux_width)
+        self.refluxed = 0.0          # volume handed back to the far field (m^2)
+        self._reflux_owed = 0.0      # written off, not yet placed (m^2)
+        self._clip_seen = near.account_clipped(self.near_side) if self.reflux else 0.0
         self.components = {far.name: far, near.name: near}
         far.step_seconds = 0.0
         near.step_seconds = 0.0
@@ -152,6 +171,15 @@ class Coupler:
         self.exchange_seconds += loop - inner
         # 3. what the near field sends back: its interface state over the far step
         self._near_avg = (acc_h / dt, acc_u / dt)
+        # 4. reflux: the near buffer's new write-off back into the far field
+        if self.reflux:
+            clip = self.near.account_clipped(self.near_side)
+            owed = self._reflux_owed + (clip - self._clip_seen)
+            self._clip_seen = clip
+            if owed != 0.0:
+                left = self.far.add_volume(self.far_side, owed, self.reflux_width)
+                self.refluxed += owed - left
+                self._reflux_owed = left
         self.time = t0 + dt
         self.far.time = self.time
         self.near.time = self.time
@@ -173,7 +201,9 @@ class Coupler:
         # flux owed to it): the coupled inventory counts it, and what the near field booked
         # through the interface is its boundary-state flux (buffer and fluid together)
         storage = dn.get("buffer_storage", 0.0)
-        near_state = dn.get(f"boundary_flux_{side_name[self.near_side]}", near_iface)
+        # booked by the near field: its boundary-state flux less what its bounded account wrote off
+        near_state = (dn.get(f"boundary_flux_{side_name[self.near_side]}", near_iface)
+                      - dn.get(f"buffer_account_clipped_{side_name[self.near_side]}", 0.0))
         # outer boundaries: the far field's other side and the near field's other side
         outer_far = df[f"inflow_{side_name[1 - self.far_side]}"]
         other = side_name[1 - self.near_side]
@@ -195,6 +225,8 @@ class Coupler:
             "interface_into_near_fluid": near_iface,
             "interface_mismatch": far_iface + near_state,
             "interface_throughput": self.throughput,
+            "interface_refluxed": self.refluxed,
+            "interface_reflux_owed": self._reflux_owed,
             "clipped": df.get("clipped", 0.0) + dn.get("clipped", 0.0),
             self.far.name: df,
             self.near.name: dn,
@@ -210,7 +242,8 @@ class Coupler:
         out["coupler"] = np.array([self.time, self._near_avg[0], self._near_avg[1], self.steps,
                                    self.substeps, self.far.step_seconds, self.near.step_seconds,
                                    self.throughput] + (list(self._kin) if self._kin is not None
-                                                       else [np.nan, np.nan]))
+                                                       else [np.nan, np.nan])
+                                  + [self.refluxed, self._reflux_owed, self._clip_seen])
         return out
 
     def load_state(self, state):
@@ -220,6 +253,8 @@ class Coupler:
         t, h, u, steps, sub, fs, ns = c[:7]
         self.throughput = float(c[7]) if len(c) > 7 else 0.0
         self._kin = (float(c[8]), float(c[9])) if len(c) > 9 and np.isfinite(c[8]) else None
+        if len(c) > 12:
+            self.refluxed, self._reflux_owed, self._clip_seen = (float(v) for v in c[10:13])
         self.time, self._near_avg = float(t), (float(h), float(u))
         self.steps, self.substeps = int(steps), int(sub)
         self.far.step_seconds, self.near.step_seconds = float(fs), float(ns)

@@ -727,7 +727,7 @@ def column_pressure_surface(xc, zb, depth, S, kind, cell_start, gx0, gz0, inv_cs
 # ---------------------------------------------------------------- open boundaries (issue 5): between steps
 @njit(cache=True)
 def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, dx, layers, zb_b, h_b,
-                 acc, n_in, n_out, add_x, add_z, add_side, band_lo, band_hi):
+                 acc, n_in, n_out, add_x, add_z, add_side, band_lo, band_hi, acc_clip):
     """Conversions, deletions and creations of the open sides (``model._open_update`` steps 3-5).
 
     For each open side s (0 left, 1 right; outward normal sgn = -1, +1; d = sgn (x - x_b)
@@ -737,7 +737,10 @@ def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, 
     boundary, a top particle above z_b + h_b + band_hi dx is freed, one below
     z_b + h_b - band_lo dx gets a new particle dx above it (``model`` passes 1/2 and 3/2); and while the outermost buffer column has moved
     a whole dx in, a column is seeded behind it from the bed up holding the
-    accumulated flux (whole particles, at most ceil(h_b/dx) + 1). Freed slots are
+    accumulated flux (whole particles, at most ceil(h_b/dx) + 1). The account is
+    bounded by one column (|acc| <= h_b dx + dx^2); what the bound writes off is
+    added to ``acc_clip[s]`` (m^2, positive: booked inflow the particles did not
+    carry) so the ledger can show it. Freed slots are
     marked FREE and their numbers pushed on ``free_ids``; new particles are only
     listed (``add_x``, ``add_z``, ``add_side``) for the caller to create.
     Returns (n_free, n_removed, n_add).
@@ -827,7 +830,9 @@ def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, 
                 add_side[n_add] = s
                 n_add += 1
         lim = hb * dx + d2
-        acc[s] = min(max(acc[s], -lim), lim)
+        clipped = min(max(acc[s], -lim), lim)
+        acc_clip[s] += acc[s] - clipped
+        acc[s] = clipped
     return n_free, n_rm, n_add
 
 

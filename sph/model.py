@@ -331,6 +331,7 @@ class WCSPH2D:
         self._regime_counts = np.zeros((2, 4), dtype=np.int64)
         self._flux = np.zeros(2)      # int u_in h_b dt, the boundary-state inflow (m^2)
         self._acc = np.zeros(2)       # flux not yet seeded into the buffer (m^2)
+        self._acc_clip = np.zeros(2)  # booked flux the bounded account wrote off (m^2)
         self._n_in = np.zeros(2, dtype=np.int64)   # buffer -> fluid conversions
         self._n_out = np.zeros(2, dtype=np.int64)  # fluid -> buffer conversions
         for s_, b in enumerate((self.left, self.right)):
@@ -513,7 +514,8 @@ class WCSPH2D:
         n_free, n_rm, n_add = K.open_convert(
             S, P.kind, P.pid, P.n_used, P.free_ids, P.n_free_ids, self._open_flags, self._ob_xb,
             self._x_mid, wb, dx, self.layers, self._ob_zb, self._hb, self._acc, self._n_in,
-            self._n_out, self._add_x, self._add_z, self._add_side, self._band[0], self._band[1])
+            self._n_out, self._add_x, self._add_z, self._add_side, self._band[0], self._band[1],
+            self._acc_clip)
         if n_rm:
             P.n_free_ids = n_free
             P.deleted += n_rm
@@ -532,6 +534,10 @@ class WCSPH2D:
                 sl = P.add(K.BUFFER, self._add_x[:n_add][sel], az, u=self._ub[s_], w=0.0, rho=rho)
                 P.S[K.LXX, sl] = self._l_lattice
                 P.S[K.LZZ, sl] = self._l_lattice
+
+    def account_clipped(self, side):
+        """Booked boundary flux (m^2) side's bounded buffer account wrote off so far (see ``kernels.open_convert``)."""
+        return float(self._acc_clip[side])
 
     def interface_state(self, side):
         """(h, u) measured on the line 2h inside ``side`` (0 left, 1 right): what a coupler reads.
@@ -707,7 +713,7 @@ class WCSPH2D:
                 "free_ids": P.free_ids[:P.n_free_ids],
                 "counts": np.array([n, P.created, P.deleted, self.steps, self._since_euler, int(P.dirty)]),
                 "open": np.concatenate([self._hb, self._ub, self._hi, self._ui, self._flux, self._acc,
-                                        self._dsurf]),
+                                        self._dsurf, self._acc_clip]),
                 "open_counts": np.concatenate([self._regime, self._regime_counts.ravel(), self._n_in,
                                                self._n_out]),
                 "scalars": np.array([self.time, np.nan if self._dt_prev is None else self._dt_prev,
@@ -737,6 +743,7 @@ class WCSPH2D:
             o = np.asarray(state["open"], float).reshape(-1, 2)
             self._hb[:], self._ub[:], self._hi[:], self._ui[:], self._flux[:], self._acc[:] = o[:6]
             self._dsurf[:] = o[6] if o.shape[0] > 6 else np.nan
+            self._acc_clip[:] = o[7] if o.shape[0] > 7 else 0.0
             c = np.asarray(state["open_counts"], np.int64)
             self._regime[:] = c[:2]
             self._regime_counts[:] = c[2:10].reshape(2, 4)
@@ -814,6 +821,11 @@ class WCSPH2D:
             # water the buffer zones hold: their particles and the boundary flux owed to them
             # (``acc``): boundary flux = change of fluid + buffer storage, particle by particle
             "buffer_storage": float(P.count(K.BUFFER) * a + np.sum(self._acc)),
+            # booked boundary flux the buffer's bounded account wrote off (not carried by
+            # particles): boundary flux = change of fluid + buffer storage + this
+            "buffer_account_clipped": float(np.sum(self._acc_clip)),
+            "buffer_account_clipped_left": float(self._acc_clip[0]),
+            "buffer_account_clipped_right": float(self._acc_clip[1]),
             "boundary_flux_left": float(self._flux[0]),
             "boundary_flux_right": float(self._flux[1]),
             "particles_in_left": int(self._n_in[0]),

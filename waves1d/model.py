@@ -240,6 +240,35 @@ class ShallowWater1D:
         self._params[side, 1] = h_ext
         self._params[side, 2] = u_ext
 
+    def add_volume(self, side, volume, width):
+        """Put ``volume`` (m^2, negative: take it) into the wet cells within ``width`` (m) of ``side``.
+
+        For a conservative coupling (the coupler's reflux): the volume is spread
+        with weights falling linearly from the boundary cell to zero at
+        ``width``, the velocity of each cell kept, and booked as inflow through
+        ``side`` so the far field's own ledger stays exact. A removal takes at
+        most half of any cell's water; what could not be placed is returned
+        (m^2), for the caller to carry to the next call.
+        """
+        n = max(1, min(self.cells, int(math.ceil(width / self.dx))))
+        idx = np.arange(n) if side == 0 else np.arange(self.cells - 1, self.cells - 1 - n, -1)
+        h = self.h
+        wgt = (1.0 - np.arange(n) / n) * (h[idx] > self.dry_depth)
+        if volume == 0.0 or wgt.sum() <= 0.0:
+            return float(volume)
+        dh = volume * wgt / (wgt.sum() * self.dx)
+        if volume < 0.0:
+            scale = min(1.0, float(np.min(np.where(dh < 0.0, 0.5 * h[idx] / np.maximum(-dh, 1e-300),
+                                                   np.inf))))
+            dh = dh * scale
+        placed = float(np.sum(dh) * self.dx)
+        cells = idx + K.NG
+        u = self.q[K.HU, cells] / np.maximum(self.q[K.H, cells], 1e-300)
+        self.q[K.H, cells] += dh
+        self.q[K.HU, cells] = u * self.q[K.H, cells]
+        self.ledger[K.L_IN_LEFT if side == 0 else K.L_IN_RIGHT] += placed
+        return float(volume - placed)
+
     # --------------------------------------------------------------- protocol
     def max_dt(self):
         """Largest stable step: cfl * dx / max(|u| + c) over cells and faces."""

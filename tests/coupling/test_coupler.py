@@ -116,3 +116,54 @@ def test_coupled_run_through_the_run_loop(tmp_path):
     with xr.open_dataset(tmp_path / "a" / "nearfield.nc") as a, \
             xr.open_dataset(tmp_path / "b" / "nearfield.nc") as b:
         np.testing.assert_array_equal(a["h"].values, b["h"].values)
+
+
+class LeakyNear(ShallowWater1D):
+    """A near field that, like the SPH buffer's bounded account, writes off booked water:
+    after each step it takes ``leak`` (m^2) out of its boundary cell without booking it,
+    and reports the total through ``account_clipped`` (the SPH model's accessor)."""
+
+    leak = 2e-4
+
+    def step(self, dt):
+        super().step(dt)
+        self.q[0, 2] -= self.leak / self.dx  # first interior cell (2 ghosts)
+        self.lost = getattr(self, "lost", 0.0) + self.leak
+
+    def account_clipped(self, side):
+        return getattr(self, "lost", 0.0)
+
+    def diagnostics(self):
+        d = super().diagnostics()
+        d["buffer_account_clipped_left"] = getattr(self, "lost", 0.0)
+        return d
+
+
+@pytest.mark.parametrize("reflux", [True, False])
+def test_reflux_returns_the_near_write_off_to_the_far_field(reflux):
+    # Given the far-far coupling above with a near field that writes off 2e-4 m^2 per step
+    far = ShallowWater1D(0, 100, 400, gravity=G, left=Open(), right=External())
+    near = LeakyNear(100, 200, 400, gravity=G, left=External(), right=Open())
+    initial(far)
+    near.set_state(np.full(400, H0))
+    c = Coupler(far, near, far_side=1, near_side=0, gravity=G, reflux=reflux)
+    d0 = c.diagnostics()
+    run(c, 20.0)
+    d = c.diagnostics()
+    defect = (d["volume"] - d0["volume"]) - (d["inflow_left"] - d0["inflow_left"]) \
+        - (d["inflow_right"] - d0["inflow_right"])
+    lost = near.lost
+    # Then with reflux the far field received exactly what the near field wrote off, booked
+    # as inflow through its interface side (its own ledger exact to round-off), and the
+    # coupled inventory changes only by the outer flux and the exchange lag
+    far_defect = far.volume() - d0["volume_far"] - (far.diagnostics_inflow(0) + far.diagnostics_inflow(1))
+    assert abs(far_defect) <= 1e-10
+    # (the defect is the interface mismatch either way: what the two models booked)
+    assert abs(defect - d["interface_mismatch"]) <= 1e-10, (defect, d["interface_mismatch"])
+    if reflux:
+        assert abs(d["interface_refluxed"] - lost) <= 1e-12 * max(lost, 1.0)
+        # what is left is the exchange lag, a few % of the write-off here (0.127 m^2)
+        assert abs(defect) <= 0.05 * lost, (defect, lost)
+    else:
+        # without it the write-off is the defect
+        assert defect <= -0.95 * lost, (defect, lost)
