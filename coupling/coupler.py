@@ -52,9 +52,12 @@ and what the bound writes off (``buffer_account_clipped``: booked water the
 particles did not carry, or carried water that was not booked) would be
 created or destroyed. After each far step the coupler hands the new write-off
 back to the far field (``add_volume``: spread over the cells within
-``reflux_width`` of the interface, booked as inflow there), so the coupled
-inventory changes only by the outer boundaries' flux and the exchange lag.
-``interface_refluxed`` is the total; ``reflux=False`` turns it off.
+``reflux_width`` of the interface, booked as inflow there; released at the
+rate owed / ``reflux_time``, 1 s by default, so that it leaves as a long wave
+of negligible height instead of a bump), so the coupled inventory changes
+only by the outer boundaries' flux, the exchange lag and what is still owed
+(``interface_reflux_owed``). ``interface_refluxed`` is the total placed;
+``reflux=False`` turns it off.
 """
 import math
 import time as wallclock
@@ -75,7 +78,7 @@ class Coupler:
     name = "coupled"
 
     def __init__(self, far, near, far_side=1, near_side=0, gravity=9.81, max_substeps=100000,
-                 profile="uniform", reflux=True, reflux_width=None):
+                 profile="uniform", reflux=True, reflux_width=None, reflux_time=1.0):
         if far_side == near_side:
             raise ValueError("the interface is the far field's right side and the near field's "
                              "left side, or the mirror image")
@@ -100,6 +103,7 @@ class Coupler:
             h_i = max(far.interface_state(self.far_side)[0], 0.0)
             reflux_width = max(20 * getattr(far, "dx", 0.0), 2.0 * h_i)
         self.reflux_width = float(reflux_width)
+        self.reflux_time = float(reflux_time)
         self.refluxed = 0.0          # volume handed back to the far field (m^2)
         self._reflux_owed = 0.0      # written off, not yet placed (m^2)
         self._clip_seen = near.account_clipped(self.near_side) if self.reflux else 0.0
@@ -177,9 +181,13 @@ class Coupler:
             owed = self._reflux_owed + (clip - self._clip_seen)
             self._clip_seen = clip
             if owed != 0.0:
-                left = self.far.add_volume(self.far_side, owed, self.reflux_width)
-                self.refluxed += owed - left
-                self._reflux_owed = left
+                # released over reflux_time: a volume dumped at once would leave as a
+                # pair of surface bumps ~V / (2 width); released at a rate S it leaves
+                # as a long wave ~S / (2 c)
+                put = owed * min(1.0, dt / self.reflux_time) if self.reflux_time > 0 else owed
+                left = self.far.add_volume(self.far_side, put, self.reflux_width)
+                self.refluxed += put - left
+                self._reflux_owed = owed - put + left
         self.time = t0 + dt
         self.far.time = self.time
         self.near.time = self.time
@@ -210,7 +218,8 @@ class Coupler:
         outer_near = dn.get(f"boundary_flux_{other}", dn[f"inflow_{other}"])
         left, right = (outer_far, outer_near) if self.far_side == 1 else (outer_near, outer_far)
         return {
-            "volume": df["volume"] + dn["volume"] + storage,
+            # written off by the near field, not yet placed in the far field (see reflux)
+            "volume": df["volume"] + dn["volume"] + storage + self._reflux_owed,
             "volume_far": df["volume"],
             "volume_near": dn["volume"],
             "volume_near_buffer": storage,
@@ -223,7 +232,7 @@ class Coupler:
             "interface_into_far": far_iface,
             "interface_into_near": near_state,
             "interface_into_near_fluid": near_iface,
-            "interface_mismatch": far_iface + near_state,
+            "interface_mismatch": far_iface + near_state + self._reflux_owed,
             "interface_throughput": self.throughput,
             "interface_refluxed": self.refluxed,
             "interface_reflux_owed": self._reflux_owed,

@@ -313,6 +313,7 @@ class WCSPH2D:
         self._ob_method = np.zeros(2, dtype=np.int64)
         self._ob_params = np.zeros((2, OB.N_PARAMS))
         self._ob_tau = np.zeros(2)
+        self._mass_tau = np.zeros(2)  # flux-consistency nudge of the buffer velocity (s; 0: off)
         self._ob_zb = np.zeros(2)
         self._ob_xb = np.array([self.x_start, self.x_end])
         # state: h_b, u_b (imposed), h_i, u_i (measured, relaxed)
@@ -366,6 +367,7 @@ class WCSPH2D:
             self._ob_zb[s_] = zb_b
             self._ob_tau[s_] = (b.filter_time if b.filter_time is not None
                                 else 2.0 * self.h / math.sqrt(self.g * max(h0, self.dx)))
+            self._mass_tau[s_] = getattr(b, "mass_time", None) or 0.0
             self._hi[s_], self._ui[s_] = h0, u0
             hb, ub, reg = OB.boundary_state(self._ob_kind[s_], self._ob_method[s_], sgn, h0, u0, zb_b,
                                             p, 0.0, self.g)
@@ -509,6 +511,10 @@ class WCSPH2D:
             hb, ub, reg = OB.boundary_state(self._ob_kind[s_], self._ob_method[s_], sgn, self._hi[s_],
                                             self._ui[s_], self._ob_zb[s_], self._ob_params[s_],
                                             self.time, self.g)
+            if self._mass_tau[s_] > 0.0 and reg <= OB.SUBCRITICAL_OUTFLOW:
+                # booked flux ahead of the particles (acc > 0: booked inflow not carried in)
+                # slows the inward velocity, and the other way round
+                ub += sgn * self._acc[s_] / (max(hb, dx) * self._mass_tau[s_])
             self._hb[s_], self._ub[s_], self._regime[s_] = hb, ub, reg
             self._regime_counts[s_, reg] += 1
         n_free, n_rm, n_add = K.open_convert(

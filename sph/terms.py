@@ -150,13 +150,17 @@ class OpenBoundary:
     measured inside state is relaxed over this time (exponential average; 0:
     none); default 2h / sqrt(g H), the time a long wave crosses one kernel
     support, which smooths the particle noise of the measured depth and leaves
-    waves longer than a few kernel supports untouched.
+    waves longer than a few kernel supports untouched. ``mass_time`` (s,
+    optional): the buffer's velocity is nudged so that the boundary-state
+    flux it books follows what its particles carry: u_b + s acc / (h_b
+    mass_time) in subcritical flow, acc the booked flux not yet carried
+    (bounded by one column); None or 0: off.
     """
 
     name = "open"
 
     def __init__(self, kind, q=math.nan, level=math.nan, wave=None, method="riemann",
-                 filter_time=None):
+                 filter_time=None, mass_time=None):
         if kind not in ("open", "discharge", "level", "wave", "external"):
             raise ValueError(f"open boundary kind = {kind!r}: allowed 'open', 'discharge', 'level', "
                              f"'wave', 'external'")
@@ -173,6 +177,9 @@ class OpenBoundary:
         self.kind, self.q, self.level, self.wave = kind, float(q), float(level), wave
         self.method = method
         self.filter_time = filter_time
+        if mass_time is not None:
+            _check("mass_time", mass_time)
+        self.mass_time = mass_time
 
     def describe(self):
         extra = {"open": "", "discharge": f", q = {self.q:g} m^2/s"

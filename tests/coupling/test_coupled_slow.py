@@ -17,12 +17,13 @@ def test_flagship_runup_against_the_laboratory(tmp_path):
     s = run_scene(load_scene("flagship_solitary_breaking"), tmp_path, progress=False)
     assert s["status"] == "completed", s["reason"]
     # Then the maximum runup is within 10 % of the laboratory R/d (NTHMP's criterion
-    # for laboratory data; measured 0.567 against 0.535, +5.8 %)
+    # for laboratory data; measured 0.521 against 0.535, -2.6 %)
     err = s["error"]
     assert abs(err["relative_error"]) <= 0.10, err
     # and the ledger across the interface closes within 0.5 % of the gross
-    # interface throughput and a few particle volumes (issue 6; measured 0.90 %:
-    # 0.1 % is the exchange lag, the rest an open gap in the SPH buffer's accounting)
+    # interface throughput and a few particle volumes (issue 6; measured 0.09 %, 1.3
+    # particle volumes: the exchange lag; the SPH buffer's write-off, 11 particle volumes,
+    # is refluxed into the far field, without which the defect was 0.81 %)
     led = s["ledger"]["coupled"]
     dx2 = 0.005 ** 2
     assert abs(led["defect"]) <= 0.005 * led["interface_throughput"] + 4 * dx2, led

@@ -161,7 +161,9 @@ def test_reflux_returns_the_near_write_off_to_the_far_field(reflux):
     # (the defect is the interface mismatch either way: what the two models booked)
     assert abs(defect - d["interface_mismatch"]) <= 1e-10, (defect, d["interface_mismatch"])
     if reflux:
-        assert abs(d["interface_refluxed"] - lost) <= 1e-12 * max(lost, 1.0)
+        # (placed, or still owed: it is released over reflux_time)
+        assert abs(d["interface_refluxed"] + d["interface_reflux_owed"] - lost) <= 1e-12
+        assert d["interface_reflux_owed"] < 0.1 * lost
         # what is left is the exchange lag, a few % of the write-off here (0.127 m^2)
         assert abs(defect) <= 0.05 * lost, (defect, lost)
     else:
