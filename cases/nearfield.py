@@ -16,7 +16,10 @@ Keys an open side adds (optional): ``method = "riemann"`` (default: the founding
 talk's Riemann-invariant boundary state) or ``"imposed"`` (fixed velocity at a
 discharge/wave side, fixed depth at a level/open side: the talk's first
 attempt, for comparison); ``filter_time`` (s) over which the measured inside
-state is relaxed (default 2h / sqrt(g H)).
+state is relaxed (default 2h / sqrt(g H)); ``mass_time`` (s, default off):
+integral action that makes the boundary-state flux the buffer books follow
+what its particles carry (see ``sph.terms.OpenBoundary``; on in the shock
+bump, whose outlet otherwise books 2.7 % more than its particles carry).
 
 Keys this project adds (all optional):
 
@@ -57,11 +60,11 @@ ALLOWED = {"x", "dx", "top", "density", "viscosity", "density_diffusion", "left"
            "slip", "column_spacing"}
 OPEN_TYPES = ("open", "discharge", "level", "wave")
 COUPLED_TYPES = ("farfield", "nearfield")
-SIDE_KEYS = {"wall": {"type"}, "open": {"type", "method", "filter_time"},
-             "discharge": {"type", "q", "level", "method", "filter_time"},
-             "level": {"type", "level", "method", "filter_time"},
-             "wave": {"type", "wave", "method", "filter_time"},
-             "farfield": {"type", "method", "filter_time", "profile"}}
+SIDE_KEYS = {"wall": {"type"}, "open": {"type", "method", "filter_time", "mass_time"},
+             "discharge": {"type", "q", "level", "method", "filter_time", "mass_time"},
+             "level": {"type", "level", "method", "filter_time", "mass_time"},
+             "wave": {"type", "wave", "method", "filter_time", "mass_time"},
+             "farfield": {"type", "method", "filter_time", "mass_time", "profile"}}
 MAX_PARTICLES = 5_000_000
 
 
@@ -229,7 +232,7 @@ def _side(b, path, kind):
     if kind == "wall":
         return "wall"
     out = {"type": kind, "method": b.get("method", "riemann"), "q": math.nan, "level": math.nan,
-           "wave": None, "filter_time": None}
+           "wave": None, "filter_time": None, "mass_time": None}
     if kind == "farfield":
         out["profile"] = b.get("profile", "uniform")
         if out["profile"] not in ("uniform", "dispersive"):
@@ -243,6 +246,11 @@ def _side(b, path, kind):
         if ft < 0:
             raise SceneError(f"{path}.filter_time = {ft!r}: must be >= 0")
         out["filter_time"] = ft
+    if "mass_time" in b:
+        mt = _side_number(b, path, "mass_time")
+        if mt < 0:
+            raise SceneError(f"{path}.mass_time = {mt!r}: must be >= 0 (s; 0: off)")
+        out["mass_time"] = mt
     if kind == "discharge":
         out["q"] = _side_number(b, path, "q", required=True)
         out["level"] = _side_number(b, path, "level")
@@ -377,7 +385,8 @@ def build_nearfield(scene):
                              f"x = {xb:g}; an imposed level must leave water at the boundary")
         sides.append(OpenBoundary("external" if b["type"] == "farfield" else b["type"],
                                   q=b["q"], level=b["level"], wave=b["wave"],
-                                  method=b["method"], filter_time=b["filter_time"]))
+                                  method=b["method"], filter_time=b["filter_time"],
+                                  mass_time=b["mass_time"]))
     return WCSPH2D(x0, x1, dx, bed=scene.bed, left=sides[0], right=sides[1], surface=surface, velocity=velocity,
                    gravity=scene.gravity, density=spec["density"], sound_speed=spec["sound_speed"],
                    smoothing_ratio=spec["smoothing_ratio"], cfl=spec["cfl"], viscosity=visc,

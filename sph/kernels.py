@@ -214,9 +214,16 @@ def sort_by_cell(SW, kind_w, pid_w, n_slots, S, kind, pid, cell_start, perm, cel
 # ---------------------------------------------------------------- walls (Adami et al. 2012)
 @njit(cache=True, parallel=True)
 def wall_pressure(S, kind, pid, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx, ncz, reach, h, g,
-                  rho0, b_eos, SW, kind_w, pid_w):
+                  rho0, b_eos, SW, kind_w, pid_w, buf_walls, mid):
     """Pressure and density of every wall particle, extrapolated from the fluid (Adami et al. 2012).
 
+    The buffer particles of an open side count as fluid here where
+    ``buf_walls[side]`` is set (the model sets it in subcritical flow, where the
+    buffer's hydrostatic column continues the fluid's) and not otherwise (in
+    supercritical inflow the buffer's state can differ wholly from the water
+    next to it: a 2 m/s jet into still water raises a water-hammer pressure
+    rho c0 u there that a bed averaged with the jet's hydrostatic pressure does
+    not hold up). Buffer particles left of ``mid`` belong to the left side.
     Walls do not move: each is also copied unchanged into the work arrays
     (``SW``, ``kind_w``, ``pid_w``) that the pair loop fills for the fluid.
     """
@@ -235,8 +242,12 @@ def wall_pressure(S, kind, pid, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx,
             b0 = np.uint64(cell_start[row + max(ix - reach, 0)])
             b1 = np.uint64(cell_start[row + min(ix + reach, ncx - 1) + 1])
             for b in range(b0, b1):
-                if kind[b] != FLUID:
-                    continue
+                kb = kind[b]
+                if kb != FLUID:
+                    if kb != BUFFER:
+                        continue
+                    if not buf_walls[0 if x[b] < mid else 1]:
+                        continue
                 dx = xa - x[b]
                 dz = za - z[b]
                 r2 = dx * dx + dz * dz

@@ -314,6 +314,8 @@ class WCSPH2D:
         self._ob_params = np.zeros((2, OB.N_PARAMS))
         self._ob_tau = np.zeros(2)
         self._mass_tau = np.zeros(2)  # flux-consistency nudge of the buffer velocity (s; 0: off)
+        self._vcorr = np.zeros(2)     # its inward velocity correction (m/s)
+        self._clip_prev = np.zeros(2)
         self._ob_zb = np.zeros(2)
         self._ob_xb = np.array([self.x_start, self.x_end])
         # state: h_b, u_b (imposed), h_i, u_i (measured, relaxed)
@@ -381,6 +383,7 @@ class WCSPH2D:
         self._ob_xm = np.array([self.x_start + 2.0 * self.h, self.x_end - 2.0 * self.h])
         self._ob_zbm = np.array([K.bed_at(x, self._bed_x0, self._bed_dx, self._bed_z) for x in self._ob_xm])
         self._x_mid = 0.5 * (self.x_start + self.x_end)
+        self._buf_walls = np.ones(2, dtype=np.bool_)
         # room for the particles one update may create: a top particle per bin and the
         # seeded columns (at most ceil(h_b / dx) + 1 each) of both sides, for depths up
         # to the ceiling
@@ -512,9 +515,7 @@ class WCSPH2D:
                                             self._ui[s_], self._ob_zb[s_], self._ob_params[s_],
                                             self.time, self.g)
             if self._mass_tau[s_] > 0.0 and reg <= OB.SUBCRITICAL_OUTFLOW:
-                # booked flux ahead of the particles (acc > 0: booked inflow not carried in)
-                # slows the inward velocity, and the other way round
-                ub += sgn * self._acc[s_] / (max(hb, dx) * self._mass_tau[s_])
+                ub -= sgn * self._vcorr[s_]
             self._hb[s_], self._ub[s_], self._regime[s_] = hb, ub, reg
             self._regime_counts[s_, reg] += 1
         n_free, n_rm, n_add = K.open_convert(
@@ -522,6 +523,15 @@ class WCSPH2D:
             self._x_mid, wb, dx, self.layers, self._ob_zb, self._hb, self._acc, self._n_in,
             self._n_out, self._add_x, self._add_z, self._add_side, self._band[0], self._band[1],
             self._acc_clip)
+        for s_ in sides:
+            tau = self._mass_tau[s_]
+            if tau > 0.0:
+                # integral action on the write-off: booked inflow the particles did not carry
+                # (dC > 0) lowers the inward velocity by dC / (h_b tau); leaks over 10 tau
+                d_c = self._acc_clip[s_] - self._clip_prev[s_]
+                self._vcorr[s_] = ((self._vcorr[s_] - d_c / (max(self._hb[s_], dx) * tau))
+                                   * math.exp(-dt / (10.0 * tau)))
+            self._clip_prev[s_] = self._acc_clip[s_]
         if n_rm:
             P.n_free_ids = n_free
             P.deleted += n_rm
@@ -611,8 +621,11 @@ class WCSPH2D:
 
     def _wall_pressure(self):
         P = self.particles
+        # an open side's buffer counts for the walls unless it imposes supercritical inflow
+        self._buf_walls[:] = self._regime != OB.SUPERCRITICAL_INFLOW
         K.wall_pressure(P.S, P.kind, P.pid, self._cell_start, self._wall_idx, self.n_wall,
-                        *self._grid(), self.h, self.g, self.rho0, self.b_eos, P.SW, P.kind_w, P.pid_w)
+                        *self._grid(), self.h, self.g, self.rho0, self.b_eos, P.SW, P.kind_w, P.pid_w,
+                        self._buf_walls, self._x_mid)
 
     def _initial_correction(self):
         """One pair loop with dt = 0: fills the kernel-gradient correction of the initial state."""
@@ -719,7 +732,7 @@ class WCSPH2D:
                 "free_ids": P.free_ids[:P.n_free_ids],
                 "counts": np.array([n, P.created, P.deleted, self.steps, self._since_euler, int(P.dirty)]),
                 "open": np.concatenate([self._hb, self._ub, self._hi, self._ui, self._flux, self._acc,
-                                        self._dsurf, self._acc_clip]),
+                                        self._dsurf, self._acc_clip, self._vcorr, self._clip_prev]),
                 "open_counts": np.concatenate([self._regime, self._regime_counts.ravel(), self._n_in,
                                                self._n_out]),
                 "scalars": np.array([self.time, np.nan if self._dt_prev is None else self._dt_prev,
@@ -750,6 +763,8 @@ class WCSPH2D:
             self._hb[:], self._ub[:], self._hi[:], self._ui[:], self._flux[:], self._acc[:] = o[:6]
             self._dsurf[:] = o[6] if o.shape[0] > 6 else np.nan
             self._acc_clip[:] = o[7] if o.shape[0] > 7 else 0.0
+            if o.shape[0] > 9:
+                self._vcorr[:], self._clip_prev[:] = o[8], o[9]
             c = np.asarray(state["open_counts"], np.int64)
             self._regime[:] = c[:2]
             self._regime_counts[:] = c[2:10].reshape(2, 4)

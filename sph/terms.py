@@ -151,10 +151,11 @@ class OpenBoundary:
     none); default 2h / sqrt(g H), the time a long wave crosses one kernel
     support, which smooths the particle noise of the measured depth and leaves
     waves longer than a few kernel supports untouched. ``mass_time`` (s,
-    optional): the buffer's velocity is nudged so that the boundary-state
-    flux it books follows what its particles carry: u_b + s acc / (h_b
-    mass_time) in subcritical flow, acc the booked flux not yet carried
-    (bounded by one column); None or 0: off.
+    optional): integral action that makes the boundary-state flux the buffer
+    books follow what its particles carry, in subcritical flow: each volume dC
+    its bounded account writes off (booked, not carried) lowers the inward
+    velocity by dC / (h_b mass_time); the correction leaks away over 10
+    mass_time. None or 0: off.
     """
 
     name = "open"

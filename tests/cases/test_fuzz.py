@@ -92,7 +92,7 @@ CONTRACT_KEYS = (
     + [f"{m}.{s}.{k}" for m in ("farfield", "nearfield") for s in ("left", "right")
        for k in BOUNDARY_KEYS]
     # what an open side of the near field adds (cases/nearfield.py)
-    + [f"nearfield.{s}.{k}" for s in ("left", "right") for k in ("method", "filter_time",
+    + [f"nearfield.{s}.{k}" for s in ("left", "right") for k in ("method", "filter_time", "mass_time",
                                                                   "profile")]
     + [f"nearfield.{k}" for k in NEARFIELD_KEYS]
 )
