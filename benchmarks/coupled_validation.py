@@ -13,9 +13,12 @@ Cases (``python benchmarks/coupled_validation.py CASE [options]``):
   SPH region's far end can come back), over the incident amplitude; also
   without subtracting the still-water run. RMS(h_SPH - h_far) at the
   interface while the wave crosses (h_far: the far field's boundary cell;
-  h_SPH: the depth measured 2h inside the SPH region), and the ledger: the
+  h_SPH: the depth the boundary measures 2h inside the SPH region, relaxed
+  over its filter time, and the instantaneous SPH column at x_b + dx/2, the
+  surface at the interface itself), and the ledger: the
   volume each model booked through the interface, their mismatch against the
-  gross throughput. ``--dx`` sets the SPH spacing (default the scene's 1 cm).
+  gross throughput. ``--dx`` sets the SPH spacing (default the scene's 1 cm), ``--filter-time``
+  the SPH side's measurement filter (default the scene's).
 - ``regular``: the scene ``coupled_regular_waves`` (kh = 0.5) and the far
   field alone on [-8, 11] m: the amplitude of the forcing harmonic at each
   gauge over t = 9..13.5 s (after the wave front, before the SPH region's open
@@ -58,7 +61,9 @@ def solitary(dx=None, gauge=-1.5, t_end=5.0, extra=()):
     def rec_coupled(m):
         hf, _ = m.far.interface_state(1)
         hn, _ = m.near.interface_state(0)
-        return m.time, float(m.far.eta_at(np.array([gauge]))[0]), hf, hn, m.throughput
+        # the SPH surface at the interface itself (the column at x_b + dx/2, instantaneous)
+        hc = float(m.near.columns(np.array([m.near.x_start + 0.5 * m.near.dx])).depth[0])
+        return m.time, float(m.far.eta_at(np.array([gauge]))[0]), hf, hn, m.throughput, hc
     sc = load_scene("coupled_solitary", overrides=over)
     m, c, wall = _run(sc, t_end, rec_coupled)
     d = m.diagnostics()
@@ -77,12 +82,15 @@ def solitary(dx=None, gauge=-1.5, t_end=5.0, extra=()):
     noise = float(np.max(np.abs(s[:, 1]))) / a
     wave = (c[:, 2] - h0) > 0.05 * a
     rms = float(np.sqrt(np.mean((c[wave, 2] - c[wave, 3]) ** 2)))
+    rms_col = float(np.sqrt(np.mean((c[wave, 2] - c[wave, 5]) ** 2)))
     print(f"coupled_solitary (SPH dx = {m.near.dx:g} m, {m.near.n_fluid0} fluid particles, "
           f"{m.substeps / m.steps:.1f} substeps per far step, {wall:.0f} s):")
     print(f"  reflected / incident at x = {gauge:g} m: {net:.4f} (still-water noise subtracted), "
           f"{raw:.4f} raw; still-water noise alone {noise:.4f}")
     print(f"  RMS(h_SPH - h_far) at the interface while the wave crosses: {1000 * rms:.3f} mm = "
-          f"{rms / m.near.dx:.3f} dx = {rms / a:.3f} H")
+          f"{rms / m.near.dx:.3f} dx = {rms / a:.3f} H (SPH: the boundary's relaxed measurement 2h "
+          f"inside); {1000 * rms_col:.3f} mm = {rms_col / m.near.dx:.3f} dx = {rms_col / a:.3f} H "
+          f"(SPH: its column at x_b + dx/2, instantaneous)")
     print(f"  ledger: into near {d['interface_into_near']:.6g} m^2, into far {d['interface_into_far']:.6g}, "
           f"mismatch {d['interface_mismatch']:.3g} = {d['interface_mismatch'] / d['interface_throughput']:.4f} "
           f"of the throughput {d['interface_throughput']:.4g} m^2 "
@@ -92,12 +100,12 @@ def solitary(dx=None, gauge=-1.5, t_end=5.0, extra=()):
           f"= {(ov['exchange'] + ov['sampling']) / ov['near_steps']:.4f} of the SPH time")
 
 
-def regular(window=(9.0, 13.5)):
+def regular(window=(9.0, 13.5), extra=()):
     """Regular waves through the interface: amplitudes in SPH against the far field alone, reflection."""
     from cases.scene import UNSET, load_scene
     from cases.validation import _harmonic
     from waves1d.dispersion import model_wavenumber
-    sc = load_scene("coupled_regular_waves")
+    sc = load_scene("coupled_regular_waves", overrides=list(extra))
     xs = np.array(sc.output.gauges)
     wave = sc.farfield.left.wave
     omega = 2 * math.pi / wave["period"]
@@ -158,12 +166,17 @@ def main(argv=None):
     p.add_argument("--dx", type=float, default=None)
     p.add_argument("--profile", choices=("uniform", "dispersive"), default=None,
                    help="buffer kinematics at the coupled side (default: the scene's)")
+    p.add_argument("--filter-time", type=float, default=None,
+                   help="the SPH side's measurement filter time, s (default: the scene's)")
     a = p.parse_args(argv)
     if a.case == "solitary":
         extra = [] if a.profile is None else [("nearfield.left.profile", a.profile)]
+        if a.filter_time is not None:
+            extra.append(("nearfield.left.filter_time", a.filter_time))
         solitary(a.dx, extra=extra)
     elif a.case == "regular":
-        regular()
+        regular(extra=[] if a.filter_time is None else
+                [("nearfield.left.filter_time", a.filter_time)])
     else:
         if not a.dirs:
             sys.exit("flagship: give the run folder of flagship_solitary_breaking (and of flagship_full_sph)")

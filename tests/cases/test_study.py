@@ -361,7 +361,7 @@ def test_a_study_varies_the_interface_and_the_scene_itself():
     study = st.load_study(st.STUDIES_DIR / "flagship_interface.toml")
     _, _, variants, _ = st.prepare(study)
     # Then 'interface' moves both regions' meeting x together
-    for (_, _, values, raw, _), x in zip(variants, (-2.25, -1.75, -1.4)):
+    for (_, _, values, raw, _), x in zip(variants, (-2.0, -1.75, -1.4)):
         assert raw["farfield"]["x"][1] == x and raw["nearfield"]["x"][0] == x
     study = st.load_study(st.STUDIES_DIR / "flagship_coupled_vs_full.toml")
     _, _, variants, _ = st.prepare(study)

@@ -33,10 +33,9 @@ def test_flagship_runup_against_the_laboratory(tmp_path):
     assert ov["substeps_per_step"] > 5
 
 
-@pytest.mark.xfail(strict=False, reason="measured (session 2): the maximum runup 0.0728 m is 16 % "
-                   "below the analytic 0.0865 m (no-slip bed, alpha = 0.005: friction over the "
-                   "long thin swash), and a particle crosses the bed by 0.6 dx next to the "
-                   "coupled side's buffer at t = 25.8 s in the rundown")
+@pytest.mark.xfail(strict=False, reason="measured (session 3): the maximum runup 0.0806 m is 6.4 % "
+                   "below the analytic 0.0861 m on the free-slip bed (session 2, no-slip: -16 % "
+                   "and a bed crossing at t = 25.8 s, gone since)")
 def test_nonbreaking_runup_against_the_analytic_value(tmp_path):
     # Given the same beach at H/d = 0.0185 (d = 1 m), the wave handed to SPH at a
     # still depth of 0.1 m (about 10 minutes on 2 cores)
