@@ -34,8 +34,9 @@ def test_flagship_runup_against_the_laboratory(tmp_path):
 
 
 @pytest.mark.xfail(strict=False, reason="measured (session 3): the maximum runup 0.0806 m is 6.4 % "
-                   "below the analytic 0.0861 m on the free-slip bed (session 2, no-slip: -16 % "
-                   "and a bed crossing at t = 25.8 s, gone since)")
+                   "below the analytic 0.0861 m on the free-slip bed (session 2, no-slip: -16 %); "
+                   "with alpha = 0.002 the runup is 0.0819 m (-4.9 %) but a particle crosses the "
+                   "bed next to the coupled side's buffer at t = 25.1 s in the rundown")
 def test_nonbreaking_runup_against_the_analytic_value(tmp_path):
     # Given the same beach at H/d = 0.0185 (d = 1 m), the wave handed to SPH at a
     # still depth of 0.1 m (about 10 minutes on 2 cores)
