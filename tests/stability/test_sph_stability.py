@@ -374,8 +374,10 @@ def test_solitary_wave_breaking_on_a_beach(ratio, duration):
     dx = d / ratio
     k = math.sqrt(3 * a / (4 * d * d * (d + a)))
     crest = -4.0 / k                      # eta(x = 0, t = 0) = a sech^2(4) = 1.3e-3 a
-    # c0 = 25 m/s >= 10 u_max: the fastest particle (the run-up tongue) stays below 2 m/s
-    m = WCSPH2D(0.0, 4.3, dx, bed=beach(d, 0.1, 0.3), surface=0.0, sound_speed=25.0,
+    # c0 = 30 m/s >= 10 u_max: the fastest particle (the jet and run-up tongue) reaches 2.8 m/s
+    # at dx = d/16 (measured at c0 = 25: 2.81 m/s, above c0/10; the breaker's phase speed
+    # sqrt(g (d + a)) is 1.77 m/s and the tongue's sqrt(2 g R) about 2.4 m/s)
+    m = WCSPH2D(0.0, 4.3, dx, bed=beach(d, 0.1, 0.3), surface=0.0, sound_speed=30.0,
                 left=OpenBoundary("wave", wave={"kind": "solitary", "amplitude": a, "crest": crest}),
                 right=None, **terms(alpha=0.1))
     n0 = m.particles.count(K.FLUID) + m.particles.count(K.BUFFER)
