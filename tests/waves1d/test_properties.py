@@ -350,3 +350,27 @@ def test_second_order_convergence_on_a_smooth_simple_wave(limiter, order):
     # own error (1/64 of the 800-cell error) and pre-asymptotic terms, and still fails for
     # a scheme degraded to first order (order ~1).
     assert np.all(observed > 1.8), (errors, observed)
+
+
+def test_add_volume_books_what_it_places_and_keeps_cells_wet():
+    # Given a lake at rest, 0.1 m deep, 100 cells of 1 cm, open on the right
+    from waves1d import Open, ShallowWater1D
+    m = ShallowWater1D(0.0, 1.0, 100, right=Open())
+    m.set_state(np.full(100, 0.1), 0.2)
+    v0, in0 = m.volume(), m.diagnostics_inflow(1)
+    # When 1e-4 m^2 is put within 0.2 m of the right side (the coupler's reflux)
+    left = m.add_volume(1, 1e-4, 0.2)
+    # Then all of it is placed, only in the last 20 cells, weighted towards the side,
+    # booked as inflow through that side, and the velocity is kept
+    assert left == 0.0
+    assert abs(m.volume() - v0 - 1e-4) <= 1e-15
+    assert abs(m.diagnostics_inflow(1) - in0 - 1e-4) <= 1e-15
+    dh = m.h - 0.1
+    assert np.all(dh[:80] == 0.0) and np.all(dh[80:] > 0.0) and dh[-1] > dh[80]
+    assert np.allclose(m.u, 0.2, rtol=0, atol=1e-15)
+    # and a removal larger than half the water there takes at most half of each cell,
+    # returning the rest
+    big = -0.5
+    left = m.add_volume(1, big, 0.2)
+    assert left < 0.0 and np.all(m.h >= 0.05 - 1e-12)
+    assert abs((m.volume() - v0 - 1e-4) - (big - left)) <= 1e-12
