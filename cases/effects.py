@@ -286,7 +286,8 @@ def report_nearfield(scene, model):
     lines.append("  density diffusion: " + ("present" if "density diffusion" in terms else
                  "absent: pressure noise grows; add nearfield.density_diffusion"))
     lines.append("  kernel-gradient correction: " + (
-        "present (removes the ~2.5 % hydrostatic bias at h = 1.3 dx)" if "correction" in terms
+        "present (removes the ~2.5 % hydrostatic bias at h = 1.3 dx; costs ~17 % of a step: "
+        "droppable where a 2.5 % bias of the bed pressure is acceptable)" if "correction" in terms
         else "absent: bed pressure about 2.5 % above hydrostatic at h = 1.3 dx"))
     lines.append("  surface tension: not needed (Weber number >> 1 at these scales; not modelled)")
     return lines
