@@ -204,7 +204,7 @@ def _froude(scene, model):
 NU_WATER = 1.0e-6  # kinematic viscosity of water at 20 C (m^2/s)
 
 
-def _nearfield_speed(scene, depth, g):
+def _nearfield_speed(scene, nearfield, depth, g):
     """Largest speed the near field should expect (m/s) and what sets it.
 
     Candidates: free fall over the deepest water, sqrt(2 g H) (dam breaks, the
@@ -219,7 +219,7 @@ def _nearfield_speed(scene, depth, g):
         a = sol.amplitude
         cand.append((math.sqrt(g * (depth + a)), "the wave's phase speed sqrt(g (H + a))"))
     for side in ("left", "right"):
-        b = scene.nearfield.get(side, {}) if isinstance(scene.nearfield, dict) else {}
+        b = nearfield.get(side, {})
         if isinstance(b, dict) and b.get("type") == "discharge" and depth > 0:
             cand.append((abs(float(b.get("q", 0.0))) / max(depth, 1e-9), f"the {side} inflow q/H"))
     return max(cand)
@@ -245,7 +245,8 @@ def report_nearfield(scene, model):
     else:
         lev = scene.initial.level
     depth = float(np.max(np.maximum(lev - zb(xs), 0.0)))
-    u_max, what = _nearfield_speed(scene, depth, g)
+    nearfield = scene.nearfield if isinstance(scene.nearfield, dict) else {}
+    u_max, what = _nearfield_speed(scene, nearfield, depth, g)
     c0 = d["sound_speed"]
     lines = ["effects this scene calls for (near field):"]
     lines.append(f"  deepest water {depth:.3g} m = {depth / d['dx']:.3g} particle spacings "
@@ -263,7 +264,6 @@ def report_nearfield(scene, model):
         lines.append(f"  Reynolds number U H / nu_water = {re_phys:.3g}: "
                      + ("turbulent (breaking, bores): SPH resolves the large eddies only"
                         if re_phys > 1e4 else "laminar to transitional"))
-        nearfield = scene.nearfield if isinstance(scene.nearfield, dict) else {}
         visc = nearfield.get("viscosity") or {}
         slip = nearfield.get("slip", "no-slip")
         if visc.get("model") == "artificial":

@@ -611,21 +611,20 @@ def _move_interface(raw, value):
     fx = far.get("x") if far else None
     nx = near.get("x") if near else None
     ok = (isinstance(fx, list) and isinstance(nx, list) and len(fx) == 2 and len(nx) == 2)
+    # (seaward region, its name, landward region, its name): far then near, or the mirror
     if ok and fx[1] == nx[0]:
-        if not fx[0] < value < nx[1]:
-            raise SceneError(f"--set interface={value:g}: must lie inside ({fx[0]:g}, {nx[1]:g}), "
-                             f"between the far field's start and the near field's end")
-        far["x"] = [fx[0], float(value)]
-        near["x"] = [float(value), nx[1]]
+        lo, lo_name, hi, hi_name = far, "far field", near, "near field"
     elif ok and fx[0] == nx[1]:
-        if not nx[0] < value < fx[1]:
-            raise SceneError(f"--set interface={value:g}: must lie inside ({nx[0]:g}, {fx[1]:g}), "
-                             f"between the near field's start and the far field's end")
-        near["x"] = [nx[0], float(value)]
-        far["x"] = [float(value), fx[1]]
+        lo, lo_name, hi, hi_name = near, "near field", far, "far field"
     else:
         raise SceneError("--set interface: only for a coupled scene whose farfield.x and "
                          "nearfield.x meet at one x")
+    x0, x1 = lo["x"][0], hi["x"][1]
+    if not x0 < value < x1:
+        raise SceneError(f"--set interface={value:g}: must lie inside ({x0:g}, {x1:g}), "
+                         f"between the {lo_name}'s start and the {hi_name}'s end")
+    lo["x"] = [x0, float(value)]
+    hi["x"] = [float(value), x1]
 
 
 def apply_overrides(raw, overrides):

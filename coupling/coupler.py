@@ -106,7 +106,6 @@ class Coupler:
         self.reflux_time = float(reflux_time)
         self.refluxed = 0.0          # volume handed back to the far field (m^2)
         self._reflux_owed = 0.0      # written off, not yet placed (m^2)
-        self._clip_seen = near.account_clipped(self.near_side) if self.reflux else 0.0
         self.components = {far.name: far, near.name: near}
         far.step_seconds = 0.0
         near.step_seconds = 0.0
@@ -153,6 +152,7 @@ class Coupler:
         n = max(1, math.ceil(dt / max(self.near.max_dt(), dt / self.max_substeps) - 1e-9))
         sub = dt / n
         acc_h = acc_u = 0.0
+        clip0 = self.near.account_clipped(self.near_side) if self.reflux else 0.0
         ts = wallclock.perf_counter()
         inner = 0.0
         for k in range(n):
@@ -177,9 +177,7 @@ class Coupler:
         self._near_avg = (acc_h / dt, acc_u / dt)
         # 4. reflux: the near buffer's new write-off back into the far field
         if self.reflux:
-            clip = self.near.account_clipped(self.near_side)
-            owed = self._reflux_owed + (clip - self._clip_seen)
-            self._clip_seen = clip
+            owed = self._reflux_owed + (self.near.account_clipped(self.near_side) - clip0)
             if owed != 0.0:
                 # released over reflux_time: a volume dumped at once would leave as a
                 # pair of surface bumps ~V / (2 width); released at a rate S it leaves
@@ -252,7 +250,7 @@ class Coupler:
                                    self.substeps, self.far.step_seconds, self.near.step_seconds,
                                    self.throughput] + (list(self._kin) if self._kin is not None
                                                        else [np.nan, np.nan])
-                                  + [self.refluxed, self._reflux_owed, self._clip_seen])
+                                  + [self.refluxed, self._reflux_owed])
         return out
 
     def load_state(self, state):
@@ -262,8 +260,8 @@ class Coupler:
         t, h, u, steps, sub, fs, ns = c[:7]
         self.throughput = float(c[7]) if len(c) > 7 else 0.0
         self._kin = (float(c[8]), float(c[9])) if len(c) > 9 and np.isfinite(c[8]) else None
-        if len(c) > 12:
-            self.refluxed, self._reflux_owed, self._clip_seen = (float(v) for v in c[10:13])
+        if len(c) > 11:
+            self.refluxed, self._reflux_owed = float(c[10]), float(c[11])
         self.time, self._near_avg = float(t), (float(h), float(u))
         self.steps, self.substeps = int(steps), int(sub)
         self.far.step_seconds, self.near.step_seconds = float(fs), float(ns)

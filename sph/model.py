@@ -315,7 +315,6 @@ class WCSPH2D:
         self._ob_tau = np.zeros(2)
         self._mass_tau = np.zeros(2)  # flux-consistency nudge of the buffer velocity (s; 0: off)
         self._vcorr = np.zeros(2)     # its inward velocity correction (m/s)
-        self._clip_prev = np.zeros(2)
         self._ob_zb = np.zeros(2)
         self._ob_xb = np.array([self.x_start, self.x_end])
         # state: h_b, u_b (imposed), h_i, u_i (measured, relaxed)
@@ -518,6 +517,7 @@ class WCSPH2D:
                 ub -= sgn * self._vcorr[s_]
             self._hb[s_], self._ub[s_], self._regime[s_] = hb, ub, reg
             self._regime_counts[s_, reg] += 1
+        clip0 = self._acc_clip.copy()
         n_free, n_rm, n_add = K.open_convert(
             S, P.kind, P.pid, P.n_used, P.free_ids, P.n_free_ids, self._open_flags, self._ob_xb,
             self._x_mid, wb, dx, self.layers, self._ob_zb, self._hb, self._acc, self._n_in,
@@ -528,10 +528,9 @@ class WCSPH2D:
             if tau > 0.0:
                 # integral action on the write-off: booked inflow the particles did not carry
                 # (dC > 0) lowers the inward velocity by dC / (h_b tau); leaks over 10 tau
-                d_c = self._acc_clip[s_] - self._clip_prev[s_]
+                d_c = self._acc_clip[s_] - clip0[s_]
                 self._vcorr[s_] = ((self._vcorr[s_] - d_c / (max(self._hb[s_], dx) * tau))
                                    * math.exp(-dt / (10.0 * tau)))
-            self._clip_prev[s_] = self._acc_clip[s_]
         if n_rm:
             P.n_free_ids = n_free
             P.deleted += n_rm
@@ -732,7 +731,7 @@ class WCSPH2D:
                 "free_ids": P.free_ids[:P.n_free_ids],
                 "counts": np.array([n, P.created, P.deleted, self.steps, self._since_euler, int(P.dirty)]),
                 "open": np.concatenate([self._hb, self._ub, self._hi, self._ui, self._flux, self._acc,
-                                        self._dsurf, self._acc_clip, self._vcorr, self._clip_prev]),
+                                        self._dsurf, self._acc_clip, self._vcorr]),
                 "open_counts": np.concatenate([self._regime, self._regime_counts.ravel(), self._n_in,
                                                self._n_out]),
                 "scalars": np.array([self.time, np.nan if self._dt_prev is None else self._dt_prev,
@@ -763,8 +762,8 @@ class WCSPH2D:
             self._hb[:], self._ub[:], self._hi[:], self._ui[:], self._flux[:], self._acc[:] = o[:6]
             self._dsurf[:] = o[6] if o.shape[0] > 6 else np.nan
             self._acc_clip[:] = o[7] if o.shape[0] > 7 else 0.0
-            if o.shape[0] > 9:
-                self._vcorr[:], self._clip_prev[:] = o[8], o[9]
+            if o.shape[0] > 8:
+                self._vcorr[:] = o[8]
             c = np.asarray(state["open_counts"], np.int64)
             self._regime[:] = c[:2]
             self._regime_counts[:] = c[2:10].reshape(2, 4)
