@@ -4,7 +4,8 @@
 
 CASE: uniform, bump_subcritical, bump_shock, pulse_open, pulse_level,
 pulse_discharge, pulse_wall (the pulse scene with a plain wall on the right:
-the reference of the level and discharge coefficients), pulse_open_imposed,
+the reference of the level and discharge coefficients), pulse_sgn_level,
+pulse_sgn_wall (the same pulse in the SGN far field: what dispersion alone does), pulse_open_imposed,
 pulse_level_imposed, pulse_discharge_imposed, throughput. Each drives the shipped scene's model
 directly (the run loop would write files we do not need) and prints one JSON
 line. Costs: see each scene file's header.
@@ -254,6 +255,12 @@ def pulse(kind, method="riemann", dx=0.02, duration=12.0, alpha=None, series=Fal
     inc = float(np.max(e[t < t_split]))
     late = e[is_late]
     ref = float(late[np.argmax(np.abs(late))])
+    # by volume: the reflected pulse's integral over the same windows. A level side returns a
+    # depression, which is no permanent form: it disperses into a train and its peak falls on
+    # the way back (the SGN far field with an exact level side, same geometry: peak coefficient
+    # -0.79 at x = 3 m, -0.95 at x = 7 m, volume -0.95), while its volume stays
+    wt = np.gradient(t)
+    vol = float(np.sum((e * wt)[is_late]) / np.sum((e * wt)[t < t_split]))
     # the same windows on the linear characteristic split of the gauge, eta = eta_+ + eta_-,
     # eta_+- = (eta +- h0 u / c0) / 2: the left-going part alone is the reflection, free of
     # what the raw surface also holds there (the generator's trailing right-going waves,
@@ -273,10 +280,54 @@ def pulse(kind, method="riemann", dx=0.02, duration=12.0, alpha=None, series=Fal
     late_n = n_m[(t >= t7) & (t <= t7 + 3.0)]
     ref_n = float(late_n[np.argmax(np.abs(late_n))])
     return {"case": f"pulse_{kind}", "method": method, "dx": m.dx, "incident": inc, "reflected": ref,
-            "coefficient": ref / inc, "incident_split": inc_s, "reflected_split": ref_s,
+            "coefficient": ref / inc, "coefficient_volume": vol, "incident_split": inc_s, "reflected_split": ref_s,
             "coefficient_split": ref_s / inc_s, "incident_near": inc_n, "reflected_near": ref_n,
             "coefficient_near": ref_n / inc_n, "ledger": _ledger(m, d0), "steps": m.steps,
             **({"series": {"t": t, "eta3": e, "u3": u, "eta7": e7, "u7": u7}} if series else {})}
+
+
+def pulse_sgn(kind, cells=1600):
+    """The sign test's pulse in the dispersive far field (SGN, alpha = 1.159): what the side implies.
+
+    Same depth, pulse, gauges and windows as ``pulse``; the channel runs from
+    x = -8 m (open) to the side ``kind`` ("level" or "wall") at x = 8 m, dx = 1 cm.
+    A 1D level side holds h exactly, so its coefficient by volume is the
+    reference -1 less what leaves the window, and its peak coefficient shows
+    what dispersion alone does to a returned depression on the way to a gauge.
+    """
+    import tempfile
+    from pathlib import Path
+    from cases.build import build_farfield
+    right = '{type = "level", level = 0.2}' if kind == "level" else '{type = "wall"}'
+    text = (f'name = "pulse_sgn_{kind}"\nduration = 12.0\n[bed]\npoints = [[-8.0, 0.0]]\n'
+            '[initial]\nlevel = 0.2\nsolitary = {amplitude = 0.02, crest = -2.0}\n'
+            f'[farfield]\nx = [-8.0, 8.0]\ncells = {int(cells)}\n'
+            'dispersion = {model = "sgn", alpha = 1.159}\nleft = {type = "open"}\n'
+            f'right = {right}\n')
+    with tempfile.TemporaryDirectory() as d:
+        f = Path(d) / f"pulse_sgn_{kind}.toml"
+        f.write_text(text)
+        sc = load_scene(str(f))
+    m = build_farfield(sc)
+    ts, e3, e7 = [], [], []
+    while m.time < sc.duration - 1e-12:
+        m.step(min(m.max_dt(), sc.duration - m.time))
+        e = m.eta_at(np.array([3.0, 7.0]))
+        ts.append(m.time)
+        e3.append(float(e[0]) - 0.2)
+        e7.append(float(e[1]) - 0.2)
+    t, e, e7 = np.array(ts), np.array(e3), np.array(e7)
+    c = math.sqrt(G * 0.22)
+    t_split = (5.0 + 2.5) / c + 1.7
+    is_late = (t >= t_split) & (t <= 15.0 / c + 1.5)
+    late = e[is_late]
+    t7 = 9.0 / c + 0.5
+    late7 = e7[(t >= t7) & (t <= t7 + 3.0)]
+    wt = np.gradient(t)
+    return {"case": f"pulse_sgn_{kind}", "cells": int(cells),
+            "coefficient": float(late[np.argmax(np.abs(late))] / np.max(e[t < t_split])),
+            "coefficient_volume": float(np.sum((e * wt)[is_late]) / np.sum((e * wt)[t < t_split])),
+            "coefficient_near_raw": float(late7[np.argmax(np.abs(late7))] / np.max(e7[t < t7]))}
 
 
 def throughput(dx=0.02, steps=600):
@@ -300,6 +351,8 @@ def throughput(dx=0.02, steps=600):
 CASES = {"uniform": uniform, "bump_subcritical": bump_subcritical, "bump_shock": bump_shock,
          "throughput": throughput}
 CASES["pulse_wall"] = lambda *a: pulse("wall", "riemann", *a)
+CASES["pulse_sgn_level"] = lambda *a: pulse_sgn("level", *map(int, a))
+CASES["pulse_sgn_wall"] = lambda *a: pulse_sgn("wall", *map(int, a))
 for _k in ("open", "level", "discharge"):
     CASES[f"pulse_{_k}"] = (lambda k: lambda *a: pulse(k, "riemann", *a))(_k)
     CASES[f"pulse_{_k}_imposed"] = (lambda k: lambda *a: pulse(k, "imposed", *a))(_k)

@@ -51,10 +51,9 @@ def pulse_wall():
     """The same pulse against a plain wall in place of the side: what the path costs.
 
     A wall reflects +1 exactly (no water crosses it); in SPH the pulse still
-    loses on its way from a gauge to the boundary and back (at dx = 2 cm,
-    alpha = 0.02: the wall scores +0.946 at x = 3 m, a 10 m round trip, and
-    +0.980 on the split at x = 7 m, 2 m; measured: level -0.874 / -0.947, i.e.
-    -0.92 / -0.97 relative; discharge +0.971 / +1.003, i.e. +1.03 / +1.02). The level and discharge sides'
+    loses on its way from a gauge to the boundary and back (dx = 2 cm, alpha = 0.02,
+    final code of session 4: peak +0.920 at x = 3 m, a 10 m round trip, +0.959 on the
+    split at x = 7 m, 2 m; by volume +1.013 at x = 3 m). The level and discharge sides'
     coefficients are measured relative to it.
     """
     return V.pulse("wall", "riemann", 0.02, 12.0)
@@ -64,14 +63,21 @@ def pulse_wall():
 @pytest.mark.parametrize("kind, sign", [("level", -1.0), ("discharge", 1.0)])
 def test_pulse_sign_acceptance(kind, sign, pulse_wall):
     # issue 5: a level side reflects inverted (-1: it holds h), a discharge q = 0 side upright
-    # (+1: it holds u = 0, a wall), each |coefficient| within 10 % of 1. The coefficient is
-    # reflected / incident peak at the same gauge divided by the wall's in the same geometry, so
-    # that the pulse's own loss on the path to the boundary and back (which a wall shows too)
-    # is not charged to the boundary; at x = 3 m on the raw surface (the scene's gauge) and at
-    # x = 7 m on the characteristic split (1 m from the boundary, the depression that a level side
-    # returns has dispersed less there).
+    # (+1: it holds u = 0, a wall), each |coefficient| within 10 % of 1. Each coefficient is
+    # divided by the wall's in the same geometry, so that the pulse's own loss on the path to
+    # the boundary and back (which a wall shows too) is not charged to the boundary:
+    # - at x = 3 m (the scene's gauge, 5 m from the side) by volume: the reflected pulse's
+    #   integral over its window against the incident one's. Not the peak: a returned
+    #   depression is no permanent form and disperses on the way back; the SGN far field with
+    #   an exact level side in the same geometry gives -0.79 by peak there, -0.95 by volume
+    #   (test_sign_reference.py); SPH measured -0.825 by peak, i.e. -0.896 relative (printed)
+    #   and -0.931 by volume, i.e. -0.919 relative (session 4);
+    # - at x = 7 m (1 m from the side) by peak on the characteristic split (the SGN model:
+    #   -0.95 raw there; SPH -0.882, i.e. -0.920 relative).
     r = V.pulse(kind, "riemann", 0.02, 12.0)
-    assert pulse_wall["coefficient"] > 0.0 and pulse_wall["coefficient_near"] > 0.0
-    for key in ("coefficient", "coefficient_near"):
+    print(kind, {k: r[k] for k in ("coefficient", "coefficient_volume", "coefficient_near")},
+          "wall", {k: pulse_wall[k] for k in ("coefficient", "coefficient_volume", "coefficient_near")})
+    assert pulse_wall["coefficient_volume"] > 0.0 and pulse_wall["coefficient_near"] > 0.0
+    for key in ("coefficient_volume", "coefficient_near"):
         c = r[key] / pulse_wall[key]
         assert 0.9 <= sign * c <= 1.1, (key, r[key], pulse_wall[key])
