@@ -661,13 +661,16 @@ class WCSPH2D:
                  or not 0.8 <= dt / prev <= 1.25)
         span = dt if euler else prev + dt
         kgc_update = self.steps % self.kgc_every == 0
-        chunksize = numba.set_parallel_chunksize(1)
+        threaded = numba.get_num_threads() > 1
+        if threaded:
+            chunksize = numba.set_parallel_chunksize(1)
         K.force_and_update(P.S, P.kind, P.pid, self._cell_start, self._fluid_idx, self.n_fluid,
                            self._wall_idx, self.n_wall, P.SW, P.kind_w, P.pid_w, self._stats,
                            *self._grid(), self.h, self.mass, self.g, self.c0, dt, span, euler,
                            self._alpha, self._nu, self._delta, self._hydro_dg, self._kgc,
                            kgc_update, self.wall_viscosity)
-        numba.set_parallel_chunksize(chunksize)
+        if threaded:
+            numba.set_parallel_chunksize(chunksize)
         self._sort(P.n_used)
         self._vmax, self._amax = K.max_stats(self._stats, self.n_fluid)
         self._since_euler = 0 if euler else self._since_euler + 1
