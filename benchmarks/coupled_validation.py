@@ -29,6 +29,10 @@ Cases (``python benchmarks/coupled_validation.py CASE [options]``):
   ``wavecouple run`` and prints runup against the laboratory, the ledger, the
   coupling overhead and the subcycling ratio, and the runup and wall time
   against the full-SPH reference.
+- ``breaking_slope RUN_DIR``: reads a run folder of ``coupled_breaking_slope``
+  (Hansen & Svendsen 1979, test 031041) and prints the wave height and setup
+  at the gauges on the data's x over the last six periods, and the largest
+  height error in the surf zone.
 
 Prints figures; asserts nothing.
 """
@@ -159,9 +163,54 @@ def flagship(run_dir, full_dir=None):
               f"{f['wall_seconds']['total'] / s['wall_seconds']['total']:.1f}x the coupled run")
 
 
+def breaking_slope(run_dir, periods=6, period=3.33, surf_from=9.3, still=3.0):
+    """Wave height and setup of a ``coupled_breaking_slope`` run against Hansen & Svendsen (1979).
+
+    From the run folder's gauges.nc: at each gauge, over the last ``periods``
+    whole wave periods, H = the mean over those periods of (max - min) of eta,
+    setup = the mean of eta; compared at the gauges that sit on the data's x
+    (surf zone: x >= ``surf_from``, past the break point near 9.15 m).
+    """
+    import xarray as xr
+    from cases.references import load_hansen_svendsen
+    xd, Hd, Sd = load_hansen_svendsen()
+    with xr.open_dataset(Path(run_dir) / "gauges.nc") as ds:
+        t = ds.time.values
+        eta = ds.eta.values
+        xg = ds.x.values
+    t1 = t[-1]
+    out = {"run": str(run_dir), "periods": periods, "t_end": float(t1), "gauges": []}
+    for j, x in enumerate(xg):
+        k = int(np.argmin(np.abs(xd - x)))
+        if abs(xd[k] - x) > 1e-3:
+            continue
+        hs = []
+        for p in range(periods):
+            sel = (t > t1 - (p + 1) * period) & (t <= t1 - p * period)
+            hs.append(float(np.ptp(eta[sel, j])))
+        sel = t > t1 - periods * period
+        # the setup from the gauge's own still-water reading (t < still: before the first wave
+        # reaches any gauge): SPH's kernel-sum surface stands ~0.3 dx above the still level
+        zero = float(np.mean(eta[t < still, j]))
+        H, S = float(np.mean(hs)), float(np.mean(eta[sel, j])) - zero
+        out["gauges"].append({"x": float(x), "H": H, "H_data": float(Hd[k]),
+                              "H_rel_error": H / Hd[k] - 1.0, "setup": S, "setup_data": float(Sd[k]),
+                              "H_spread": float(np.ptp(hs)), "still_reading": zero})
+        print(f"x = {x:6.3f} m  H = {H:.4f} m (data {Hd[k]:.4f}, {100 * (H / Hd[k] - 1):+5.1f} %)  "
+              f"setup {1000 * S:+6.2f} mm (data {1000 * Sd[k]:+6.2f})")
+    surf = [g for g in out["gauges"] if g["x"] >= surf_from]
+    if surf:
+        out["surf_H_max_rel_error"] = max(abs(g["H_rel_error"]) for g in surf)
+        out["surf_setup_mean"] = float(np.mean([g["setup"] for g in surf]))
+        out["surf_setup_mean_data"] = float(np.mean([g["setup_data"] for g in surf]))
+        print(f"surf zone (x >= {surf_from} m): max |H error| {100 * out['surf_H_max_rel_error']:.1f} %; "
+              f"mean setup {1000 * out['surf_setup_mean']:+.2f} mm (data {1000 * out['surf_setup_mean_data']:+.2f})")
+    return out
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("case", choices=("solitary", "regular", "flagship"))
+    p.add_argument("case", choices=("solitary", "regular", "flagship", "breaking_slope"))
     p.add_argument("dirs", nargs="*")
     p.add_argument("--dx", type=float, default=None)
     p.add_argument("--profile", choices=("uniform", "dispersive"), default=None,
@@ -177,6 +226,10 @@ def main(argv=None):
     elif a.case == "regular":
         regular(extra=[] if a.filter_time is None else
                 [("nearfield.left.filter_time", a.filter_time)])
+    elif a.case == "breaking_slope":
+        if not a.dirs:
+            sys.exit("breaking_slope: give the run folder of coupled_breaking_slope")
+        breaking_slope(a.dirs[0])
     else:
         if not a.dirs:
             sys.exit("flagship: give the run folder of flagship_solitary_breaking (and of flagship_full_sph)")

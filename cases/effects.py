@@ -63,7 +63,7 @@ def _waves(scene):
             xb = far.x[0] if side == "left" else far.x[1]
             d = ini.level_at(xb) - float(scene.bed(xb))
             a = spec.wave["amplitude"]
-            if spec.wave["kind"] == "sine":
+            if spec.wave["kind"] in ("sine", "cnoidal"):
                 kh = airy_kh(spec.wave["period"], d, g)
                 lam = 2 * math.pi * d / kh
             else:

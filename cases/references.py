@@ -611,3 +611,18 @@ def load_koshizuka_oka():
     exp = np.loadtxt(data_file("dam_break_fronts/pysph_ko_data.txt"), comments="#")
     mps = np.loadtxt(data_file("dam_break_fronts/pysph_ko_mps_data.txt"), comments="#")
     return exp, mps
+
+
+def load_hansen_svendsen(test="031041"):
+    """Hansen & Svendsen (1979) regular waves breaking on a 1:34.25 slope: (x, H, setup).
+
+    Arrays of the distance from about the toe of the slope x (m), the measured
+    wave height H (m) and the mean water level (setup, m) along the flume,
+    h0 = 0.36 m offshore; test 031041: T = 3.33 s, H = 0.041 m at the toe,
+    plunging, break point near x = 9.15 m (the largest H), still-water
+    shoreline at x = 12.33 m. Hansen, J. B. & Svendsen, I. A. (1979), Regular
+    waves in shoaling water: experimental data, Series Paper 21, ISVA,
+    Technical University of Denmark (as tabulated by the FUNWAVE benchmarks).
+    """
+    d = np.loadtxt(data_file(f"breaking_slope_hansen_svendsen_1979/ht_setup_{test}.txt"))
+    return d[:, 0], d[:, 1], d[:, 2]

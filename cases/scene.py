@@ -209,7 +209,7 @@ class BoundarySpec:
             w = self.wave
             if w["kind"] == "solitary":
                 return f"wave: solitary, amplitude {w['amplitude']:g} m, crest at {w['crest']:g} m"
-            return f"wave: sine, amplitude {w['amplitude']:g} m, period {w['period']:g} s"
+            return f"wave: {w['kind']}, amplitude {w['amplitude']:g} m, period {w['period']:g} s"
         return self.type
 
 
@@ -344,8 +344,10 @@ def _boundary(d, path, model):
         wp = path + "wave."
         if not isinstance(w, dict):
             raise SceneError(f"{wp.rstrip('.')}: required, {{kind = \"solitary\", amplitude, crest}} "
-                             f"or {{kind = \"sine\", amplitude, period}}")
-        wk = _choice(w, "kind", wp, ("solitary", "sine"))
+                             f"or {{kind = \"sine\", amplitude, period}}"
+                             + (" or {kind = \"cnoidal\", amplitude, period}" if model == "farfield" else ""))
+        wk = _choice(w, "kind", wp, ("solitary", "sine", "cnoidal") if model == "farfield"
+                     else ("solitary", "sine"))
         if wk == "solitary":
             _table(w, wp, {"kind", "amplitude", "crest"}, wp.rstrip("."))
             spec.wave = {"kind": wk, "amplitude": _number(w, "amplitude", wp, required=True, positive=True),
@@ -500,7 +502,7 @@ def validate(raw, name="scene", source=None):
     initial = _initial(raw.get("initial"), extent)
     output = _output(raw.get("output"), duration, extent)
     if far is not None:
-        _check_boundary_data(far, bed, initial, near)
+        _check_boundary_data(far, bed, initial, near, gravity)
     if far is not None and near is not None:
         _check_coupling(far, near)
     return Scene(name=nm, description=desc, duration=duration, gravity=gravity, bed=bed,
@@ -508,7 +510,7 @@ def validate(raw, name="scene", source=None):
                  reference=_reference(raw.get("reference")), source=source, raw=raw)
 
 
-def _check_boundary_data(far, bed, initial, near=None):
+def _check_boundary_data(far, bed, initial, near=None, gravity=9.81):
     for side, spec in (("left", far.left), ("right", far.right)):
         xb = far.x[0] if side == "left" else far.x[1]
         zb = float(bed(xb))
@@ -526,6 +528,13 @@ def _check_boundary_data(far, bed, initial, near=None):
             if spec.wave["amplitude"] > 2.0 * h0:
                 raise SceneError(f"{path}wave.amplitude = {spec.wave['amplitude']:g}: more than twice "
                                  f"the still depth {h0:g} m at the boundary")
+            if spec.wave["kind"] == "cnoidal":
+                from waves1d.terms import cnoidal_series
+                try:
+                    cnoidal_series(2.0 * spec.wave["amplitude"], spec.wave["period"], h0, gravity)
+                except ValueError as e:
+                    raise SceneError(f"{path}wave: {e}; use kind = \"sine\" or a longer "
+                                     f"period") from None
         if spec.type == "nearfield" and near is None:
             raise SceneError(f"{path}type = 'nearfield': the scene has no [nearfield] to couple "
                              f"to; add one, or use wall, open, discharge, level or wave")

@@ -42,8 +42,9 @@ from .layout import (BOUNDARY_KINDS, DISCHARGE, EXTERNAL, H, HU, LEVEL, NG, OPEN
                      WALL, WAVE)
 from .dispersion import sgn_source
 # Wave kinds for WAVE boundaries: params = [kind, amplitude, crest|period, h0, ...]
-SOLITARY, SINE = 0, 1
-N_PARAMS = 8
+SOLITARY, SINE, CNOIDAL = 0, 1, 2
+N_HARMONICS = 12  # cnoidal waves: Fourier harmonics kept of eta(t)
+N_PARAMS = 8 + 2 * N_HARMONICS
 
 # Shu-Osher coefficients: stage k computes  q_k = a_k q_0 + b_k (q_{k-1} + dt L(q_{k-1}))
 # at time t + c_k dt; w_k is the weight of stage k's fluxes in the full step.
@@ -190,6 +191,8 @@ def incident_wave(params, t, g):
     params[6] holds the model's linear phase speed c_p at that period (a
     dispersive model), the linear velocity u = c_p eta / h0, or else the
     shallow-water simple wave u = 2 (sqrt(g (h0 + eta)) - sqrt(g h0)).
+    Cnoidal: eta(t) from its Fourier harmonics (``terms.cnoidal_series``),
+    u = c eta / (h0 + eta) with the cnoidal celerity c.
     The incoming invariant built from a velocity that does not match the
     model's own dispersion makes the boundary see part of its own wave as
     reflected: the generated amplitude then comes out 2 c0 / (c0 + c_p)
@@ -209,6 +212,15 @@ def incident_wave(params, t, g):
         sech = 1.0 / math.cosh(arg)
         eta = a * sech * sech
         return eta, direction * c * eta / (h0 + eta)
+    if kind == CNOIDAL:
+        # params[8 + 2 (n - 1)], params[9 + 2 (n - 1)]: cos and sin coefficients of harmonic n
+        # of the wave's eta(t) (``terms.cnoidal_series``), params[6] its celerity, params[7] the
+        # number of harmonics; u from the permanent wave's mass balance, as for the solitary wave
+        w = 2.0 * math.pi * t / params[2]
+        eta = 0.0
+        for n in range(int(params[7])):
+            eta += params[8 + 2 * n] * math.cos((n + 1) * w) + params[9 + 2 * n] * math.sin((n + 1) * w)
+        return eta, direction * params[6] * eta / (h0 + eta)
     eta = a * math.sin(2.0 * math.pi * t / params[2])
     if params[6] > 0.0:
         return eta, direction * params[6] * eta / h0

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kernels import (DISCHARGE, EXTERNAL, LEVEL, N_PARAMS, OPEN, SINE,
+from .kernels import (CNOIDAL, DISCHARGE, EXTERNAL, LEVEL, N_HARMONICS, N_PARAMS, OPEN, SINE,
                       SOLITARY, WALL, WAVE)
 
 
@@ -115,12 +115,72 @@ class Level(Boundary):
         return f"level {self.level:g} m"
 
 
+def cnoidal_series(height, period, depth, g, harmonics=N_HARMONICS, start="zero-up"):
+    """First-order (KdV) cnoidal wave of crest-to-trough ``height`` and ``period`` on ``depth``.
+
+    eta = eta_t + H cn^2(2 K(m) (x / L - t / T) | m) with the trough
+    eta_t = H ((1 - E/K) / m - 1) (zero mean), L = 4 K sqrt(m d^3 / (3 H)),
+    c = sqrt(g d) (1 + H / (m d) (1 - m / 2 - 3 E / (2 K))) and T = L / c fixing
+    the elliptic parameter m (Korteweg & de Vries 1895; Wiegel 1960, J. Fluid
+    Mech. 7, doi:10.1017/S0022112060000037; Svendsen 2006, Introduction to
+    Nearshore Hydrodynamics, ch. 6). Returns (m, L, c, coefficients): the cos
+    and sin coefficients of eta(t) at a fixed x for harmonics 1..``harmonics``,
+    phased so that eta rises through 0 at t = 0 (a start from still water
+    without a jump). Raises ValueError where no cnoidal wave has that period
+    (the first-order celerity must stay positive).
+    """
+    from scipy.optimize import brentq
+    from scipy.special import ellipe, ellipj, ellipk
+    H, T, d = float(height), float(period), float(depth)
+    if not (math.isfinite(H) and math.isfinite(T) and math.isfinite(d) and H > 1e-12 * d > 0.0
+            and T > 0.0):
+        raise ValueError(f"no cnoidal wave of height {H:g} m and period {T:g} s on {d:g} m of "
+                         f"water (each must be positive and finite, the height above 1e-12 of "
+                         f"the depth)")
+
+    def props(m):
+        K, E = ellipk(m), ellipe(m)
+        L = 4.0 * K * math.sqrt(m * d ** 3 / (3.0 * H))
+        c = math.sqrt(g * d) * (1.0 + H / (m * d) * (1.0 - 0.5 * m - 1.5 * E / K))
+        return K, E, L, c
+
+    def f(m):
+        _, _, L, c = props(m)
+        return L / c - T if c > 0.0 else -T
+
+    lo, hi = 1e-9, 1.0 - 1e-15
+    with np.errstate(all="ignore"):
+        ok = f(lo) * f(hi) < 0.0
+        if ok:
+            m = brentq(f, lo, hi, xtol=1e-15, rtol=1e-14, maxiter=500)
+            K, E, L, c = props(m)
+            ok = math.isfinite(L) and c > 0.0
+    if not ok:
+        raise ValueError(f"no first-order cnoidal wave of height {H:g} m and period {T:g} s "
+                         f"on {d:g} m of water (a cnoidal wave needs a long period: kh below ~1)")
+    n = 1024
+    theta = np.arange(n) / n  # t / T at fixed x
+    _, cn, _, _ = ellipj(2.0 * K * (-theta), m)
+    eta = H * ((1.0 - E / K) / m - 1.0) + H * cn ** 2
+    # phase: eta rises through zero at t = 0
+    k0 = int(np.argmin(np.where(np.diff(np.r_[eta, eta[0]]) > 0.0, np.abs(eta), np.inf)))
+    eta = np.roll(eta, -k0)
+    spec = np.fft.rfft(eta) / n
+    coef = np.zeros(2 * harmonics)
+    for j in range(1, harmonics + 1):
+        coef[2 * (j - 1)] = 2.0 * spec[j].real
+        coef[2 * (j - 1) + 1] = -2.0 * spec[j].imag
+    return m, L, c, coef
+
+
 @dataclass
 class Wave(Boundary):
     """Generating-absorbing wave boundary: the incoming invariant carries the incident wave.
 
     ``wave_kind`` "solitary" (amplitude, crest: the crest position at t = 0,
-    usually outside the domain) or "sine" (amplitude, period). The still depth
+    usually outside the domain), "sine" (amplitude, period) or "cnoidal"
+    (amplitude = half the crest-to-trough height, period; ``cnoidal_series``),
+    the long nonlinear waves a sine forcing would split into harmonics. The still depth
     is the depth at the boundary at t = 0. Reflected waves leave through the
     outgoing invariant.
     """
@@ -137,6 +197,13 @@ class Wave(Boundary):
         if self.wave_kind == "solitary":
             p[0] = SOLITARY
             p[2] = self.crest
+        elif self.wave_kind == "cnoidal":
+            p[0] = CNOIDAL
+            p[2] = self.period
+            _, _, c, coef = cnoidal_series(2.0 * self.amplitude, self.period, h_b, g)
+            p[6] = c
+            p[7] = N_HARMONICS
+            p[8:8 + coef.size] = coef
         else:
             p[0] = SINE
             p[2] = self.period
@@ -149,6 +216,9 @@ class Wave(Boundary):
     def describe(self):
         if self.wave_kind == "solitary":
             return f"wave: solitary, amplitude {self.amplitude:g} m, crest at x = {self.crest:g} m at t = 0"
+        if self.wave_kind == "cnoidal":
+            return (f"wave: cnoidal, height {2 * self.amplitude:g} m (amplitude {self.amplitude:g} m), "
+                    f"period {self.period:g} s")
         return f"wave: sine, amplitude {self.amplitude:g} m, period {self.period:g} s"
 
 

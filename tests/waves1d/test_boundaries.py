@@ -258,3 +258,60 @@ def test_solitary_wave_boundary_generates_the_requested_amplitude(side):
     # builds its depth from the incoming invariant of the SGN wave, ~1 % low at the crest,
     # and the scheme damps the crest a little more on the way)
     assert peak == pytest.approx([a, a], rel=0.05)
+
+
+def test_cnoidal_series_is_the_first_order_cnoidal_wave():
+    # Given the Hansen & Svendsen (1979) wave 031041: H = 0.041 m, T = 3.33 s on 0.36 m
+    from waves1d.terms import cnoidal_series
+    m, L, c, coef = cnoidal_series(0.041, 3.33, 0.36, G)
+    w = 2.0 * math.pi * np.linspace(0.0, 1.0, 4001)
+    eta = sum(coef[2 * n] * np.cos((n + 1) * w) + coef[2 * n + 1] * np.sin((n + 1) * w)
+              for n in range(coef.size // 2))
+    # Then its period is L / c, its height H and its mean 0 to the series' truncation
+    # (12 harmonics: 1e-8 m), it rises through 0 at t = 0, and its crest stands well above
+    # H / 2 (m = 0.911, Ursell H L^2 / h^3 = 34: a cnoidal, not a sine wave; crest 0.64 H)
+    assert L / c == pytest.approx(3.33, rel=1e-10)
+    assert np.ptp(eta) == pytest.approx(0.041, rel=1e-4)
+    assert abs(np.mean(eta[:-1])) < 1e-6 and abs(eta[0]) < 1e-4 and eta[5] > eta[0]
+    assert 0.6 < eta.max() / 0.041 < 0.7 and 0.85 < m < 0.95
+    # And for a small height it tends to the linear wave: celerity within 0.5 % of Airy's
+    # (KdV's dispersion, 1 - (kh)^2 / 6, against tanh: kh = 0.37 here; 2.3 % below sqrt(g h)),
+    # elevation close to a sine
+    m, L, c, coef = cnoidal_series(0.0005, 3.33, 0.36, G)
+    from scipy.optimize import brentq
+    omega = 2.0 * math.pi / 3.33
+    k = brentq(lambda k: G * k * math.tanh(k * 0.36) - omega ** 2, 1e-6, 100.0)
+    assert c == pytest.approx(omega / k, rel=0.005)
+    assert abs(coef[1]) == pytest.approx(0.00025, rel=0.02) and abs(coef[3]) < 0.05 * abs(coef[1])
+
+
+def test_cnoidal_wave_boundary_generates_a_permanent_wave():
+    # Given still water 0.36 m deep over a flat bed, 30 m long (dx = 4 cm), the SGN far field,
+    # a cnoidal wave boundary H = 0.041 m, T = 3.33 s on the left (Ursell 34) and an open
+    # side on the right
+    from waves1d import DispersionSGN
+    h0, H, T = 0.36, 0.041, 3.33
+    heights = {}
+    for kind in ("cnoidal", "sine"):
+        model = ShallowWater1D(0.0, 30.0, 750, bed=-h0, left=Wave(kind, H / 2, period=T),
+                               right=Open(), dispersion=DispersionSGN(1.153))
+        model.set_state(h0, 0.0)
+        gauges = np.array([3.0, 9.0, 15.0])
+        ts, es = [], []
+        # When it runs 20 s (the front passes the last gauge at about 10 s)
+        while model.time < 20.0:
+            model.step(model.max_dt())
+            ts.append(model.time)
+            es.append(model.eta_at(gauges))
+        t, e = np.array(ts), np.array(es)
+        # wave height per period over the last 2 periods
+        heights[kind] = [np.mean([np.ptp(e[(t > 20.0 - (p + 1) * T) & (t <= 20.0 - p * T), j])
+                                  for p in range(2)]) for j in range(3)]
+    # Then the cnoidal wave keeps its height along the channel within 5 % of H (measured
+    # 0.0412-0.0416 m), where a sine forcing of the same height, which is no permanent wave at
+    # this Ursell number, changes by more along the way (its free harmonics beat with the
+    # bound ones: measured 0.0413 -> 0.0466 m, +13 %)
+    hc = np.array(heights["cnoidal"])
+    assert np.all(np.abs(hc / H - 1.0) < 0.05), hc
+    hs = np.array(heights["sine"])
+    assert np.ptp(hs) > 2.0 * np.ptp(hc), (hs, hc)
