@@ -36,8 +36,13 @@ def test_subcritical_bump_acceptance():
 
 @pytest.mark.slow
 def test_shock_bump_acceptance():
+    # issue 5: the jump within 0.3 m of 6.666 m, by its toe (the steepest rise; measured 6.55 m
+    # with the scene's eddy viscosity nu = 0.01 m^2/s, session 4) and by its mid-height
+    # crossing (6.59 m); the outlet's particles follow its boundary-state flux within 1 %
+    # (measured 0.23 %)
     r = V.bump_shock(0.02, 40.0)
-    assert abs(r["x_jump_error"]) <= 0.3
+    assert abs(r["x_jump_error"]) <= 0.3 and abs(r["x_jump_mid_height_error"]) <= 0.3
+    assert abs(r["ledger"]["right"]["relative"]) <= 0.01
 
 
 @pytest.mark.slow
