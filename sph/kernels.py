@@ -276,20 +276,17 @@ def wall_pressure(S, kind, pid, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx,
 @njit(cache=True, error_model="numpy")
 def _pair_sums(xa, za, ua, wa, rhoa, irhoa, pra, ix, iz, x, z, u, w, rho, pr, irho, lxx, lxz, lzz,
                kind, cell_start, ncx, ncz, reach, supp2, q2c, eta2, visc_coef, alpha, nu, delta,
-               hydro_dg, kgc_det_min, moment, wall_visc, rc, rep_k):
+               hydro_dg, kgc_det_min, moment, wall_visc):
     """The gather sums of one fluid particle over its neighbours (``force_and_update``).
 
-    Returns (acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz, rpx, rpz), every
-    sum but the last two without the kernel constant 35/(4 pi h^4) (the caller
-    multiplies): the
+    Returns (acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz), every sum
+    without the kernel constant 35/(4 pi h^4) (the caller multiplies): the
     pressure sum, the continuity sum, the lagged viscous and diffusive sums,
     the moment matrix of the correction (only when ``moment``) and the
     correction's sum_b (...) F L_b x_ab (the moment only when ``moment`` is
     not None; walls see the viscous terms only when ``wall_visc`` is not
     None): None or not at each call site, so every combination compiles to
-    its own loop without those branches. (rpx, rpz): the wall contact
-    safeguard, an acceleration away from any wall particle closer than ``rc``
-    (``force_and_update``). Candidates are the contiguous index
+    its own loop without those branches. Candidates are the contiguous index
     ranges of 2 reach + 1 cells of each cell row; the index runs unsigned
     (numba then skips the negative-index wraparound of every array access).
     """
@@ -304,9 +301,6 @@ def _pair_sums(xa, za, ua, wa, rhoa, irhoa, pra, ix, iz, x, z, u, w, rho, pr, ir
     mzz = 0.0
     scx = 0.0
     scz = 0.0
-    rpx = 0.0
-    rpz = 0.0
-    rc2 = rc * rc
     c0_ = max(ix - reach, 0)
     c1_ = min(ix + reach, ncx - 1) + 1
     for jz in range(max(iz - reach, 0), min(iz + reach + 1, ncz)):
@@ -319,12 +313,6 @@ def _pair_sums(xa, za, ua, wa, rhoa, irhoa, pra, ix, iz, x, z, u, w, rho, pr, ir
             r2 = dx * dx + dz * dz
             if r2 >= supp2:
                 continue
-            if r2 < rc2 and kind[b] == WALL:
-                rr = max(math.sqrt(r2), 1e-3 * rc)
-                sr = 1.0 - rr / rc
-                fr = rep_k * sr * sr / rr
-                rpx += fr * dx
-                rpz += fr * dz
             tq = 1.0 - math.sqrt(r2 * q2c)
             f = tq * tq * tq
             fp = (pra + pr[b]) * f
@@ -358,24 +346,14 @@ def _pair_sums(xa, za, ua, wa, rhoa, irhoa, pra, ix, iz, x, z, u, w, rho, pr, ir
                     if hydro_dg is not None:
                         dr -= hydro_dg * dz
                     dd += dr * f * irho[b]
-    return acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz, rpx, rpz
+    return acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, kind_w, pid_w,
                      stats, gx0, gz0, inv_cs, ncx, ncz, reach, h, m, g, c0, dt, dt_span, euler,
-                     alpha, nu, delta, hydro_dg, kgc_det_min, kgc_update, wall_viscosity,
-                     contact=0.0):
+                     alpha, nu, delta, hydro_dg, kgc_det_min, kgc_update, wall_viscosity):
     """One pair loop over the fluid (gather form) and the Verlet update, written to the work arrays.
-
-    Wall contact safeguard: a fluid particle closer than ``contact`` (m; the
-    model passes dx/2) to a wall particle is pushed away from it with
-    c0^2 / contact (1 - r / contact)^2 (m/s^2). The fluid's lowest row sits a
-    whole dx from the first wall layer, so a flow in order never comes that
-    close: it acts only where the extrapolated wall pressure fails to hold a
-    particle, as in a void of low pressure next to the bed (a coupled or open
-    buffer's foot at low viscosity), where a particle would otherwise sink
-    through the bed. 0 switches it off.
 
     Optional terms are None (absent: compiled out) or their parameter:
     ``alpha`` artificial viscosity, ``nu`` laminar kinematic viscosity (m^2/s),
@@ -417,7 +395,6 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
         visc_coef = -alpha * c0 * h * 2.0
     moment = kgc_det_min is not None and kgc_update
     fcm = fc * m
-    rep_k = c0 * c0 / contact if contact > 0.0 else 0.0
     chunk = 64
     n_chunks = (nf + chunk - 1) // chunk
     for ch in prange(n_chunks):
@@ -445,24 +422,24 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
                     sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
                                       irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
                                       q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
-                                      1, 1, contact, rep_k)
+                                      1, 1)
                 else:
                     sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
                                       irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
                                       q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
-                                      1, None, contact, rep_k)
+                                      1, None)
             else:
                 if wall_viscosity:
                     sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
                                       irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
                                       q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
-                                      None, 1, contact, rep_k)
+                                      None, 1)
                 else:
                     sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
                                       irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
                                       q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
-                                      None, None, contact, rep_k)
-            acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz, rpx, rpz = sums
+                                      None, None)
+            acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz = sums
             axx = lxx[a]
             axz = lxz[a]
             azz = lzz[a]
@@ -472,8 +449,8 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
                 acz = 0.5 * (axz * acx + azz * acz + scz)
                 acx = cx
             # totals
-            acx = fcm * acx + rpx
-            acz = fcm * acz - g + rpz
+            acx = fcm * acx
+            acz = fcm * acz - g
             dc = fcm * dc
             adx = fcm * adx
             adz = fcm * adz

@@ -153,9 +153,6 @@ class WCSPH2D:
         self.density_range = (float(density_range[0]), float(density_range[1]))
         self.euler_every = int(euler_every)
         self.layers = int(layers) if layers is not None else int(math.ceil(2.0 * self.h / dx - 1e-9))
-        # the wall contact safeguard (kernels.force_and_update): pushes a fluid particle away
-        # from a wall particle closer than dx / 2, which a flow in order never comes
-        self.wall_contact = 0.5 * dx
         self.mass = self.rho0 * dx * dx
         bed_fn = bed if callable(bed) else (lambda x, _b=float(bed): np.full_like(np.asarray(x, float), _b))
         self._bed_fn = bed_fn
@@ -671,7 +668,7 @@ class WCSPH2D:
                            self._wall_idx, self.n_wall, P.SW, P.kind_w, P.pid_w, self._stats,
                            *self._grid(), self.h, self.mass, self.g, self.c0, dt, span, euler,
                            self._alpha, self._nu, self._delta, self._hydro_dg, self._kgc,
-                           kgc_update, self.wall_viscosity, self.wall_contact)
+                           kgc_update, self.wall_viscosity)
         if threaded:
             numba.set_parallel_chunksize(chunksize)
         self._sort(P.n_used)

@@ -364,9 +364,7 @@ class ShallowWater1D:
                              f"{self.cells}")
         self.q[:] = state["q"]
         self.zb[:] = state["zb"]
-        p = np.asarray(state["params"])
-        self._params[:] = 0.0
-        self._params[:, :p.shape[1]] = p  # checkpoints from before the cnoidal harmonics: 8 columns
+        self._params[:] = state["params"]
         self.ledger[:] = state["ledger"]
         self.regime_counts[:] = state["regime_counts"]
         t, speed, steps, retries = state["scalars"]
