@@ -349,11 +349,55 @@ def _pair_sums(xa, za, ua, wa, rhoa, irhoa, pra, ix, iz, x, z, u, w, rho, pr, ir
     return acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz
 
 
+@njit(cache=True)
+def _contact(xa, za, un, wn, ua, wa, contact, bed_x0, bed_dx, bed_z, x_left, x_right):
+    """The wall contact safeguard of ``force_and_update``: both leapfrog levels lose the
+    velocity component into the bed line or a side wall when closer than ``contact``."""
+    r = (xa - bed_x0) / bed_dx
+    n = bed_z.shape[0]
+    i = min(max(int(r), 0), n - 2)
+    f = min(max(r - i, 0.0), 1.0)
+    if za - ((1.0 - f) * bed_z[i] + f * bed_z[i + 1]) < contact:
+        sl = (bed_z[i + 1] - bed_z[i]) / bed_dx if 0.0 < r < n - 1 else 0.0
+        inv = 1.0 / math.sqrt(1.0 + sl * sl)
+        nx = -sl * inv
+        nz = inv
+        vn = un * nx + wn * nz
+        if vn < 0.0:
+            un -= vn * nx
+            wn -= vn * nz
+        vn = ua * nx + wa * nz
+        if vn < 0.0:
+            ua -= vn * nx
+            wa -= vn * nz
+    if xa - x_left < contact:
+        un = max(un, 0.0)
+        ua = max(ua, 0.0)
+    if x_right - xa < contact:
+        un = min(un, 0.0)
+        ua = min(ua, 0.0)
+    return un, wn, ua, wa
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, kind_w, pid_w,
                      stats, gx0, gz0, inv_cs, ncx, ncz, reach, h, m, g, c0, dt, dt_span, euler,
-                     alpha, nu, delta, hydro_dg, kgc_det_min, kgc_update, wall_viscosity):
+                     alpha, nu, delta, hydro_dg, kgc_det_min, kgc_update, wall_viscosity,
+                     contact, bed_x0, bed_dx, bed_z, x_left, x_right):
     """One pair loop over the fluid (gather form) and the Verlet update, written to the work arrays.
+
+    Wall contact safeguard (``contact`` > 0, m; the model passes dx/5): a fluid
+    particle closer than ``contact`` to the bed line z_b(x) (``bed_x0``,
+    ``bed_dx``, ``bed_z`` as in ``bed_at``; vertical distance) or to a side
+    wall at ``x_left`` / ``x_right`` loses the velocity component into it, at
+    both leapfrog levels (an inelastic no-penetration contact: it removes
+    energy, never adds it; a repulsive force c0^2 / contact (1 - d/contact)^2
+    was tried and launched the thin swash films of a beach). The fluid's lowest row sits dx/2 above a flat bed (0.25 dx and more
+    on a lattice cut by a slope), so a flow in order never comes that close: it
+    acts only where the wall particles' pressure,
+    extrapolated from the fluid (Adami et al. 2012), fails to hold a particle,
+    as in a void of low pressure at the foot of an open or coupled buffer at
+    low viscosity, through which particles otherwise sank into the bed.
 
     Optional terms are None (absent: compiled out) or their parameter:
     ``alpha`` artificial viscosity, ``nu`` laminar kinematic viscosity (m^2/s),
@@ -451,6 +495,7 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
             # totals
             acx = fcm * acx
             acz = fcm * acz - g
+
             dc = fcm * dc
             adx = fcm * adx
             adz = fcm * adz
@@ -469,6 +514,9 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
                 un = S[U1, a] + dt_span * ax_t
                 wn = S[W1, a] + dt_span * az_t
                 rn = S[RHO1, a] + dt_span * dr_t
+            if contact > 0.0:
+                un, wn, ua, wa = _contact(xa, za, un, wn, ua, wa, contact, bed_x0, bed_dx, bed_z,
+                                          x_left, x_right)
             SW[X, a] = xa + dt * ua + 0.5 * dt * dt * ax_t
             SW[Z, a] = za + dt * wa + 0.5 * dt * dt * az_t
             SW[U, a] = un

@@ -153,6 +153,10 @@ class WCSPH2D:
         self.density_range = (float(density_range[0]), float(density_range[1]))
         self.euler_every = int(euler_every)
         self.layers = int(layers) if layers is not None else int(math.ceil(2.0 * self.h / dx - 1e-9))
+        # the wall contact safeguard (kernels.force_and_update): pushes a fluid particle off the
+        # bed line or a side wall when closer than dx / 5; a flow in order never comes that
+        # close (the lattice on the flagship's 1:19.85 beach starts 0.25 dx above the bed)
+        self.wall_contact = 0.2 * dx
         self.mass = self.rho0 * dx * dx
         bed_fn = bed if callable(bed) else (lambda x, _b=float(bed): np.full_like(np.asarray(x, float), _b))
         self._bed_fn = bed_fn
@@ -626,6 +630,12 @@ class WCSPH2D:
                         *self._grid(), self.h, self.g, self.rho0, self.b_eos, P.SW, P.kind_w, P.pid_w,
                         self._buf_walls, self._x_mid)
 
+    def contact_args(self):
+        """The wall contact safeguard's arguments of ``kernels.force_and_update``."""
+        return (self.wall_contact, self._bed_x0, self._bed_dx, self._bed_z,
+                self.x_start if not self._open[0] else -np.inf,
+                self.x_end if not self._open[1] else np.inf)
+
     def _initial_correction(self):
         """One pair loop with dt = 0: fills the kernel-gradient correction of the initial state."""
         P = self.particles
@@ -633,7 +643,8 @@ class WCSPH2D:
         K.force_and_update(P.S, P.kind, P.pid, self._cell_start, self._fluid_idx, self.n_fluid,
                            self._wall_idx, self.n_wall, P.SW, P.kind_w, P.pid_w, self._stats,
                            *self._grid(), self.h, self.mass, self.g, self.c0, 0.0, 0.0, True,
-                           None, None, None, None, self._kgc, True, self.wall_viscosity)
+                           None, None, None, None, self._kgc, True, self.wall_viscosity,
+                           *self.contact_args())
         f = self._fluid_idx[:self.n_fluid]
         for row in (K.LXX, K.LXZ, K.LZZ):
             P.S[row, f] = P.SW[row, f]
@@ -668,7 +679,7 @@ class WCSPH2D:
                            self._wall_idx, self.n_wall, P.SW, P.kind_w, P.pid_w, self._stats,
                            *self._grid(), self.h, self.mass, self.g, self.c0, dt, span, euler,
                            self._alpha, self._nu, self._delta, self._hydro_dg, self._kgc,
-                           kgc_update, self.wall_viscosity)
+                           kgc_update, self.wall_viscosity, *self.contact_args())
         if threaded:
             numba.set_parallel_chunksize(chunksize)
         self._sort(P.n_used)

@@ -364,7 +364,9 @@ class ShallowWater1D:
                              f"{self.cells}")
         self.q[:] = state["q"]
         self.zb[:] = state["zb"]
-        self._params[:] = state["params"]
+        p = np.asarray(state["params"])
+        self._params[:] = 0.0
+        self._params[:, :p.shape[1]] = p  # checkpoints from before the cnoidal harmonics: 8 columns
         self.ledger[:] = state["ledger"]
         self.regime_counts[:] = state["regime_counts"]
         t, speed, steps, retries = state["scalars"]
