@@ -383,7 +383,7 @@ def _contact(xa, za, un, wn, ua, wa, contact, bed_x0, bed_dx, bed_z, x_left, x_r
 def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, kind_w, pid_w,
                      stats, gx0, gz0, inv_cs, ncx, ncz, reach, h, m, g, c0, dt, dt_span, euler,
                      alpha, nu, delta, hydro_dg, kgc_det_min, kgc_update, wall_viscosity,
-                     contact, bed_x0, bed_dx, bed_z, x_left, x_right):
+                     contact, contact_top, bed_x0, bed_dx, bed_z, x_left, x_right):
     """One pair loop over the fluid (gather form) and the Verlet update, written to the work arrays.
 
     Wall contact safeguard (``contact`` > 0, m; the model passes dx/5): a fluid
@@ -398,6 +398,8 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
     extrapolated from the fluid (Adami et al. 2012), fails to hold a particle,
     as in a void of low pressure at the foot of an open or coupled buffer at
     low viscosity, through which particles otherwise sank into the bed.
+    ``contact_top[ix]``: the highest bed in cell column ix plus ``contact``;
+    a particle above it skips the bed lookup.
 
     Optional terms are None (absent: compiled out) or their parameter:
     ``alpha`` artificial viscosity, ``nu`` laminar kinematic viscosity (m^2/s),
@@ -514,7 +516,8 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
                 un = S[U1, a] + dt_span * ax_t
                 wn = S[W1, a] + dt_span * az_t
                 rn = S[RHO1, a] + dt_span * dr_t
-            if contact > 0.0:
+            if contact > 0.0 and (za < contact_top[ix] or xa - x_left < contact
+                                  or x_right - xa < contact):
                 un, wn, ua, wa = _contact(xa, za, un, wn, ua, wa, contact, bed_x0, bed_dx, bed_z,
                                           x_left, x_right)
             SW[X, a] = xa + dt * ua + 0.5 * dt * dt * ax_t

@@ -270,6 +270,12 @@ class WCSPH2D:
         self._ncx = int(math.ceil((gx1 - gx0) / cs))
         self._ncz = int(math.ceil((gz1 - gz0) / cs))
         cap = P.capacity
+        # per cell column, the highest bed in it plus the contact distance: a particle above
+        # it skips the wall contact safeguard's bed lookup (kernels.force_and_update)
+        xe = gx0 + cs * np.linspace(0.0, self._ncx, 8 * self._ncx + 1)
+        zb_e = np.interp(xe, self._bed_x0 + self._bed_dx * np.arange(self._bed_z.size), self._bed_z)
+        self._contact_top = zb_e[:-1].reshape(self._ncx, 8).max(axis=1)
+        self._contact_top = np.maximum(self._contact_top, zb_e[8::8]) + self.wall_contact
         self._cell_start = np.zeros(self._ncx * self._ncz + 2, dtype=np.int64)
         self._perm = np.zeros(cap, dtype=np.int64)
         self._cellw = np.zeros(cap, dtype=np.int64)
@@ -632,7 +638,7 @@ class WCSPH2D:
 
     def contact_args(self):
         """The wall contact safeguard's arguments of ``kernels.force_and_update``."""
-        return (self.wall_contact, self._bed_x0, self._bed_dx, self._bed_z,
+        return (self.wall_contact, self._contact_top, self._bed_x0, self._bed_dx, self._bed_z,
                 self.x_start if not self._open[0] else -np.inf,
                 self.x_end if not self._open[1] else np.inf)
 
