@@ -272,12 +272,13 @@ class WCSPH2D:
         cap = P.capacity
         # per cell column, the highest bed in it plus the contact distance: a particle above
         # it skips the wall contact safeguard's bed lookup (kernels.force_and_update)
-        sub = max(8, int(math.ceil(cs / self._bed_dx)) + 1)  # finer than the bed table: its nodes
-        xe = gx0 + cs * np.linspace(0.0, self._ncx, sub * self._ncx + 1)
-        zb_e = np.interp(xe, self._bed_x0 + self._bed_dx * np.arange(self._bed_z.size), self._bed_z)
-        self._contact_top = zb_e[:-1].reshape(self._ncx, sub).max(axis=1)
-        self._contact_top = (np.maximum(self._contact_top, zb_e[sub::sub]) + self.wall_contact
-                             + 1e-9 * max(1.0, float(np.max(np.abs(self._bed_z)))))
+        xn = self._bed_x0 + self._bed_dx * np.arange(self._bed_z.size)
+        xe = gx0 + cs * np.arange(self._ncx + 1)  # column edges; the bed is linear between nodes
+        zb_e = np.interp(xe, xn, self._bed_z)
+        top = np.maximum(zb_e[:-1], zb_e[1:])
+        col = np.clip(np.floor((xn - gx0) / cs).astype(np.int64), 0, self._ncx - 1)
+        np.maximum.at(top, col, self._bed_z)
+        self._contact_top = top + self.wall_contact
         self._cell_start = np.zeros(self._ncx * self._ncz + 2, dtype=np.int64)
         self._perm = np.zeros(cap, dtype=np.int64)
         self._cellw = np.zeros(cap, dtype=np.int64)

@@ -236,3 +236,21 @@ def test_sloping_bed_keeps_every_particle_above_the_bed():
     assert np.percentile(sp, 99) < 0.02 * math.sqrt(G * 0.15)
     # and the shoreline (the most landward fluid particle) creeps less than dx
     assert abs(S[K.X, f].max() - x_shore0) < m.dx
+
+
+def test_wall_contact_safeguard_leaves_a_flow_in_order_alone():
+    # Given the shipped sloping beach (its lattice cut by the bed, the closest particle 0.37 dx
+    # above it) run twice from the same state, with the wall contact safeguard (dx/5) and without
+    from cases.nearfield import build_nearfield
+    from cases.scene import load_scene
+    runs = []
+    for contact in (None, 0.0):
+        m = build_nearfield(load_scene("sph_sloping_beach"))
+        if contact is not None:
+            m.wall_contact = contact
+        for _ in range(200):
+            m.step(m.max_dt())
+        runs.append(m.particles.S[:, :m.particles.n_used].copy())
+    # Then the two runs are identical to the bit: the safeguard acts only where a particle comes
+    # within dx/5 of the bed, which a settling flow never does
+    assert np.array_equal(runs[0], runs[1])
