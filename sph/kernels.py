@@ -392,10 +392,13 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
     wall at ``x_left`` / ``x_right`` loses the velocity component into it, at
     both leapfrog levels (an inelastic no-penetration contact: it removes
     energy, never adds it; a repulsive force c0^2 / contact (1 - d/contact)^2
-    was tried and launched the thin swash films of a beach). The fluid's lowest row sits dx/2 above a flat bed (0.25 dx and more
-    on a lattice cut by a slope), so a flow in order never comes that close: it
-    acts only where the wall particles' pressure,
-    extrapolated from the fluid (Adami et al. 2012), fails to hold a particle,
+    was tried and launched the thin swash films of a beach). The fluid's
+    lowest row sits dx/2 above a flat bed (0.25 dx and more on a lattice cut
+    by a slope), so a settled flow never comes that close (bit for bit the
+    same with and without: tests/sph/test_properties.py); the thin swash of
+    a beach does (the flagship's runup R/d 0.511 -> 0.525). It acts where the
+    wall particles' pressure, extrapolated from the fluid (Adami et al.
+    2012), fails to hold a particle,
     as in a void of low pressure at the foot of an open or coupled buffer at
     low viscosity, through which particles otherwise sank into the bed.
     ``contact_top[ix]``: the highest bed in cell column ix plus ``contact``;

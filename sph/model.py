@@ -154,8 +154,9 @@ class WCSPH2D:
         self.euler_every = int(euler_every)
         self.layers = int(layers) if layers is not None else int(math.ceil(2.0 * self.h / dx - 1e-9))
         # the wall contact safeguard (kernels.force_and_update): pushes a fluid particle off the
-        # bed line or a side wall when closer than dx / 5; a flow in order never comes that
-        # close (the lattice on the flagship's 1:19.85 beach starts 0.25 dx above the bed)
+        # bed line or a side wall when closer than dx / 5; a settled flow never comes that
+        # close (the lattice on the flagship's 1:19.85 beach starts 0.25 dx above the bed),
+        # a thin swash does
         self.wall_contact = 0.2 * dx
         self.mass = self.rho0 * dx * dx
         bed_fn = bed if callable(bed) else (lambda x, _b=float(bed): np.full_like(np.asarray(x, float), _b))
