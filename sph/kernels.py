@@ -331,8 +331,10 @@ def _pair_sums(xa, za, ua, wa, rhoa, irhoa, pra, ix, iz, x, z, u, w, rho, pr, ir
             vx = dvx * dx + dvz * dz
             dc -= f * vx
             if alpha is not None:
-                if vx < 0.0 and (wall_visc is not None or kind[b] != WALL):
-                    pi_ab = visc_coef * vx * f / ((r2 + eta2) * (rhoa + rho[b]))
+                # branchless on the sign of v.x (about half the pairs approach: a branch on it
+                # is mispredicted often); walls count unless free slip
+                if wall_visc is not None or kind[b] != WALL:
+                    pi_ab = visc_coef * min(vx, 0.0) * f / ((r2 + eta2) * (rhoa + rho[b]))
                     adx += pi_ab * dx
                     adz += pi_ab * dz
             if nu is not None:
