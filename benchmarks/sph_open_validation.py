@@ -200,10 +200,12 @@ def jump_positions(xs, eta):
     return x_steep, x_mid
 
 
-def bump_shock(dx=0.02, duration=40.0):
+def bump_shock(dx=0.02, duration=40.0, save=False):
+    """The shock bump's steady jump; ``save``: also write its mean surface to bump_shock_dx*.npz."""
     m, xs, eta, h, q, led, wall = _steady("sph_bump_shock", dx, duration, 5.0)
     x_jump, x_mid = jump_positions(xs, eta)
-    np.savez(f"bump_shock_dx{dx:g}.npz", xs=xs, eta=eta, q=q)
+    if save:
+        np.savez(f"bump_shock_dx{dx:g}.npz", xs=xs, eta=eta, q=q)
     ref = bump_steady(xs, 0.18, 0.33, G, center=5.0, half_width=2.0, height=0.2, x_end=10.0,
                       regime="shock")
     away = (xs > 4 * m.h) & (xs < 10.0 - 4 * m.h)
@@ -348,8 +350,8 @@ def throughput(dx=0.02, steps=600):
     return out
 
 
-CASES = {"uniform": uniform, "bump_subcritical": bump_subcritical, "bump_shock": bump_shock,
-         "throughput": throughput}
+CASES = {"uniform": uniform, "bump_subcritical": bump_subcritical,
+         "bump_shock": lambda *a: bump_shock(*a, save=True), "throughput": throughput}
 CASES["pulse_wall"] = lambda *a: pulse("wall", "riemann", *a)
 CASES["pulse_sgn_level"] = lambda *a: pulse_sgn("level", *map(int, a))
 CASES["pulse_sgn_wall"] = lambda *a: pulse_sgn("wall", *map(int, a))

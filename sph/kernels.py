@@ -502,7 +502,6 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
             # totals
             acx = fcm * acx
             acz = fcm * acz - g
-
             dc = fcm * dc
             adx = fcm * adx
             adz = fcm * adz
