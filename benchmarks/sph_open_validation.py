@@ -226,6 +226,31 @@ def _mean_rel(h, ref, sel):
     return float(np.mean((h - ref)[sel] / ref[sel]))
 
 
+def _pulse_windows(t):
+    """Masks of the sign test's windows at the gauges x = 3 m and x = 7 m: (incident, reflected) each.
+
+    x = 3 m: the incident crest passes at 5 m / c (c = sqrt(g (h + a))), its tail
+    2.5 m later plus 1.7 s; the reflection from there to 15 m / c + 1.5 s.
+    x = 7 m: incident up to 0.5 s after its crest (from -2 m) passes, reflected the 3 s after.
+    """
+    c = math.sqrt(G * 0.22)
+    t_split = (5.0 + 2.5) / c + 1.7
+    t7 = 9.0 / c + 0.5
+    return (t < t_split, (t >= t_split) & (t <= 15.0 / c + 1.5), t < t7, (t >= t7) & (t <= t7 + 3.0))
+
+
+def _peak_ratio(e, inc, late):
+    """The largest |e| of the ``late`` window, signed, over the incident window's peak."""
+    r = e[late]
+    return float(r[np.argmax(np.abs(r))] / np.max(e[inc]))
+
+
+def _volume_ratio(t, e, inc, late):
+    """The integral of e over the ``late`` window over that over the incident one."""
+    wt = np.gradient(t)
+    return float(np.sum((e * wt)[late]) / np.sum((e * wt)[inc]))
+
+
 def pulse(kind, method="riemann", dx=0.02, duration=12.0, alpha=None, series=False):
     """Sign test: a solitary pulse a = 0.1 h from the left leaves through the right side ``kind``.
 
@@ -251,35 +276,29 @@ def pulse(kind, method="riemann", dx=0.02, duration=12.0, alpha=None, series=Fal
     d0 = m.diagnostics()
     _run(m, sc.duration, 0.02, cb)
     t, e, u = np.array(ts), np.array(es) - 0.2, np.array(us)
-    c = math.sqrt(G * 0.22)
-    t_split = (5.0 + 2.5) / c + 1.7  # incident crest at x = 3 at 5/c; the tail passed
-    is_late = (t >= t_split) & (t <= 15.0 / c + 1.5)
-    inc = float(np.max(e[t < t_split]))
-    late = e[is_late]
-    ref = float(late[np.argmax(np.abs(late))])
+    inc3, late3, inc7, late7 = _pulse_windows(t)
+    inc = float(np.max(e[inc3]))
+    ref = _peak_ratio(e, inc3, late3) * inc
     # by volume: the reflected pulse's integral over the same windows. A level side returns a
     # depression, which is no permanent form: it disperses into a train and its peak falls on
     # the way back (the SGN far field with an exact level side, same geometry: peak coefficient
     # -0.79 at x = 3 m, -0.95 at x = 7 m, volume -0.95), while its volume stays
-    wt = np.gradient(t)
-    vol = float(np.sum((e * wt)[is_late]) / np.sum((e * wt)[t < t_split]))
+    vol = _volume_ratio(t, e, inc3, late3)
     # the same windows on the linear characteristic split of the gauge, eta = eta_+ + eta_-,
     # eta_+- = (eta +- h0 u / c0) / 2: the left-going part alone is the reflection, free of
     # what the raw surface also holds there (the generator's trailing right-going waves,
     # a slow drift of the mean level), which at dx = 4 cm is 10-15 % of the incident peak
     c0 = math.sqrt(G * 0.2)
     e_p, e_m = 0.5 * (e + 0.2 * u / c0), 0.5 * (e - 0.2 * u / c0)
-    inc_s = float(np.max(e_p[t < t_split]))
-    late_m = e_m[is_late]
+    inc_s = float(np.max(e_p[inc3]))
+    late_m = e_m[late3]
     ref_s = float(late_m[np.argmax(np.abs(late_m))])
     # the same split at x = 7 m, 1 m from the boundary: the pulse's attenuation on the 10 m
-    # round trip to x = 3 m (about 12 % at dx = 2 cm: a wall there gives ~0.88) drops out;
-    # windows: incident up to 0.5 s after its crest passes x = 7 m, reflected the 3 s after that
+    # round trip to x = 3 m (about 12 % at dx = 2 cm: a wall there gives ~0.88) drops out
     e7, u7 = np.array(near).T
     n_p, n_m = 0.5 * (e7 + 0.2 * u7 / c0), 0.5 * (e7 - 0.2 * u7 / c0)
-    t7 = 9.0 / c + 0.5  # the crest (from -2 m) at x = 7 m, plus 0.5 s
-    inc_n = float(np.max(n_p[t < t7]))
-    late_n = n_m[(t >= t7) & (t <= t7 + 3.0)]
+    inc_n = float(np.max(n_p[inc7]))
+    late_n = n_m[late7]
     ref_n = float(late_n[np.argmax(np.abs(late_n))])
     return {"case": f"pulse_{kind}", "method": method, "dx": m.dx, "incident": inc, "reflected": ref,
             "coefficient": ref / inc, "coefficient_volume": vol, "incident_split": inc_s, "reflected_split": ref_s,
@@ -297,19 +316,15 @@ def pulse_sgn(kind, cells=1600):
     reference -1 less what leaves the window, and its peak coefficient shows
     what dispersion alone does to a returned depression on the way to a gauge.
     """
-    import tempfile
-    from pathlib import Path
     from cases.build import build_farfield
-    right = '{type = "level", level = 0.2}' if kind == "level" else '{type = "wall"}'
-    text = (f'name = "pulse_sgn_{kind}"\nduration = 12.0\n[bed]\npoints = [[-8.0, 0.0]]\n'
-            '[initial]\nlevel = 0.2\nsolitary = {amplitude = 0.02, crest = -2.0}\n'
-            f'[farfield]\nx = [-8.0, 8.0]\ncells = {int(cells)}\n'
-            'dispersion = {model = "sgn", alpha = 1.159}\nleft = {type = "open"}\n'
-            f'right = {right}\n')
-    with tempfile.TemporaryDirectory() as d:
-        f = Path(d) / f"pulse_sgn_{kind}.toml"
-        f.write_text(text)
-        sc = load_scene(str(f))
+    from cases.scene import validate
+    right = {"type": "level", "level": 0.2} if kind == "level" else {"type": "wall"}
+    sc = validate({"duration": 12.0, "bed": {"points": [[-8.0, 0.0]]},
+                   "initial": {"level": 0.2, "solitary": {"amplitude": 0.02, "crest": -2.0}},
+                   "farfield": {"x": [-8.0, 8.0], "cells": int(cells),
+                                "dispersion": {"model": "sgn", "alpha": 1.159},
+                                "left": {"type": "open"}, "right": right}},
+                  name=f"pulse_sgn_{kind}")
     m = build_farfield(sc)
     ts, e3, e7 = [], [], []
     while m.time < sc.duration - 1e-12:
@@ -319,17 +334,11 @@ def pulse_sgn(kind, cells=1600):
         e3.append(float(e[0]) - 0.2)
         e7.append(float(e[1]) - 0.2)
     t, e, e7 = np.array(ts), np.array(e3), np.array(e7)
-    c = math.sqrt(G * 0.22)
-    t_split = (5.0 + 2.5) / c + 1.7
-    is_late = (t >= t_split) & (t <= 15.0 / c + 1.5)
-    late = e[is_late]
-    t7 = 9.0 / c + 0.5
-    late7 = e7[(t >= t7) & (t <= t7 + 3.0)]
-    wt = np.gradient(t)
+    inc3, late3, inc7, late7 = _pulse_windows(t)
     return {"case": f"pulse_sgn_{kind}", "cells": int(cells),
-            "coefficient": float(late[np.argmax(np.abs(late))] / np.max(e[t < t_split])),
-            "coefficient_volume": float(np.sum((e * wt)[is_late]) / np.sum((e * wt)[t < t_split])),
-            "coefficient_near_raw": float(late7[np.argmax(np.abs(late7))] / np.max(e7[t < t7]))}
+            "coefficient": _peak_ratio(e, inc3, late3),
+            "coefficient_volume": _volume_ratio(t, e, inc3, late3),
+            "coefficient_near_raw": _peak_ratio(e7, inc7, late7)}
 
 
 def throughput(dx=0.02, steps=600):

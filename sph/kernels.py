@@ -355,12 +355,8 @@ def _pair_sums(xa, za, ua, wa, rhoa, irhoa, pra, ix, iz, x, z, u, w, rho, pr, ir
 def _contact(xa, za, un, wn, ua, wa, contact, bed_x0, bed_dx, bed_z, x_left, x_right):
     """The wall contact safeguard of ``force_and_update``: both leapfrog levels lose the
     velocity component into the bed line or a side wall when closer than ``contact``."""
-    r = (xa - bed_x0) / bed_dx
-    n = bed_z.shape[0]
-    i = min(max(int(r), 0), n - 2)
-    f = min(max(r - i, 0.0), 1.0)
-    if za - ((1.0 - f) * bed_z[i] + f * bed_z[i + 1]) < contact:
-        sl = (bed_z[i + 1] - bed_z[i]) / bed_dx if 0.0 < r < n - 1 else 0.0
+    zb, sl = bed_and_slope(xa, bed_x0, bed_dx, bed_z)
+    if za - zb < contact:
         inv = 1.0 / math.sqrt(1.0 + sl * sl)
         nx = -sl * inv
         nz = inv
@@ -571,17 +567,23 @@ def max_stats(stats, nf):
 
 # ---------------------------------------------------------------- checks
 @njit(cache=True)
-def bed_at(x, bed_x0, bed_dx, bed_z):
-    """Bed elevation z_b(x), linear between the tabulated points, constant beyond."""
+def bed_and_slope(x, bed_x0, bed_dx, bed_z):
+    """(z_b(x), dz_b/dx): linear between the tabulated points, constant (slope 0) beyond."""
     r = (x - bed_x0) / bed_dx
     n = bed_z.shape[0]
     if r <= 0.0:
-        return bed_z[0]
+        return bed_z[0], 0.0
     if r >= n - 1:
-        return bed_z[n - 1]
+        return bed_z[n - 1], 0.0
     i = int(r)
     f = r - i
-    return (1.0 - f) * bed_z[i] + f * bed_z[i + 1]
+    return (1.0 - f) * bed_z[i] + f * bed_z[i + 1], (bed_z[i + 1] - bed_z[i]) / bed_dx
+
+
+@njit(cache=True)
+def bed_at(x, bed_x0, bed_dx, bed_z):
+    """Bed elevation z_b(x), linear between the tabulated points, constant beyond."""
+    return bed_and_slope(x, bed_x0, bed_dx, bed_z)[0]
 
 
 @njit(cache=True)

@@ -115,7 +115,7 @@ class Level(Boundary):
         return f"level {self.level:g} m"
 
 
-def cnoidal_series(height, period, depth, g, harmonics=N_HARMONICS, start="zero-up"):
+def cnoidal_series(height, period, depth, g, harmonics=N_HARMONICS):
     """First-order (KdV) cnoidal wave of crest-to-trough ``height`` and ``period`` on ``depth``.
 
     eta = eta_t + H cn^2(2 K(m) (x / L - t / T) | m) with the trough
@@ -165,11 +165,9 @@ def cnoidal_series(height, period, depth, g, harmonics=N_HARMONICS, start="zero-
     # phase: eta rises through zero at t = 0
     k0 = int(np.argmin(np.where(np.diff(np.r_[eta, eta[0]]) > 0.0, np.abs(eta), np.inf)))
     eta = np.roll(eta, -k0)
-    spec = np.fft.rfft(eta) / n
-    coef = np.zeros(2 * harmonics)
-    for j in range(1, harmonics + 1):
-        coef[2 * (j - 1)] = 2.0 * spec[j].real
-        coef[2 * (j - 1) + 1] = -2.0 * spec[j].imag
+    spec = 2.0 * np.fft.rfft(eta)[1:harmonics + 1] / n
+    coef = np.empty(2 * harmonics)
+    coef[0::2], coef[1::2] = spec.real, -spec.imag  # eta = sum a_n cos(n w t) + b_n sin(n w t)
     return m, L, c, coef
 
 
