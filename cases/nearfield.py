@@ -288,20 +288,24 @@ def _still_surface(scene):
     return lambda x: np.full(np.shape(x), level, dtype=float)
 
 
-def _surface(scene):
-    """Initial surface eta_0(x) and velocity u_0(x) from [initial], solitary wave included.
+def _surface(scene, density=1000.0):
+    """Initial surface eta_0(x), velocity u_0(x) and kinematics from [initial], solitary wave included.
 
     The solitary wave (``initial.solitary``) is the far field's exact SGN
-    profile and its depth-mean velocity u = c eta / (d + eta) on the still
-    depth d at the crest, carried depth-uniform by the particles (hydrostatic
-    pressure: the particles' own vertical velocity and non-hydrostatic
-    pressure develop in the first steps).
+    profile with its vertical structure (Serre 1953; the same profile a
+    dispersive far field gives a coupled buffer, ``kernels.open_set_buffers``):
+    with U = c eta / (d + eta) the depth-mean velocity, zeta = z - z_b and
+    h = eta - z_b, u = U + (h^2 / 6 - zeta^2 / 2) U_xx, w = -zeta U_x (flat bed)
+    and the non-hydrostatic pressure rho0 (h^2 - zeta^2) / 2 Gamma,
+    Gamma = U_x^2 + (c - U) U_xx (the wave travels at c: U_t = -c U_x). The
+    third value returned is None without a solitary wave, else that
+    ``kinematics(x, z)`` for the particles.
     """
     still = _still_surface(scene)
     u0 = float(scene.initial.velocity)
     sol = scene.initial.solitary
     if sol is None:
-        return still, u0
+        return still, u0, None
     from .build import solitary_wave
     d = float(scene.initial.level_at(sol.crest) - scene.bed(np.array([sol.crest]))[0])
     if not d > 0.0:
@@ -310,6 +314,9 @@ def _surface(scene):
         raise SceneError(f"initial.solitary.amplitude = {sol.amplitude:g}: more than twice "
                          f"the still depth {d:g} m at the crest")
     g = scene.gravity
+    c = math.sqrt(g * (d + sol.amplitude))
+    # central differences for U_x, U_xx: a step 1e-4 of the wave's length scale
+    step = 1e-4 * math.sqrt(4.0 * d ** 2 * (d + sol.amplitude) / (3.0 * sol.amplitude))
 
     def surface(x):
         x = np.asarray(x, float)
@@ -324,7 +331,23 @@ def _surface(scene):
         wet = still(x) > scene.bed(x)
         return np.where(wet, u0 + us, 0.0)
 
-    return surface, velocity
+    def kinematics(x, z):
+        x = np.asarray(x, float)
+        z = np.asarray(z, float)
+        um, u, up = (solitary_wave(x + o, sol.amplitude, d, sol.crest, g)[1] for o in (-step, 0.0, step))
+        u_x = (up - um) / (2.0 * step)
+        u_xx = (up - 2.0 * u + um) / step ** 2
+        zb = scene.bed(x)
+        h = np.maximum(surface(x) - zb, 0.0)
+        zeta = np.clip(z - zb, 0.0, h)
+        gamma = u_x ** 2 + (c - u) * u_xx
+        wet = still(x) > zb
+        uz = np.where(wet, u0 + u + (h * h / 6.0 - 0.5 * zeta * zeta) * u_xx, 0.0)
+        wz = np.where(wet, -zeta * u_x, 0.0)
+        p_nh = np.where(wet, density * 0.5 * (h * h - zeta * zeta) * gamma, 0.0)
+        return uz, wz, p_nh
+
+    return surface, velocity, kinematics
 
 
 def build_nearfield(scene):
@@ -337,9 +360,9 @@ def build_nearfield(scene):
     dx = spec["dx"]
     if scene.farfield is not None:
         # coupled: the near field starts from the still state; a wave starts in the far field
-        surface, velocity = _still_surface(scene), float(scene.initial.velocity)
+        surface, velocity, kinematics = _still_surface(scene), float(scene.initial.velocity), None
     else:
-        surface, velocity = _surface(scene)
+        surface, velocity, kinematics = _surface(scene, spec["density"])
     xc = x0 + (np.arange(int(round((x1 - x0) / dx))) + 0.5) * dx
     depth = np.maximum(surface(xc) - scene.bed(xc), 0.0)
     n_est = int(np.sum(np.floor(depth / dx + 1e-9)))
@@ -392,4 +415,4 @@ def build_nearfield(scene):
                    smoothing_ratio=spec["smoothing_ratio"], cfl=spec["cfl"], viscosity=visc,
                    density_diffusion=diff, kernel_gradient_correction=kgc, top=spec["top"],
                    layers=spec["layers"], wall_viscosity=spec["slip"] == "no-slip",
-                   column_spacing=spec["column_spacing"])
+                   column_spacing=spec["column_spacing"], kinematics=kinematics)

@@ -22,9 +22,13 @@ Exchange, per far-field step [t, t + Dt] (the order is part of the method):
 2. The near field subcycles: n = ceil(Dt / near.max_dt()) equal substeps.
    With ``profile = "dispersive"`` the near field's buffer also gets the
    vertical profile of the far field's kinematics, (u_x, u_xx, Gamma =
-   u_x^2 - u_xt - u u_xx) at the interface (u_xt from the two ends of the far
-   step), interpolated the same way; "uniform" (default) keeps the buffer
-   depth-uniform and hydrostatic.
+   u_x^2 - u_xt - u u_xx) at the interface, interpolated the same way between
+   the two ends of the far step; "uniform" (default) keeps the buffer
+   depth-uniform and hydrostatic. u_xt comes from the shallow-water momentum
+   equation, u_t = -u u_x - g eta_x (the far field's dispersive source is
+   tapered to zero at the interface), so Gamma = 2 u_x^2 + g eta_xx: spatial
+   derivatives only, each from a least-squares quadratic over about a depth
+   of cells (``interface_kinematics``).
    For each, the invariant that travels from the far field into the near field
    is interpolated linearly in time between its values at t and at t + Dt
    (the far field already knows both); the near field steps.
@@ -95,7 +99,7 @@ class Coupler:
         self.steps = 0
         self.substeps = 0
         self.throughput = 0.0  # gross volume through the interface, sum of |per far step|
-        self._kin = None  # the far field's (u_x, u_xx) at the interface after the last far step
+        self._kin = None  # the far field's (u_x, u_xx, Gamma) at the interface after the last far step
         self.exchange_seconds = 0.0
         self._near_avg = near.interface_state(self.near_side)
         self.reflux = bool(reflux) and hasattr(far, "add_volume") and hasattr(near, "account_clipped")
@@ -125,6 +129,11 @@ class Coupler:
     def max_dt(self):
         return self.far.max_dt()
 
+    def _profile_now(self):
+        """(u_x, u_xx, Gamma) of the far field at the interface now (see the module docstring, step 2)."""
+        u_x, u_xx, eta_xx = self.far.interface_kinematics(self.far_side)
+        return np.array([u_x, u_xx, 2.0 * u_x * u_x + self.g * eta_xx])
+
     def step(self, dt):
         t0 = self.time
         far_then = self.far.interface_state(self.far_side)
@@ -140,11 +149,9 @@ class Coupler:
         far_now = self.far.interface_state(self.far_side)
         prof0 = prof1 = None
         if self.profile == "dispersive":
-            kin1 = self.far.interface_kinematics(self.far_side)
-            kin0 = self._kin if self._kin is not None else kin1
-            uxt = (kin1[0] - kin0[0]) / dt
-            prof0 = np.array([kin0[0], kin0[1], kin0[0] ** 2 - uxt - far_then[1] * kin0[1]])
-            prof1 = np.array([kin1[0], kin1[1], kin1[0] ** 2 - uxt - far_now[1] * kin1[1]])
+            kin1 = self._profile_now()
+            prof0 = self._kin if self._kin is not None else kin1
+            prof1 = kin1
             self._kin = kin1
         # 2. near field subcycles, the far field's invariant interpolated in time
         w0, h0, u0 = self._into(far_then, self.near_side)
@@ -248,9 +255,10 @@ class Coupler:
         out.update({f"near.{k}": v for k, v in self.near.state_dict().items()})
         out["coupler"] = np.array([self.time, self._near_avg[0], self._near_avg[1], self.steps,
                                    self.substeps, self.far.step_seconds, self.near.step_seconds,
-                                   self.throughput] + (list(self._kin) if self._kin is not None
+                                   self.throughput] + (list(self._kin[:2]) if self._kin is not None
                                                        else [np.nan, np.nan])
-                                  + [self.refluxed, self._reflux_owed])
+                                  + [self.refluxed, self._reflux_owed]
+                                  + [self._kin[2] if self._kin is not None else np.nan])
         return out
 
     def load_state(self, state):
@@ -259,7 +267,9 @@ class Coupler:
         c = state["coupler"]
         t, h, u, steps, sub, fs, ns = c[:7]
         self.throughput = float(c[7]) if len(c) > 7 else 0.0
-        self._kin = (float(c[8]), float(c[9])) if len(c) > 9 and np.isfinite(c[8]) else None
+        self._kin = None
+        if len(c) > 12 and np.isfinite(c[8]):
+            self._kin = np.array([c[8], c[9], c[12]], float)
         if len(c) > 11:
             self.refluxed, self._reflux_owed = float(c[10]), float(c[11])
         self.time, self._near_avg = float(t), (float(h), float(u))

@@ -950,8 +950,55 @@ def open_set_buffers(S, kind, n_used, is_open, mid, eta_p, u_b, rho0, g, b_eos, 
 
 
 @njit(cache=True)
+def volume_line(xc, z_lo, z_hi, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, h, m, scale=1.0):
+    """(depth, u) at x = xc from the particles' own volume: h = sum_b V_b W1(xc - x_b), q = sum_b V_b u_b W1.
+
+    W1 is a one-dimensional Wendland C2 weight in x, (1 - r/R)^3 (3 r/R + 1) /
+    (0.8 R) with R = 2h (unit integral), over every FLUID particle of the cell
+    columns that R covers between z_lo and z_hi, times ``scale`` (the lattice's
+    own normalisation: 1 / sum_k W1(xc - x_k) dx over the particle columns x_k,
+    which the integral's 1 misses by 0.2 % at R = 2.6 dx): the depth is the water the particles
+    carry, smoothed over about a kernel support in x, and u = q / h its
+    depth-mean velocity. Unlike the kernel-sum surface (rho > 0.5 rho0, the
+    rule of ``sample_columns``) it has no free-surface truncation to offset:
+    on a solitary wave a/h = 0.1 (dx = h/15) the kernel-sum crest reads about
+    5 % of a above the particles' volume, and (h, u) read by volume satisfy
+    the right-going wave's relation, R- = u - 2 sqrt(g h) at its still value,
+    within 0.1-0.4 % of a where the kernel-sum surface is 0.5-0.8 % of a off.
+    """
+    R = 2.0 * h
+    inv_r = 1.0 / R
+    norm = scale / (0.8 * R)
+    x = S[X]
+    ix = int(math.floor((xc - gx0) * inv_cs))
+    span = int(math.ceil(R * inv_cs)) + 1
+    c0 = max(ix - span, 0)
+    c1 = min(ix + span, ncx - 1)
+    r0 = min(max(int(math.floor((z_lo - gz0) * inv_cs)), 0), ncz - 1)
+    r1 = min(max(int(math.floor((z_hi - gz0) * inv_cs)), 0), ncz - 1)
+    sh = 0.0
+    sq = 0.0
+    for jz in range(r0, r1 + 1):
+        row = jz * ncx
+        b0 = cell_start[row + c0]
+        b1 = cell_start[row + c1 + 1]
+        for b in range(b0, b1):
+            if kind[b] != FLUID:
+                continue
+            q = abs(xc - x[b]) * inv_r
+            if q >= 1.0:
+                continue
+            om = 1.0 - q
+            v = m * S[IRHO, b] * om * om * om * (3.0 * q + 1.0) * norm
+            sh += v
+            sq += v * S[U, b]
+    return sh, (sq / sh if sh > 0.0 else 0.0)
+
+
+@njit(cache=True)
 def open_measure(is_open, xm, zbm, z_cap, z_ceiling, dz, S, kind, cell_start, gx0, gz0, inv_cs, ncx,
-                 ncz, reach, h, m, rho0, g, x_left, x_right, wgt, h_i, u_i, dsurf, use_dsurf):
+                 ncz, reach, h, m, rho0, g, x_left, x_right, wgt, h_i, u_i, dsurf, use_dsurf,
+                 by_volume, vol_scale):
     """The inside state of each open side on its measuring line x = xm[s], relaxed by weight wgt[s].
 
     Depth and depth-mean velocity as ``sample_columns`` (rho > 0.5 rho0), the line
@@ -959,23 +1006,31 @@ def open_measure(is_open, xm, zbm, z_cap, z_ceiling, dz, S, kind, cell_start, gx
     the water reaches that high; water detached above it is not counted):
     h_i += wgt (depth - h_i), the same for u_i; and the offset kernel-sum surface
     minus pressure surface (``column_pressure_surface``) into dsurf (taken whole
-    at the first measurement, NaN before) when ``use_dsurf``.
+    at the first measurement, NaN before) when ``use_dsurf``. Where
+    ``by_volume[s]``, h_i and u_i follow the particles' volume on the line
+    instead (``volume_line``), and the offset is that surface's (z_b + h by
+    volume) above the pressure surface.
     """
     for s in range(2):
         if not is_open[s]:
             continue
         zt = min(z_ceiling, zbm[s] + z_cap[s])
-        eta, depth, u = _sample_line(xm[s], zbm[s], zt, dz, S, kind, cell_start, gx0, gz0, inv_cs,
-                                     ncx, ncz, reach, h, m, rho0, x_left, x_right, not is_open[0],
-                                     not is_open[1])
-        if zt < z_ceiling and eta > zt - 2.0 * dz:
-            eta, depth, u = _sample_line(xm[s], zbm[s], z_ceiling, dz, S, kind, cell_start, gx0, gz0,
-                                         inv_cs, ncx, ncz, reach, h, m, rho0, x_left, x_right,
-                                         not is_open[0], not is_open[1])
         w = wgt[s]
+        if by_volume[s]:
+            depth, u = volume_line(xm[s], zbm[s] - 2.0 * h, zt, S, kind, cell_start, gx0, gz0,
+                                   inv_cs, ncx, ncz, h, m, vol_scale[s])
+            eta = zbm[s] + depth
+        else:
+            eta, depth, u = _sample_line(xm[s], zbm[s], zt, dz, S, kind, cell_start, gx0, gz0, inv_cs,
+                                         ncx, ncz, reach, h, m, rho0, x_left, x_right, not is_open[0],
+                                         not is_open[1])
+            if zt < z_ceiling and eta > zt - 2.0 * dz:
+                eta, depth, u = _sample_line(xm[s], zbm[s], z_ceiling, dz, S, kind, cell_start, gx0,
+                                             gz0, inv_cs, ncx, ncz, reach, h, m, rho0, x_left, x_right,
+                                             not is_open[0], not is_open[1])
         h_i[s] += w * (depth - h_i[s])
         u_i[s] += w * (u - u_i[s])
-        if use_dsurf:
+        if use_dsurf and depth > 0.0:
             eta_p = column_pressure_surface(xm[s], zbm[s], depth, S, kind, cell_start, gx0, gz0,
                                             inv_cs, ncx, ncz, reach, h, m, rho0, g)
             if math.isfinite(eta_p):

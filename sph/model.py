@@ -46,6 +46,15 @@ class BlowUp(RuntimeError):
         self.quantity = quantity
 
 
+def lattice_volume_scale(xc, x_start, dx, h):
+    """1 / sum_k W1(xc - x_k) dx over particle columns x_k = x_start + (k + 1/2) dx (``kernels.volume_line``)."""
+    R = 2.0 * h
+    k = np.arange(math.floor((xc - R - x_start) / dx) - 1, math.ceil((xc + R - x_start) / dx) + 2)
+    q = np.abs(xc - (x_start + (k + 0.5) * dx)) / R
+    w = np.where(q < 1.0, (1.0 - q) ** 3 * (3.0 * q + 1.0), 0.0) / (0.8 * R)
+    return 1.0 / float(np.sum(w) * dx)
+
+
 class WCSPH2D:
     """Weakly-compressible SPH in the vertical (x, z) plane, walls and a bed of boundary particles.
 
@@ -63,6 +72,11 @@ class WCSPH2D:
     velocity : float or callable
         Initial horizontal velocity of the fluid (m/s), or u_0(x) vectorised
         (depth-uniform: e.g. a long wave's u = c eta / (h + eta)).
+    kinematics : callable or None
+        (u, w, p_nh) = kinematics(x, z) for the initial fluid particles, in place
+        of ``velocity``'s depth-uniform u and w = 0: a wave's vertical structure
+        (e.g. a Serre-Green-Naghdi solitary wave's) and its non-hydrostatic
+        pressure p_nh (Pa), added to the hydrostatic one in the initial density.
     gravity, density : float
         g (m/s^2) and the reference density rho0 (kg/m^3).
     sound_speed : float or None
@@ -111,7 +125,7 @@ class WCSPH2D:
                  viscosity=None, density_diffusion=None, kernel_gradient_correction=None,
                  left=None, right=None, top=None, layers=None, wall_viscosity=True,
                  density_range=(0.8, 1.25), euler_every=40, spare_capacity=0,
-                 column_spacing=None, cell_reach=2):
+                 column_spacing=None, cell_reach=2, kinematics=None):
         x_start, x_end, dx = float(x_start), float(x_end), float(particle_spacing)
         if not x_end > x_start:
             raise ValueError(f"x = [{x_start}, {x_end}]: x_end must exceed x_start")
@@ -248,10 +262,15 @@ class WCSPH2D:
             spare_capacity = max(int(spare_capacity), (ncol + 2 * L + 4) * nz_all)
         self.particles = Particles(n_f + n_w + bux.size + int(spare_capacity))
         P = self.particles
-        rho_f = K.tait_density(0.0, self.rho0, self.b_eos) * np.ones(n_f)
         p_h = self.rho0 * self.g * (feta - fz)
-        rho_f = self.rho0 * (p_h / self.b_eos + 1.0) ** (1.0 / K.GAMMA)
-        P.add(K.FLUID, fx, fz, u=np.asarray(vel_fn(fx), float), w=0.0, rho=rho_f)
+        if kinematics is None:
+            u_f, w_f = np.asarray(vel_fn(fx), float), 0.0
+        else:
+            u_f, w_f, p_nh = (np.broadcast_to(np.asarray(a, float), fx.shape)
+                              for a in kinematics(fx, fz))
+            p_h = p_h + p_nh
+        rho_f = self.rho0 * (np.maximum(p_h, 0.0) / self.b_eos + 1.0) ** (1.0 / K.GAMMA)
+        P.add(K.FLUID, fx, fz, u=u_f, w=w_f, rho=rho_f)
         P.add(K.WALL, wx, wz, u=0.0, w=0.0, rho=self.rho0)
         if bux.size:
             p_b = self.rho0 * self.g * (bueta - buz)
@@ -388,6 +407,9 @@ class WCSPH2D:
                                             p, 0.0, self.g)
             self._hb[s_], self._ub[s_], self._regime[s_] = hb, ub, reg
         self._open_flags = np.array(self._open, dtype=np.bool_)
+        # a coupled side measures the state it sends out by the particles' volume (see
+        # kernels.volume_line); the other open sides by the kernel-sum surface
+        self._by_volume = np.array([self._ob_kind[s_] == OB.EXTERNAL for s_ in range(2)], dtype=np.bool_)
         # the buffer's top band (step 4 of _open_update): add below eta_b - 3dx/2, remove above eta_b + dx/2
         self._band = (1.5, 0.5)
         self._open_sides = [s_ for s_ in range(2) if self._open[s_]]
@@ -395,6 +417,8 @@ class WCSPH2D:
         # the measuring lines, one kernel support inside, and the bed under them
         self._ob_xm = np.array([self.x_start + 2.0 * self.h, self.x_end - 2.0 * self.h])
         self._ob_zbm = np.array([K.bed_at(x, self._bed_x0, self._bed_dx, self._bed_z) for x in self._ob_xm])
+        self._vol_scale = np.array([lattice_volume_scale(x, self.x_start, self.dx, self.h)
+                                    for x in self._ob_xm])
         self._x_mid = 0.5 * (self.x_start + self.x_end)
         self._buf_walls = np.ones(2, dtype=np.bool_)
         # room for the particles one update may create: a top particle per bin and the
@@ -512,7 +536,7 @@ class WCSPH2D:
         K.open_measure(self._open_flags, self._ob_xm, self._ob_zbm, z_cap, self.z_ceiling,
                        self.column_dz, S, P.kind, self._cell_start, *self._grid(), self.h, self.mass,
                        self.rho0, self.g, self.x_start, self.x_end, wgt, self._hi, self._ui,
-                       self._dsurf, True)
+                       self._dsurf, True, self._by_volume, self._vol_scale)
         self.measure_seconds += _clock() - t_m
         # optionally (dsurf_time > 0) the surface offset (see _set_buffers) is relaxed over
         # dsurf_time instead of the measurement's filter time; tried against the coupled

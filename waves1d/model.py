@@ -217,22 +217,38 @@ class ShallowWater1D:
         h = float(self.h[i])
         return h, (float(self.hu[i]) / h if h > self.dry_depth else 0.0)
 
-    def interface_kinematics(self, side):
-        """(u_x, u_xx) at the cell next to ``side`` (0 left, 1 right), one-sided second-order differences.
+    def interface_kinematics(self, side, width=None):
+        """(u_x, u_xx, eta_xx) at the face of ``side`` (0 left, 1 right), from a least-squares quadratic.
 
         What a coupler needs for the vertical profile of the dispersive
-        (Serre-Green-Naghdi) kinematics in the near field's buffer.
+        (Serre-Green-Naghdi) kinematics in the near field's buffer. The
+        quadratic is fitted to the cell values of u and eta over ``width`` (m)
+        next to the side (default: the depth there, at least 4 cells), and
+        evaluated at the face: a one-sided 4-point difference of the cell
+        values amplifies their grid-scale noise by 1 / dx^2 (at dx = 1 cm its
+        u_xx swung by +-10 s^-1 m^-1 on a solitary wave of u_xx ~ 2, and the
+        coupled run failed).
         """
         n = self.cells
         if n < 4:
-            return 0.0, 0.0
-        idx = np.arange(4) if side == 0 else n - 1 - np.arange(4)
+            return 0.0, 0.0, 0.0
+        h_face = float(self.h[0 if side == 0 else n - 1])
+        if width is None:
+            width = h_face
+        m = int(min(n, max(4, round(width / self.dx))))
+        idx = np.arange(m) if side == 0 else n - 1 - np.arange(m)
         h = self.h[idx]
-        u = np.where(h > self.dry_depth, self.hu[idx] / np.maximum(h, self.dry_depth), 0.0)
-        sgn = 1.0 if side == 0 else -1.0  # differences taken inwards
-        ux = sgn * (-3.0 * u[0] + 4.0 * u[1] - u[2]) / (2.0 * self.dx)
-        uxx = (2.0 * u[0] - 5.0 * u[1] + 4.0 * u[2] - u[3]) / (self.dx * self.dx)
-        return float(ux), float(uxx)
+        wet = h > self.dry_depth
+        if np.count_nonzero(wet) < 4 or not wet[0]:
+            return 0.0, 0.0, 0.0
+        u = np.where(wet, self.hu[idx] / np.maximum(h, self.dry_depth), 0.0)
+        eta = h + self.bed[idx]
+        xi = (np.arange(m) + 0.5) * self.dx  # distance inwards from the face
+        V = np.vander(xi[wet], 3, increasing=True)
+        cu, *_ = np.linalg.lstsq(V, u[wet], rcond=None)
+        ce, *_ = np.linalg.lstsq(V, eta[wet], rcond=None)
+        sgn = 1.0 if side == 0 else -1.0  # d/dxi = sgn d/dx
+        return float(sgn * cu[1]), float(2.0 * cu[2]), float(2.0 * ce[2])
 
     def set_external(self, side, w_in, h_ext, u_ext, profile=None):
         """Data of an ``External`` side (0 left, 1 right): incoming invariant and outside state."""
