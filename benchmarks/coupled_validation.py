@@ -47,8 +47,8 @@ import numpy as np
 
 
 def _run(scene, t_end, record):
-    from cases.build import build
-    m = build(scene)
+    from cases.build import build, prepare
+    m = prepare(build(scene), scene)
     rec = []
     t0 = time.perf_counter()
     while m.time < t_end - 1e-12:
@@ -57,7 +57,7 @@ def _run(scene, t_end, record):
     return m, np.array(rec), time.perf_counter() - t0
 
 
-def solitary(dx=None, gauge=-1.5, t_end=5.0, extra=()):
+def solitary(dx=None, gauge=-1.5, t_end=5.0, extra=(), save=None):
     from cases.scene import UNSET, load_scene
     over = ([] if dx is None else [("nearfield.dx", dx)]) + list(extra)
     a, h0 = 0.015, 0.15
@@ -77,6 +77,8 @@ def solitary(dx=None, gauge=-1.5, t_end=5.0, extra=()):
         ("farfield.x", [-6.0, 8.0]), ("farfield.right", {"type": "open"}), ("nearfield", UNSET),
         ("bed.points", [[-6.0, -h0], [8.0, -h0]])])
     _, r, _ = _run(ref_scene, t_end, lambda mm: (mm.time, float(mm.eta_at(np.array([gauge]))[0])))
+    if save:
+        np.savez(save, coupled=c, still=s, reference=r)
     t = c[:, 0]
     ref = np.interp(t, r[:, 0], r[:, 1])
     still = np.interp(t, s[:, 0], s[:, 1])
@@ -215,6 +217,8 @@ def main(argv=None):
     p.add_argument("--dx", type=float, default=None)
     p.add_argument("--profile", choices=("uniform", "dispersive"), default=None,
                    help="buffer kinematics at the coupled side (default: the scene's)")
+    p.add_argument("--settle", type=float, default=None, help="solitary: nearfield.settle, s")
+    p.add_argument("--save", default=None, help="solitary: write the gauge series to this .npz")
     p.add_argument("--filter-time", type=float, default=None,
                    help="the SPH side's measurement filter time, s (default: the scene's)")
     a = p.parse_args(argv)
@@ -222,7 +226,9 @@ def main(argv=None):
         extra = [] if a.profile is None else [("nearfield.left.profile", a.profile)]
         if a.filter_time is not None:
             extra.append(("nearfield.left.filter_time", a.filter_time))
-        solitary(a.dx, extra=extra)
+        if a.settle is not None:
+            extra.append(("nearfield.settle", a.settle))
+        solitary(a.dx, extra=extra, save=a.save)
     elif a.case == "regular":
         regular(extra=[] if a.filter_time is None else
                 [("nearfield.left.filter_time", a.filter_time)])

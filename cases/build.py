@@ -121,9 +121,29 @@ def build_coupled(scene):
                              f"surface there must be below 0.1 % of the amplitude)")
     from .nearfield import validate_nearfield
     profile = validate_nearfield(scene.nearfield)[near_side].get("profile", "uniform")
-    return Coupler(far, near, far_side=1 if far_side == "right" else 0,
-                   near_side=0 if near_side == "left" else 1, gravity=scene.gravity,
-                   profile=profile)
+    coupler = Coupler(far, near, far_side=1 if far_side == "right" else 0,
+                      near_side=0 if near_side == "left" else 1, gravity=scene.gravity,
+                      profile=profile)
+    return coupler
+
+
+def prepare(model, scene):
+    """What a fresh run does to the built model before t = 0: settle the near field (``nearfield.settle``).
+
+    Kept out of ``build`` so that building (``wavecouple check``, the fuzz
+    corpus, studies' set-up) stays instant; the run loop calls it on a fresh
+    start (a resumed run's checkpoint holds the settled state).
+    """
+    if scene.nearfield is None:
+        return model
+    from .nearfield import validate_nearfield
+    settle = validate_nearfield(scene.nearfield)["settle"]
+    if settle > 0.0:
+        if scene.farfield is not None:
+            model.settle_near(settle)
+        else:
+            model.settle(settle)
+    return model
 
 
 def build(scene):

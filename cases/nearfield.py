@@ -32,6 +32,7 @@ Keys this project adds (all optional):
 | ``layers`` | rows of boundary particles behind walls and under the bed, default ceil(2h/dx) |
 | ``slip`` | ``"no-slip"`` (default: walls at rest in the viscous term) or ``"free-slip"`` |
 | ``column_spacing`` | spacing of the surface-sampling columns ``xs`` in ``nearfield.nc`` (m), default dx |
+| ``settle`` | seconds of settling before t = 0 (``WCSPH2D.settle``: velocities damped, open and coupled sides held at the still state; the clock, counters and ledger then restart), default 0; the released lattice otherwise sloshes by a fraction of a millimetre, which an open or coupled side sends out as waves; still water only (no dam, no initial velocity, no SPH solitary wave, no ``wave`` side) |
 
 The scene's ``[bed]`` gives z_b(x), ``[initial]`` the water: ``level`` or a
 ``dam`` (``left_level`` for x < x_dam, ``right_level`` beyond; at or below the
@@ -44,8 +45,11 @@ the coupler sets from the far field (``method`` and ``filter_time`` as above;
 ``profile = "uniform"`` (default: the buffer carries the depth-uniform
 velocity and the hydrostatic pressure) or ``"dispersive"`` (experimental: the
 vertical profile of the far field's Serre-Green-Naghdi kinematics, u(z) with
-its quadratic correction, w(z) linear in z, the non-hydrostatic pressure; its
-Gamma, differenced over one far step, is noisy and slows SPH down)).
+its quadratic correction, w(z) linear in z, the non-hydrostatic pressure;
+measured on ``coupled_solitary``: the pressure alone leaves the transmitted
+crest unchanged within 0.5 %, and with the velocity profile the buffer's
+fluid runs away when the crest passes, even with the exact solitary wave's
+kinematics: not for production)).
 """
 import json
 import math
@@ -57,7 +61,7 @@ from .scene import SceneError
 
 ALLOWED = {"x", "dx", "top", "density", "viscosity", "density_diffusion", "left", "right",
            "smoothing_ratio", "kernel_gradient_correction", "sound_speed", "cfl", "layers",
-           "slip", "column_spacing"}
+           "slip", "column_spacing", "settle"}
 OPEN_TYPES = ("open", "discharge", "level", "wave")
 COUPLED_TYPES = ("farfield", "nearfield")
 SIDE_KEYS = {"wall": {"type"}, "open": {"type", "method", "filter_time", "mass_time"},
@@ -155,6 +159,7 @@ def validate_nearfield(d):
         "cfl": _num(d, "cfl", 0.2, positive=True, hi=0.3),
         "layers": _num(d, "layers", integer=True, lo=1, hi=10),
         "column_spacing": _num(d, "column_spacing", positive=True),
+        "settle": _num(d, "settle", 0.0, lo=0.0, hi=60.0),
         "viscosity": None,
         "density_diffusion": None,
         "kernel_gradient_correction": None,
@@ -410,9 +415,22 @@ def build_nearfield(scene):
                                   q=b["q"], level=b["level"], wave=b["wave"],
                                   method=b["method"], filter_time=b["filter_time"],
                                   mass_time=b["mass_time"]))
-    return WCSPH2D(x0, x1, dx, bed=scene.bed, left=sides[0], right=sides[1], surface=surface, velocity=velocity,
+    if spec["settle"] > 0.0:
+        ini = scene.initial
+        moving = ("solitary wave" if ini.solitary is not None and scene.farfield is None else
+                  "dam" if ini.dam is not None and x0 - dx < ini.dam.x < x1 + dx else
+                  "velocity" if float(ini.velocity) != 0.0 else None)
+        if moving:
+            raise SceneError(f"nearfield.settle = {spec['settle']:g}: not with an initial {moving} "
+                             f"in the near field (settling damps every velocity; allowed: still water)")
+        for side in ("left", "right"):
+            if spec[side] != "wall" and spec[side]["type"] == "wave":
+                raise SceneError(f"nearfield.settle = {spec['settle']:g}: not with a wave side "
+                                 f"(nearfield.{side}), which generates its wave from t = 0")
+    model = WCSPH2D(x0, x1, dx, bed=scene.bed, left=sides[0], right=sides[1], surface=surface, velocity=velocity,
                    gravity=scene.gravity, density=spec["density"], sound_speed=spec["sound_speed"],
                    smoothing_ratio=spec["smoothing_ratio"], cfl=spec["cfl"], viscosity=visc,
                    density_diffusion=diff, kernel_gradient_correction=kgc, top=spec["top"],
                    layers=spec["layers"], wall_viscosity=spec["slip"] == "no-slip",
                    column_spacing=spec["column_spacing"], kinematics=kinematics)
+    return model

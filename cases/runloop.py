@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .build import build
+from .build import build, prepare
 from .writers import GaugeRecorder, SeriesWriter, write_gauges, write_summary
 
 
@@ -107,7 +107,10 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t_build = wallclock.perf_counter()
-    model = build(scene) if model is None else model
+    if model is None:
+        model = build(scene)
+        if not resume:
+            prepare(model, scene)
     build_seconds = wallclock.perf_counter() - t_build
     duration = scene.duration
     every = scene.output.every

@@ -114,6 +114,22 @@ class Coupler:
         far.step_seconds = 0.0
         near.step_seconds = 0.0
 
+    def settle_near(self, duration):
+        """Settle the near field (``WCSPH2D.settle``) against the far field's present interface state, held.
+
+        Before the run: the near field's lattice relaxes for ``duration`` (s)
+        with its coupled side given the far field's state at t = 0 (still
+        water where the wave starts away from the interface), so that its
+        start-up sloshing is not sent into the far field; the near field's
+        clock and ledger then restart and the coupler's averaged state is the
+        settled one.
+        """
+        self.near.set_external(self.near_side, *self._into(self.far.interface_state(self.far_side),
+                                                           self.near_side))
+        self.near.settle(duration)
+        self.near.time = self.time
+        self._near_avg = self.near.interface_state(self.near_side)
+
     # sides as outward normals: left = -1, right = +1
     @staticmethod
     def _normal(side):

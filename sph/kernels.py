@@ -950,8 +950,13 @@ def open_set_buffers(S, kind, n_used, is_open, mid, eta_p, u_b, rho0, g, b_eos, 
 
 
 @njit(cache=True)
-def volume_line(xc, z_lo, z_hi, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, h, m, scale=1.0):
-    """(depth, u) at x = xc from the particles' own volume: h = sum_b V_b W1(xc - x_b), q = sum_b V_b u_b W1.
+def volume_line(xc, z_lo, z_hi, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, h, m, rho0, scale=1.0):
+    """(depth, u) at x = xc from the particles' own volume: h = sum_b V W1(xc - x_b), q = sum_b V u_b W1.
+
+    V = m / rho0 = dx^2, each particle's share of the lattice: not m / rho_b,
+    which the weak compressibility shrinks with depth (the hydrostatic
+    pressure compresses a column 0.15 m deep by about 0.25 % at c0 = 17 m/s,
+    0.4 mm, a depth the incompressible far field does not have).
 
     W1 is a one-dimensional Wendland C2 weight in x, (1 - r/R)^3 (3 r/R + 1) /
     (0.8 R) with R = 2h (unit integral), over every FLUID particle of the cell
@@ -969,6 +974,7 @@ def volume_line(xc, z_lo, z_hi, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz,
     R = 2.0 * h
     inv_r = 1.0 / R
     norm = scale / (0.8 * R)
+    vol = m / rho0  # dx^2: the lattice volume, without the weak compression (see above)
     x = S[X]
     ix = int(math.floor((xc - gx0) * inv_cs))
     span = int(math.ceil(R * inv_cs)) + 1
@@ -989,16 +995,16 @@ def volume_line(xc, z_lo, z_hi, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz,
             if q >= 1.0:
                 continue
             om = 1.0 - q
-            v = m * S[IRHO, b] * om * om * om * (3.0 * q + 1.0) * norm
+            v = om * om * om * (3.0 * q + 1.0) * norm
             sh += v
             sq += v * S[U, b]
-    return sh, (sq / sh if sh > 0.0 else 0.0)
+    return sh * vol, (sq / sh if sh > 0.0 else 0.0)
 
 
 @njit(cache=True)
 def open_measure(is_open, xm, zbm, z_cap, z_ceiling, dz, S, kind, cell_start, gx0, gz0, inv_cs, ncx,
                  ncz, reach, h, m, rho0, g, x_left, x_right, wgt, h_i, u_i, dsurf, use_dsurf,
-                 by_volume, vol_scale):
+                 by_volume, vol_scale, vol_offset):
     """The inside state of each open side on its measuring line x = xm[s], relaxed by weight wgt[s].
 
     Depth and depth-mean velocity as ``sample_columns`` (rho > 0.5 rho0), the line
@@ -1008,8 +1014,9 @@ def open_measure(is_open, xm, zbm, z_cap, z_ceiling, dz, S, kind, cell_start, gx
     minus pressure surface (``column_pressure_surface``) into dsurf (taken whole
     at the first measurement, NaN before) when ``use_dsurf``. Where
     ``by_volume[s]``, h_i and u_i follow the particles' volume on the line
-    instead (``volume_line``), and the offset is that surface's (z_b + h by
-    volume) above the pressure surface.
+    instead (``volume_line``, less the lattice's offset ``vol_offset[s]`` at
+    t = 0), and the offset is that surface's (z_b + h by volume) above the
+    pressure surface.
     """
     for s in range(2):
         if not is_open[s]:
@@ -1018,7 +1025,8 @@ def open_measure(is_open, xm, zbm, z_cap, z_ceiling, dz, S, kind, cell_start, gx
         w = wgt[s]
         if by_volume[s]:
             depth, u = volume_line(xm[s], zbm[s] - 2.0 * h, zt, S, kind, cell_start, gx0, gz0,
-                                   inv_cs, ncx, ncz, h, m, vol_scale[s])
+                                   inv_cs, ncx, ncz, h, m, rho0, vol_scale[s])
+            depth -= vol_offset[s]
             eta = zbm[s] + depth
         else:
             eta, depth, u = _sample_line(xm[s], zbm[s], zt, dz, S, kind, cell_start, gx0, gz0, inv_cs,

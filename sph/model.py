@@ -278,6 +278,18 @@ class WCSPH2D:
                   rho=self.rho0 * (p_b / self.b_eos + 1.0) ** (1.0 / K.GAMMA))
         self.n_fluid0 = n_f
         self._init_open(vel_fn, eta0, zb_c)
+        # a side measuring by volume reads the lattice's whole rows, not the initial surface:
+        # their offset at t = 0 on the measuring line is taken off every reading (see
+        # kernels.volume_line), so that still water reads its own depth
+        self._vol_offset = np.zeros(2)
+        for s_ in range(2):
+            if self._by_volume[s_] and ncol:
+                xm = self._ob_xm[s_]
+                q = np.abs(xm - xc) / (2.0 * self.h)
+                w = np.where(q < 1.0, (1.0 - q) ** 3 * (3.0 * q + 1.0), 0.0) / (1.6 * self.h)
+                h_lattice = float(np.sum(w * nrow)) * dx * dx * self._vol_scale[s_]
+                h_surface = float(np.interp(xm, xc, np.where(nrow > 0, eta0 - zb_c, 0.0)))
+                self._vol_offset[s_] = h_lattice - h_surface
 
         # ---------------------------------------------------------- cell grid (cells of side 2h / reach)
         self._reach = int(cell_reach)
@@ -536,7 +548,7 @@ class WCSPH2D:
         K.open_measure(self._open_flags, self._ob_xm, self._ob_zbm, z_cap, self.z_ceiling,
                        self.column_dz, S, P.kind, self._cell_start, *self._grid(), self.h, self.mass,
                        self.rho0, self.g, self.x_start, self.x_end, wgt, self._hi, self._ui,
-                       self._dsurf, True, self._by_volume, self._vol_scale)
+                       self._dsurf, True, self._by_volume, self._vol_scale, self._vol_offset)
         self.measure_seconds += _clock() - t_m
         # optionally (dsurf_time > 0) the surface offset (see _set_buffers) is relaxed over
         # dsurf_time instead of the measurement's filter time; tried against the coupled
@@ -595,10 +607,18 @@ class WCSPH2D:
     def interface_state(self, side):
         """(h, u) measured on the line 2h inside ``side`` (0 left, 1 right): what a coupler reads.
 
-        The depth and depth-mean velocity of ``_open_update``'s step 2 (density
-        > 0.5 rho0 on the vertical line, velocity averaged over the water
-        column, relaxed over ``filter_time``): the state whose outgoing
-        invariant the boundary takes from inside.
+        The depth and depth-mean velocity of ``_open_update``'s step 2, relaxed
+        over ``filter_time``: the state whose outgoing invariant the boundary
+        takes from inside. A coupled (external) side reads them from the
+        particles' volume (``kernels.volume_line``: the water the particles
+        carry within 2h of the line, less the lattice's offset at t = 0), the
+        other open sides from the kernel-sum density (> 0.5 rho0 on the
+        vertical line, velocity averaged over the water column). Measured on
+        ``coupled_solitary`` (a/h = 0.1, dx = h/15): the kernel-sum crest reads
+        about 5 % of a high, and the outgoing invariant built from it swung by
+        0.6-1.1 % of 2 sqrt(g h) as the wave passed, which the far field took
+        for a reflected wave (5.5 % of a reflected; 2.6 % by volume, 1.8 %
+        with the near field settled first).
         """
         if not self._open[side]:
             raise ValueError(f"side {side} is a wall, not an open (coupled) side")
@@ -737,8 +757,10 @@ class WCSPH2D:
         time, the step and particle counters, the boundary fluxes and the
         regime counts back to zero: the run starts from the settled state and
         its ledger from the settled volume. Measured on the 2 m channel of
-        ``coupled_solitary`` (dx = 1 cm, 0.15 m deep): the interface velocity
-        of the still water falls from +-3 mm/s to +-? mm/s.
+        ``coupled_solitary`` (dx = 1 cm, 0.15 m deep, coupled): the largest
+        surface the still SPH region sends to the far-field gauge 1.5 m away
+        falls from 0.021 to 0.015 of the wave's amplitude with 1 s of settling
+        (scene key ``nearfield.settle``).
         """
         duration = float(duration)
         if not duration >= 0.0:

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from cases.build import build
+from cases.build import build, prepare
 from cases.scene import UNSET, SceneError, load_scene, validate
 from coupling.coupler import Coupler
 
@@ -17,7 +17,7 @@ SCENE = "coupled_solitary"
 
 
 def small(extra=()):
-    """The coupled solitary scene on a 1 m SPH region (dx = 1 cm): a few thousand particles."""
+    """The coupled solitary scene on a 1 m SPH region (dx = 1 cm), built unsettled: a few thousand particles."""
     return load_scene(SCENE, overrides=[("nearfield.x", [0.0, 1.0]), *extra])
 
 
@@ -33,6 +33,18 @@ def test_coupled_scene_builds_a_coupler_with_the_sph_near_field():
     h, u = m.near.interface_state(0)
     assert h == pytest.approx(0.15, abs=0.25 * m.near.dx) and u == 0.0
     assert float(np.max(m.far.eta)) == pytest.approx(0.015, rel=1e-3)
+
+
+def test_a_settled_coupled_near_field_starts_at_the_far_fields_time_from_still_water():
+    # Given the coupled scene with a quarter second of settling
+    sc = small([("nearfield.settle", 0.25)])
+    m = prepare(build(sc), sc)
+    # Then the near field restarted its clock with the far field's, its ledger from the
+    # settled state, and the interface state it sends is that of still water
+    assert m.near.time == m.far.time == m.time == 0.0 and m.near.settled == 0.25
+    h, u = m._near_avg
+    assert h == pytest.approx(0.15, abs=0.1 * m.near.dx) and abs(u) < 0.002
+    assert m.near.diagnostics()["boundary_flux_left"] == 0.0
 
 
 @pytest.mark.parametrize("over, fragment", [

@@ -169,3 +169,20 @@ def test_reflux_returns_the_near_write_off_to_the_far_field(reflux):
     else:
         # without it the write-off is the defect
         assert defect <= -0.95 * lost, (defect, lost)
+
+
+@pytest.mark.parametrize("side", [0, 1])
+def test_interface_kinematics_are_exact_on_quadratic_fields(side):
+    # Given a far field whose cells hold a quadratic velocity and surface over a sloping bed
+    m = ShallowWater1D(0.0, 2.0, 200, bed=lambda x: -1.0 + 0.05 * x, left=External(), right=External())
+    x = m.x
+    eta = 0.02 + 0.01 * x - 0.03 * x ** 2
+    u = 0.1 - 0.2 * x + 0.4 * x ** 2
+    m.set_state(eta - m.bed, u)
+    # When the interface kinematics are read at the side
+    ux, uxx, etaxx = m.interface_kinematics(side)
+    # Then the least-squares quadratic returns the fields' own derivatives at the face
+    xf = 0.0 if side == 0 else 2.0
+    assert ux == pytest.approx(-0.2 + 0.8 * xf, abs=1e-9)
+    assert uxx == pytest.approx(0.8, abs=1e-8)
+    assert etaxx == pytest.approx(-0.06, abs=1e-8)

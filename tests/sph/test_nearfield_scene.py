@@ -1,14 +1,17 @@
 """The [nearfield] table: validation messages, building, and a coarse run through the run loop."""
 import json
+import math
 
 import netCDF4
 import numpy as np
 import pytest
 
 from cases.nearfield import build_nearfield, validate_nearfield
+from cases.build import prepare
 from cases.runloop import run_scene
 from cases.scene import SceneError, load_scene, validate
 from sph import WCSPH2D
+from sph import kernels as K
 
 BASE = {"x": [0.0, 0.4], "dx": 0.02, "left": {"type": "wall"}, "right": {"type": "wall"}}
 
@@ -130,3 +133,61 @@ def test_an_interrupted_and_resumed_run_ends_bit_for_bit_like_an_uninterrupted_o
     n = a.particles.n_used
     assert b.time == a.time and b.steps == a.steps
     assert np.array_equal(a.particles.S[:8, :n], b.particles.S[:8, :n])
+
+
+def test_an_sph_solitary_wave_starts_with_its_sgn_kinematics_and_keeps_its_height():
+    # Given the full-SPH flagship's wave (H/d = 0.3 on d = 0.15 m) in a 3 m flat tank, dx = 1 cm
+    sc = load_scene("flagship_full_sph", [("nearfield.x", [-5.5, -2.5]), ("nearfield.dx", 0.01),
+                                          ("output.gauges", [-3.0])])
+    m = build_nearfield(sc)
+    S, f = m.particles.S, m.fluid()
+    x, z, w = S[K.X, f], S[K.Z, f], S[K.W, f]
+    a, d, crest = 0.045, 0.15, -3.66633
+    # Then the particles carry the Serre-Green-Naghdi vertical velocity w = -zeta U_x: rising
+    # ahead of the crest, sinking behind it, largest at the surface (U_x = c eta_x d / (d + eta)^2)
+    top = z > -0.01
+    k = math.sqrt(3 * a / (4 * d * d * (d + a)))
+    c = math.sqrt(9.81 * (d + a))
+    eta = a / np.cosh(k * (x - crest)) ** 2
+    eta_x = -2.0 * k * eta * np.tanh(k * (x - crest))
+    w_exact = -(z + d) * c * d * eta_x / (d + eta) ** 2
+    assert np.max(np.abs(w[top] - w_exact[top])) < 0.05 * np.max(np.abs(w_exact))
+    # When it runs 0.3 s (2 m of travel would take 1 s)
+    xs = np.arange(-5.0, -2.6, 0.01)
+    peaks = []
+    while m.time < 0.3:
+        m.step(m.max_dt())
+        if m.steps % 200 == 0 and m.time > 0.1:
+            peaks.append(float(np.max(m.eta_at(xs))))
+    # Then its crest stays within 5 % of the amplitude (measured 0.969-0.991 a; started
+    # depth-uniform and hydrostatic, as before, the wave fell to 0.882 a by 0.2 s)
+    assert min(peaks) >= 0.95 * a, peaks
+    assert max(peaks) <= 1.03 * a, peaks
+
+
+@pytest.mark.parametrize("over, message", [
+    ([("nearfield.settle", -1.0)], "nearfield.settle = -1"),
+    ([("nearfield.settle", "long")], "nearfield.settle"),
+])
+def test_settle_key_is_checked(over, message):
+    with pytest.raises(SceneError, match=message):
+        load_scene("sph_still_tank", over)
+
+
+def test_settle_is_refused_where_it_would_damp_the_flow():
+    # Given scenes whose flow starts at t = 0 (a dam, an SPH solitary wave, a wave side);
+    # Then settling them is an error naming the key and the reason
+    for name, extra in (("sph_dam_break", []), ("flagship_full_sph", [("nearfield.dx", 0.02)]),
+                        ("sph_pulse_open", [])):
+        sc = load_scene(name, [("nearfield.settle", 0.5), *extra])
+        with pytest.raises(SceneError, match="nearfield.settle = 0.5: not with"):
+            build_nearfield(sc)
+
+
+def test_settled_still_tank_restarts_its_clock_and_keeps_its_water(tmp_path):
+    # Given the still tank with half a second of settling, coarse
+    sc = load_scene("sph_still_tank", [("nearfield.dx", 0.05), ("nearfield.settle", 0.5)])
+    m = prepare(build_nearfield(sc), sc)
+    # Then the model starts at t = 0 from the settled lattice, its water and count unchanged
+    assert m.time == 0.0 and m.steps == 0 and m.settled == 0.5
+    assert m.n_fluid == m.n_fluid0

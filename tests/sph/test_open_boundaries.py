@@ -130,7 +130,7 @@ def test_boundary_measurement_follows_the_column_rule_and_reads_the_surface_offs
         hi, ui, ds = np.zeros(2), np.zeros(2), np.full(2, np.nan)
         K.open_measure(m._open_flags, m._ob_xm, m._ob_zbm, cap, m.z_ceiling, m.column_dz, P.S, P.kind,
                        m._cell_start, *m._grid(), m.h, m.mass, m.rho0, m.g, m.x_start, m.x_end,
-                       np.ones(2), hi, ui, ds, True, np.zeros(2, dtype=np.bool_), np.ones(2))
+                       np.ones(2), hi, ui, ds, True, np.zeros(2, dtype=np.bool_), np.ones(2), np.zeros(2))
         # Then it is exactly the rule of columns (rho > 0.5 rho0, velocity averaged over the water)
         assert np.array_equal(hi, c.depth) and np.array_equal(ui, c.u)
         # and the kernel-sum surface sits above the fluid's hydrostatic pressure surface by an
@@ -185,13 +185,9 @@ def test_volume_measurement_reads_the_particles_water_and_its_mean_velocity():
     xc = 0.5 * (m.x_start + m.x_end) + 0.013
     scale = lattice_volume_scale(xc, m.x_start, m.dx, m.h)
     hv, uv = K.volume_line(xc, -2.0 * m.h, 1.0, P.S, P.kind, m._cell_start, *m._grid()[:5], m.h,
-                           m.mass, scale)
-    # Then the depth is the water the particles carry, sum m / rho over the rows: 5 dx
-    # less their compression (rho of the hydrostatic pressure, ~0.2 % here), to round-off
-    f = m.fluid()
-    col = f[np.abs(P.S[K.X, f] - (m.x_start + 0.5 * m.dx + 14 * m.dx)) < 1e-9]
-    per_row = m.mass / P.S[K.RHO, col]
-    assert hv == pytest.approx(float(np.sum(per_row)) / m.dx, rel=1e-12)
-    assert 0.99 * 0.2 < hv < 0.2
+                           m.mass, m.rho0, scale)
+    # Then the depth is the water the particles carry, dx^2 per particle: the lattice's 5
+    # rows, 5 dx = 0.2 m, to round-off (the weak compression not counted)
+    assert hv == pytest.approx(0.2, rel=1e-12)
     # and the depth-mean velocity is the lattice's
     assert uv == pytest.approx(0.5, rel=1e-12)
