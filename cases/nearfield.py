@@ -37,8 +37,11 @@ Keys this project adds (all optional):
 The scene's ``[bed]`` gives z_b(x), ``[initial]`` the water: ``level`` or a
 ``dam`` (``left_level`` for x < x_dam, ``right_level`` beyond; at or below the
 bed is dry) and ``velocity``; ``gravity`` is g. ``initial.solitary`` adds the
-solitary wave (surface and depth-uniform velocity) in an SPH-only scene; in a
-coupled scene the wave starts in the far field and the near field starts still.
+solitary wave in an SPH-only scene, with the Serre-Green-Naghdi vertical
+structure (u(z), w(z), the non-hydrostatic pressure: see ``_surface``; started
+depth-uniform and hydrostatic, the flagship's H/d = 0.3 wave fell to 0.88 of
+its height within 0.2 s, now 0.97-0.99); in a coupled scene the wave starts in
+the far field and the near field starts still.
 
 A ``farfield`` side is the coupled one: an open side whose entering invariant
 the coupler sets from the far field (``method`` and ``filter_time`` as above;
@@ -49,7 +52,11 @@ its quadratic correction, w(z) linear in z, the non-hydrostatic pressure;
 measured on ``coupled_solitary``: the pressure alone leaves the transmitted
 crest unchanged within 0.5 %, and with the velocity profile the buffer's
 fluid runs away when the crest passes, even with the exact solitary wave's
-kinematics: not for production)).
+kinematics: not for production); ``measure = "kernel"`` (default: the inside
+state it sends to the far field read from the kernel-sum density, as the
+free-surface columns) or ``"volume"`` (from the particles' own water: a
+solitary wave reflects 2.2 % instead of 5.5 % of a, but under regular waves
+the fluid piles up against the buffer; see ``sph.WCSPH2D.interface_state``)).
 """
 import json
 import math
@@ -68,7 +75,7 @@ SIDE_KEYS = {"wall": {"type"}, "open": {"type", "method", "filter_time", "mass_t
              "discharge": {"type", "q", "level", "method", "filter_time", "mass_time"},
              "level": {"type", "level", "method", "filter_time", "mass_time"},
              "wave": {"type", "wave", "method", "filter_time", "mass_time"},
-             "farfield": {"type", "method", "filter_time", "mass_time", "profile"}}
+             "farfield": {"type", "method", "filter_time", "mass_time", "profile", "measure"}}
 MAX_PARTICLES = 5_000_000
 
 
@@ -237,8 +244,12 @@ def _side(b, path, kind):
     if kind == "wall":
         return "wall"
     out = {"type": kind, "method": b.get("method", "riemann"), "q": math.nan, "level": math.nan,
-           "wave": None, "filter_time": None, "mass_time": None}
+           "wave": None, "filter_time": None, "mass_time": None, "measure": "kernel"}
     if kind == "farfield":
+        out["measure"] = b.get("measure", "kernel")
+        if out["measure"] not in ("kernel", "volume"):
+            raise SceneError(f"{path}.measure = {out['measure']!r}: allowed 'kernel' (the kernel-sum "
+                             f"density, rho > 0.5 rho0) or 'volume' (the particles' own water)")
         out["profile"] = b.get("profile", "uniform")
         if out["profile"] not in ("uniform", "dispersive"):
             raise SceneError(f"{path}.profile = {out['profile']!r}: allowed 'uniform' (depth-uniform "
@@ -414,7 +425,7 @@ def build_nearfield(scene):
         sides.append(OpenBoundary("external" if b["type"] == "farfield" else b["type"],
                                   q=b["q"], level=b["level"], wave=b["wave"],
                                   method=b["method"], filter_time=b["filter_time"],
-                                  mass_time=b["mass_time"]))
+                                  mass_time=b["mass_time"], measure=b["measure"]))
     if spec["settle"] > 0.0:
         ini = scene.initial
         moving = ("solitary wave" if ini.solitary is not None and scene.farfield is None else

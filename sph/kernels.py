@@ -969,7 +969,8 @@ def volume_line(xc, z_lo, z_hi, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz,
     on a solitary wave a/h = 0.1 (dx = h/15) the kernel-sum crest reads about
     5 % of a above the particles' volume, and (h, u) read by volume satisfy
     the right-going wave's relation, R- = u - 2 sqrt(g h) at its still value,
-    within 0.1-0.4 % of a where the kernel-sum surface is 0.5-0.8 % of a off.
+    within 0.001-0.004 m/s of it (an exact SGN solitary: 0.003 at the crest) where the
+    kernel-sum surface is 0.005-0.011 m/s off (2 sqrt(g h) = 2.43 m/s).
     """
     R = 2.0 * h
     inv_r = 1.0 / R

@@ -46,13 +46,18 @@ class BlowUp(RuntimeError):
         self.quantity = quantity
 
 
+def volume_weights(xc, x_cols, h):
+    """The 1D Wendland C2 weights W1(xc - x) of ``kernels.volume_line`` (support 2h, unit integral) at x_cols."""
+    R = 2.0 * h
+    q = np.abs(xc - np.asarray(x_cols, float)) / R
+    return np.where(q < 1.0, (1.0 - q) ** 3 * (3.0 * q + 1.0), 0.0) / (0.8 * R)
+
+
 def lattice_volume_scale(xc, x_start, dx, h):
     """1 / sum_k W1(xc - x_k) dx over particle columns x_k = x_start + (k + 1/2) dx (``kernels.volume_line``)."""
     R = 2.0 * h
     k = np.arange(math.floor((xc - R - x_start) / dx) - 1, math.ceil((xc + R - x_start) / dx) + 2)
-    q = np.abs(xc - (x_start + (k + 0.5) * dx)) / R
-    w = np.where(q < 1.0, (1.0 - q) ** 3 * (3.0 * q + 1.0), 0.0) / (0.8 * R)
-    return 1.0 / float(np.sum(w) * dx)
+    return 1.0 / float(np.sum(volume_weights(xc, x_start + (k + 0.5) * dx, h)) * dx)
 
 
 class WCSPH2D:
@@ -285,8 +290,7 @@ class WCSPH2D:
         for s_ in range(2):
             if self._by_volume[s_] and ncol:
                 xm = self._ob_xm[s_]
-                q = np.abs(xm - xc) / (2.0 * self.h)
-                w = np.where(q < 1.0, (1.0 - q) ** 3 * (3.0 * q + 1.0), 0.0) / (1.6 * self.h)
+                w = volume_weights(xm, xc, self.h)
                 h_lattice = float(np.sum(w * nrow)) * dx * dx * self._vol_scale[s_]
                 h_surface = float(np.interp(xm, xc, np.where(nrow > 0, eta0 - zb_c, 0.0)))
                 self._vol_offset[s_] = h_lattice - h_surface
@@ -419,9 +423,10 @@ class WCSPH2D:
                                             p, 0.0, self.g)
             self._hb[s_], self._ub[s_], self._regime[s_] = hb, ub, reg
         self._open_flags = np.array(self._open, dtype=np.bool_)
-        # a coupled side measures the state it sends out by the particles' volume (see
-        # kernels.volume_line); the other open sides by the kernel-sum surface
-        self._by_volume = np.array([self._ob_kind[s_] == OB.EXTERNAL for s_ in range(2)], dtype=np.bool_)
+        # a side with measure = "volume" reads its inside state from the particles' volume
+        # (kernels.volume_line), the others from the kernel-sum surface
+        self._by_volume = np.array([self._open[s_] and getattr(b, "measure", "kernel") == "volume"
+                                    for s_, b in enumerate((self.left, self.right))], dtype=np.bool_)
         # the buffer's top band (step 4 of _open_update): add below eta_b - 3dx/2, remove above eta_b + dx/2
         self._band = (1.5, 0.5)
         self._open_sides = [s_ for s_ in range(2) if self._open[s_]]
@@ -609,16 +614,22 @@ class WCSPH2D:
 
         The depth and depth-mean velocity of ``_open_update``'s step 2, relaxed
         over ``filter_time``: the state whose outgoing invariant the boundary
-        takes from inside. A coupled (external) side reads them from the
-        particles' volume (``kernels.volume_line``: the water the particles
-        carry within 2h of the line, less the lattice's offset at t = 0), the
-        other open sides from the kernel-sum density (> 0.5 rho0 on the
-        vertical line, velocity averaged over the water column). Measured on
+        takes from inside. By default (``measure = "kernel"``) from the
+        kernel-sum density (> 0.5 rho0 on the vertical line, velocity averaged
+        over the water column); with ``measure = "volume"`` from the particles'
+        own water (``kernels.volume_line``: what they carry within 2h of the
+        line, less the lattice's offset at t = 0). Measured on
         ``coupled_solitary`` (a/h = 0.1, dx = h/15): the kernel-sum crest reads
         about 5 % of a high, and the outgoing invariant built from it swung by
-        0.6-1.1 % of 2 sqrt(g h) as the wave passed, which the far field took
-        for a reflected wave (5.5 % of a reflected; 2.6 % by volume, 1.8 %
-        with the near field settled first).
+        0.005-0.011 m/s (0.2-0.45 % of 2 sqrt(g h)) as the wave passed, which
+        the far field took for a reflected wave (5.5 % of a reflected; by
+        volume 3.6 %, and 2.2 % with the near field settled first). But by
+        volume the fluid piled up against a coupled buffer under the crests of
+        the regular waves (``coupled_regular_waves``: 41 particles in the first
+        dx where 17 belong, the buffer down to one column, 35 % reflected; the
+        breaking slope drained 10 % of its SPH water and a particle crossed the
+        bed at t = 30 s; the non-breaking runup -7.4 % against -6.2 %): not the
+        default.
         """
         if not self._open[side]:
             raise ValueError(f"side {side} is a wall, not an open (coupled) side")

@@ -155,18 +155,25 @@ class OpenBoundary:
     books follow what its particles carry, in subcritical flow: each volume dC
     its bounded account writes off (booked, not carried) lowers the inward
     velocity by dC / (h_b mass_time); the correction leaks away over 10
-    mass_time. None or 0: off.
+    mass_time. None or 0: off. ``measure``: how the inside state is read,
+    "kernel" (default: the kernel-sum density, water where rho > 0.5 rho0, the
+    rule of the free-surface columns) or "volume" (the particles' own water,
+    ``kernels.volume_line``; see ``WCSPH2D.interface_state`` for what each
+    gives).
     """
 
     name = "open"
 
     def __init__(self, kind, q=math.nan, level=math.nan, wave=None, method="riemann",
-                 filter_time=None, mass_time=None):
+                 filter_time=None, mass_time=None, measure="kernel"):
         if kind not in ("open", "discharge", "level", "wave", "external"):
             raise ValueError(f"open boundary kind = {kind!r}: allowed 'open', 'discharge', 'level', "
                              f"'wave', 'external'")
         if method not in ("riemann", "imposed"):
             raise ValueError(f"method = {method!r}: allowed 'riemann', 'imposed'")
+        if measure not in ("kernel", "volume"):
+            raise ValueError(f"measure = {measure!r}: allowed 'kernel', 'volume'")
+        self.measure = measure
         if kind == "discharge" and not math.isfinite(q):
             raise ValueError("a discharge side needs a finite q (m^2/s)")
         if kind == "level" and not math.isfinite(level):

@@ -93,7 +93,7 @@ CONTRACT_KEYS = (
        for k in BOUNDARY_KEYS]
     # what an open side of the near field adds (cases/nearfield.py)
     + [f"nearfield.{s}.{k}" for s in ("left", "right") for k in ("method", "filter_time", "mass_time",
-                                                                  "profile")]
+                                                                  "profile", "measure")]
     + [f"nearfield.{k}" for k in NEARFIELD_KEYS]
 )
 KNOWN = set(CONTRACT_KEYS)

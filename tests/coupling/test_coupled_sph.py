@@ -51,6 +51,7 @@ def test_a_settled_coupled_near_field_starts_at_the_far_fields_time_from_still_w
     ([("nearfield.left", {"type": "wall"})], "nearfield.left.type = 'wall'"),
     ([("nearfield.right", {"type": "farfield"})], "nearfield.right.type = 'farfield'"),
     ([("nearfield.left", {"type": "nearfield"})], "nearfield.left.type = 'nearfield'"),
+    ([("nearfield.left", {"type": "farfield", "measure": "depth"})], "nearfield.left.measure = 'depth'"),
     ([("initial.solitary", {"amplitude": 0.015, "crest": -0.1})], "initial.solitary.crest"),
     ([("initial.solitary", {"amplitude": 0.015, "crest": 0.5})], "initial.solitary.crest"),
 ])

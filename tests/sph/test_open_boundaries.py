@@ -177,8 +177,8 @@ def test_open_scenes_validate_build_and_report_regimes(tmp_path):
 
 def test_volume_measurement_reads_the_particles_water_and_its_mean_velocity():
     # Given a still lattice 0.2 m deep (dx = 4 cm: 5 rows) carrying u = 0.5 m/s and a
-    # coupled (external) side, which measures by the particles' volume
-    m = channel(OpenBoundary("external"), OpenBoundary("open"))
+    # coupled (external) side that measures by the particles' volume
+    m = channel(OpenBoundary("external", measure="volume"), OpenBoundary("open"))
     P = m.particles
     assert m._by_volume.tolist() == [True, False]
     # When the volume line is read in the middle of the channel, from the bed up
