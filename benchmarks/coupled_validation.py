@@ -104,6 +104,8 @@ def solitary(dx=None, gauge=-1.5, t_end=5.0, extra=(), save=None):
     ov = m.overhead()
     print(f"  coupling overhead: exchange {ov['exchange']:.3g} s + sampling {ov['sampling']:.3g} s "
           f"= {(ov['exchange'] + ov['sampling']) / ov['near_steps']:.4f} of the SPH time")
+    return {"reflected_raw": raw, "reflected_net": net, "still_noise": noise, "rms": rms,
+            "rms_over_dx": rms / m.near.dx, "rms_over_a": rms / a}
 
 
 def regular(window=(9.0, 13.5), extra=()):

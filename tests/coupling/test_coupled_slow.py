@@ -3,12 +3,32 @@
 Each runs a shipped coupled scene through the one run loop, as
 ``wavecouple run`` does, and checks issue 6's acceptance figures.
 """
+import sys
+from pathlib import Path
+
 import pytest
 
 from cases.runloop import run_scene
 from cases.scene import load_scene
 
 pytestmark = pytest.mark.slow
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+import coupled_validation as CV  # noqa: E402
+
+
+def test_solitary_wave_crosses_the_interface_without_reflection():
+    # Given the shipped coupled_solitary (a/h = 0.1, SPH dx = 1 cm, settled 1 s, its coupled
+    # side read by the particles' volume, unfiltered), the same scene without the wave, and
+    # the far field alone over the whole channel (about 4 minutes on one core)
+    r = CV.solitary()
+    # Then the wave reflected at the interface, seen 1.5 m out in the far field after the
+    # incident wave has passed, is <= 3 % of the incident amplitude (issue 6; DualSPHysics'
+    # open boundaries reach < 5 %, Verbrugghe et al. 2019; measured 2.2 %)
+    assert r["reflected_raw"] <= 0.03, r
+    # and the depth on the two sides of the interface agrees while the wave crosses:
+    # RMS(h_SPH - h_far) <= 0.5 dx and <= 5 % of the wave height (measured 0.060 dx, 4.0 %)
+    assert r["rms_over_dx"] <= 0.5 and r["rms_over_a"] <= 0.05, r
 
 
 def test_flagship_runup_against_the_laboratory(tmp_path):
@@ -17,7 +37,7 @@ def test_flagship_runup_against_the_laboratory(tmp_path):
     s = run_scene(load_scene("flagship_solitary_breaking"), tmp_path, progress=False)
     assert s["status"] == "completed", s["reason"]
     # Then the maximum runup is within 10 % of the laboratory R/d (NTHMP's criterion
-    # for laboratory data; measured 0.521 against 0.535, -2.6 %)
+    # for laboratory data; measured 0.525 against 0.535, -1.8 %)
     err = s["error"]
     assert abs(err["relative_error"]) <= 0.10, err
     # and the ledger across the interface closes within 0.5 % of the gross
@@ -33,10 +53,10 @@ def test_flagship_runup_against_the_laboratory(tmp_path):
     assert ov["substeps_per_step"] > 5
 
 
-@pytest.mark.xfail(strict=False, reason="measured (session 3): the maximum runup 0.0806 m is 6.4 % "
-                   "below the analytic 0.0861 m on the free-slip bed (session 2, no-slip: -16 %); "
-                   "with alpha = 0.002 the runup is 0.0819 m (-4.9 %) but a particle crosses the "
-                   "bed next to the coupled side's buffer at t = 25.1 s in the rundown")
+@pytest.mark.xfail(strict=False, reason="measured (session 4, with the wall contact safeguard): the "
+                   "maximum runup 0.0808 m is 6.2 % below the analytic 0.0861 m on the free-slip bed "
+                   "(0.0806 m, -6.4 %, with the scene's alpha = 0.005; no-slip: -16 %); session 5, the "
+                   "coupled side read by the particles' volume: 0.0797 m, -7.4 %")
 def test_nonbreaking_runup_against_the_analytic_value(tmp_path):
     # Given the same beach at H/d = 0.0185 (d = 1 m), the wave handed to SPH at a
     # still depth of 0.1 m (about 10 minutes on 2 cores)
