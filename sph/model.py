@@ -318,6 +318,7 @@ class WCSPH2D:
         self._cell_start = np.zeros(self._ncx * self._ncz + 2, dtype=np.int64)
         self._perm = np.zeros(cap, dtype=np.int64)
         self._cellw = np.zeros(cap, dtype=np.int64)
+        self._col_wet = np.zeros(self._ncx + 1, dtype=np.int64)
         self._fluid_idx = np.zeros(cap, dtype=np.int64)
         self._wall_idx = np.zeros(cap, dtype=np.int64)
         self._stats = np.zeros((2, cap))
@@ -693,7 +694,7 @@ class WCSPH2D:
         self._buf_walls[:] = self._regime != OB.SUPERCRITICAL_INFLOW
         K.wall_pressure(P.S, P.kind, P.pid, self._cell_start, self._wall_idx, self.n_wall,
                         *self._grid(), self.h, self.g, self.rho0, self.b_eos, P.SW, P.kind_w, P.pid_w,
-                        self._buf_walls, self._x_mid)
+                        self._buf_walls, self._x_mid, self._fluid_idx, self.n_fluid, self._col_wet)
 
     def contact_args(self):
         """The wall contact safeguard's arguments of ``kernels.force_and_update``."""

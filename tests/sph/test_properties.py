@@ -254,3 +254,28 @@ def test_wall_contact_safeguard_leaves_a_flow_in_order_alone():
     # Then the two runs are identical to the bit: the safeguard acts only where a particle comes
     # within dx/5 of the bed, which a settling flow never does
     assert np.array_equal(runs[0], runs[1])
+
+
+def test_dry_walls_skip_their_gather_without_changing_any_wall_pressure():
+    # Given the shipped sloping beach after 50 steps (a dry beach above the shoreline)
+    from cases.nearfield import build_nearfield
+    from cases.scene import load_scene
+    m = build_nearfield(load_scene("sph_sloping_beach"))
+    for _ in range(50):
+        m.step(m.max_dt())
+    P = m.particles
+    n = P.n_used
+    # When the wall pass runs as the model calls it (dry cell columns skipped) and once with
+    # every slot listed as wet (each wall gathers over its whole neighbourhood)
+    m._wall_pressure()
+    fast = P.S[[K.P, K.RHO], :n].copy()
+    every = np.arange(n, dtype=np.int64)
+    K.wall_pressure(P.S, P.kind, P.pid, m._cell_start, m._wall_idx, m.n_wall, *m._grid(), m.h,
+                    m.g, m.rho0, m.b_eos, P.SW, P.kind_w, P.pid_w, m._buf_walls, m._x_mid,
+                    every, n, m._col_wet)
+    # Then every wall's pressure and density are the same to the bit, and the dry walls (some
+    # skipped: the beach above x = 1.6 m never wets) read p = 0, rho = rho0
+    assert np.array_equal(fast, P.S[[K.P, K.RHO], :n])
+    w = m._wall_idx[:m.n_wall]
+    dry = w[P.S[K.X, w] > 1.8]
+    assert dry.size > 50 and np.all(P.S[K.P, dry] == 0.0) and np.all(P.S[K.RHO, dry] == m.rho0)
