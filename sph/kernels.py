@@ -229,7 +229,8 @@ def wall_pressure(S, kind, pid, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx,
     A wall whose cell columns (2 reach + 1 of them) hold no moving particle
     (``fluid_idx[:nf]``) is dry without its gather: ``col_wet`` (ncx + 1) counts
     the wet columns cumulatively. On a beach most of the bed is dry most of
-    the time (the coupled flagship: the wall pass 8.2 -> 3.9 s of 58 s).
+    the time (the coupled flagship's first 2 s, before the wave reaches the beach: the wall
+    pass 8.5 -> 6.8 s of 58 s, one thread).
     """
     supp2 = 4.0 * h * h
     x = S[X]
