@@ -171,15 +171,15 @@ def sort_by_cell(SW, kind_w, pid_w, n_slots, S, kind, pid, cell_start, perm, cel
             ix, iz = cell_of(SW[X, i], SW[Z, i], gx0, gz0, inv_cs, ncx, ncz)
             cellw[i] = iz * ncx + ix
     for i in range(n_slots):
-        cell_start[cellw[i] + 1] += 1
-    for c in range(ncell + 1):
+        cell_start[cellw[i]] += 1
+    for c in range(ncell):  # inclusive prefix: cell_start[c] = the end of cell c
         cell_start[c + 1] += cell_start[c]
-    # destination of each i (stable), from a cursor per cell
-    cursor = cell_start[:ncell + 1].copy()
-    for i in range(n_slots):
+    # destination of each i, stable: from the end of its cell backwards, which leaves
+    # cell_start[c] at the start of cell c (no cursor array)
+    for i in range(n_slots - 1, -1, -1):
         c = cellw[i]
-        perm[i] = cursor[c]
-        cursor[c] += 1
+        cell_start[c] -= 1
+        perm[i] = cell_start[c]
     nv = SW.shape[0]
     for v in prange(nv + 1):
         if v < nv:
