@@ -33,11 +33,11 @@ def test_solitary_wave_crosses_the_interface_without_reflection():
 
 def test_flagship_runup_against_the_laboratory(tmp_path):
     # Given the flagship: a solitary wave H/d = 0.3 from the SGN far field, breaking
-    # and running up the 1:19.85 beach in SPH (about 5 minutes on 2 cores)
+    # and running up the 1:19.85 beach in SPH (about 2.5 minutes on one core)
     s = run_scene(load_scene("flagship_solitary_breaking"), tmp_path, progress=False)
     assert s["status"] == "completed", s["reason"]
     # Then the maximum runup is within 10 % of the laboratory R/d (NTHMP's criterion
-    # for laboratory data; measured 0.525 against 0.535, -1.8 %)
+    # for laboratory data; measured 0.543 against 0.535, +1.4 %, interface at -1.5 m)
     err = s["error"]
     assert abs(err["relative_error"]) <= 0.10, err
     # and the ledger across the interface closes within 0.5 % of the gross
