@@ -55,6 +55,9 @@ def cmd_run(args):
     if "runup_max" in summary:
         print(f"  maximum runup {summary['runup_max']:.5g} m at t = {summary['runup_time']:.4g} s "
               f"(wet where h > {summary['runup_wet_depth']:g} m)")
+    if "runup_max_film" in summary:
+        print(f"  maximum runup of the particles' film (five within 3 dx) "
+              f"{summary['runup_max_film']:.5g} m at t = {summary['runup_film_time']:.4g} s")
     if "error" in summary:
         print("  against the reference: " + ", ".join(
             f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}"

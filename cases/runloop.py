@@ -159,7 +159,13 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
         if shoreline:
             loop["runup"] = model.highest_wet_bed(wet_depth)
             loop["runup_time"] = model.time
+            if hasattr(model, "highest_film_bed"):
+                loop["runup_film"] = model.highest_film_bed(wet_depth)
+                loop["runup_film_time"] = model.time
     runup, runup_time = loop["runup"], loop["runup_time"]
+    # particles also give the runup of their film (a cluster, not a pair: WCSPH2D.highest_film_bed)
+    film_of = getattr(model, "highest_film_bed", None) if shoreline else None
+    film, film_time = loop.get("runup_film", -math.inf), loop.get("runup_film_time")
     has_check = hasattr(model, "check")
 
     stop = {"signal": None}
@@ -192,6 +198,7 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
         for name, ds in _datasets(model).items():
             writers[name].append(ds)
         loop.update(next_snap=next_snap, runup=runup, runup_time=runup_time,
+                    runup_film=film, runup_film_time=film_time,
                     snapshots=next(iter(writers.values())).records,
                     wall=wall0 + wallclock.perf_counter() - t0,
                     step_seconds=loop["step_seconds0"] + step_seconds)
@@ -232,6 +239,10 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
                 z = model.highest_wet_bed(wet_depth)
                 if z > runup:
                     runup, runup_time = z, model.time
+                if film_of is not None:
+                    z = film_of(wet_depth)
+                    if z > film:
+                        film, film_time = z, model.time
             if last:
                 next_snap += 1
                 snapshot(next_snap)
@@ -291,6 +302,9 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
             summary["runup_max"] = runup - scene.initial.level
             summary["runup_time"] = runup_time
             summary["runup_wet_depth"] = wet_depth
+            if film_of is not None:
+                summary["runup_max_film"] = film - scene.initial.level
+                summary["runup_film_time"] = film_time
         if scene.reference is not None and status == "completed":
             from .validation import evaluate
             series = None

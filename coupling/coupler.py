@@ -266,6 +266,11 @@ class Coupler:
         return max(m.highest_wet_bed(wet_depth) for m in (self.far, self.near)
                    if hasattr(m, "highest_wet_bed"))
 
+    def highest_film_bed(self, wet_depth):
+        """The film runup (``WCSPH2D.highest_film_bed``) of a side that has one, else its wet bed."""
+        return max(getattr(m, "highest_film_bed", m.highest_wet_bed)(wet_depth)
+                   for m in (self.far, self.near) if hasattr(m, "highest_wet_bed"))
+
     def state_dict(self):
         out = {f"far.{k}": v for k, v in self.far.state_dict().items()}
         out.update({f"near.{k}": v for k, v in self.near.state_dict().items()})

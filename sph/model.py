@@ -985,6 +985,21 @@ class WCSPH2D:
         (isolated drops of spray do not count). ``wet_depth``, the far field's
         threshold, has no meaning at the particle scale and is ignored.
         """
+        return self._highest_bed(2, 1.5, 16)
+
+    def highest_film_bed(self, wet_depth=None):
+        """Bed elevation (m) under the most landward film: five fluid particles within 3 dx.
+
+        The same rule as ``highest_wet_bed`` with a cluster instead of a pair:
+        a particle within 2 dx of the bed with at least four others within
+        3 dx. A breaking swash sends pairs of particles up to 1 cm of elevation
+        ahead of its film (the flagship at dx = 5 mm); this reading of the
+        runup varies by 2 % where the pair's varies by 13 % (session 6).
+        """
+        return self._highest_bed(5, 3.0, 64)
+
+    def _highest_bed(self, count, radius, candidates):
+        """Highest bed under a near-bed fluid particle with ``count`` particles within ``radius`` dx."""
         f = self.fluid()
         if f.size == 0:
             return -math.inf
@@ -995,12 +1010,12 @@ class WCSPH2D:
         if near.size == 0:
             return -math.inf
         order = near[np.argsort(zb[near])[::-1]]
-        r2 = (1.5 * self.dx) ** 2
-        for k in order[:16]:
+        r2 = (radius * self.dx) ** 2
+        for k in order[:candidates]:
             d2 = (x - x[k]) ** 2 + (z - z[k]) ** 2
-            if np.count_nonzero(d2 <= r2) >= 2:  # itself and one more
+            if np.count_nonzero(d2 <= r2) >= count:  # itself and count - 1 more
                 return float(zb[k])
-        return float(zb[order[min(16, order.size) - 1]])
+        return float(zb[order[min(candidates, order.size) - 1]])
 
     def bed_at(self, xs):
         return np.interp(xs, self._bed_x0 + self._bed_dx * np.arange(self._bed_z.size), self._bed_z)

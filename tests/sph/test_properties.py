@@ -279,3 +279,26 @@ def test_dry_walls_skip_their_gather_without_changing_any_wall_pressure():
     w = m._wall_idx[:m.n_wall]
     dry = w[P.S[K.X, w] > 1.8]
     assert dry.size > 50 and np.all(P.S[K.P, dry] == 0.0) and np.all(P.S[K.RHO, dry] == m.rho0)
+
+
+def test_film_runup_ignores_a_pair_that_the_wet_bed_rule_counts():
+    # Given the shipped sloping beach (still level 0.2 m, 1:4, shoreline at x = 1.6 m) with a
+    # pair of its fluid particles (two deep in the tank) moved onto the dry beach at x = 1.80 m
+    # (bed 0.25 m), dx/2 above it
+    from cases.nearfield import build_nearfield
+    from cases.scene import load_scene
+    m = build_nearfield(load_scene("sph_sloping_beach"))
+    dx = m.dx
+    film0, pair0 = m.highest_film_bed(), m.highest_wet_bed()
+    xs = np.array([1.80, 1.80 + dx])
+    f = m.fluid()
+    pair = f[np.argsort(m.particles.S[K.Z, f])[:2]]
+    m.particles.S[K.X, pair] = xs
+    m.particles.S[K.Z, pair] = m.bed_at(xs) + 0.5 * dx
+    m._sort_from_state()
+    # Then the pair rule (the runup) reads the pair's bed, the film rule (five within 3 dx)
+    # the still shoreline as before the pair: at most dx below the pair rule's still reading
+    # (the lattice's top row stands dx/2 under the level; measured 0.19125 and 0.18875 m)
+    assert abs(m.highest_wet_bed() - float(m.bed_at(xs[1:])[0])) < 1e-12
+    film = m.highest_film_bed()
+    assert film == film0 and pair0 - dx <= film <= pair0 and abs(film - 0.2) < 1.5 * dx
