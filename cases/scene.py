@@ -330,7 +330,8 @@ def _boundary(d, path, model):
         raise SceneError(f"{path.rstrip('.')}: must be a table such as {{type = \"wall\"}}, got {d!r}")
     kind = _choice(d, "type", path, BOUNDARY_TYPES)
     allowed = {"wall": {"type"}, "open": {"type"}, "discharge": {"type", "q", "level"},
-               "level": {"type", "level"}, "wave": {"type", "wave"},
+               "level": {"type", "level"},
+               "wave": {"type", "wave", "zero_mean_flux"} if model == "farfield" else {"type", "wave"},
                "farfield": {"type"}, "nearfield": {"type"}}[kind]
     _table(d, path, allowed, path.rstrip("."))
     spec = BoundarySpec(type=kind)
@@ -356,6 +357,15 @@ def _boundary(d, path, model):
             _table(w, wp, {"kind", "amplitude", "period"}, wp.rstrip("."))
             spec.wave = {"kind": wk, "amplitude": _number(w, "amplitude", wp, required=True, positive=True),
                          "period": _number(w, "period", wp, required=True, positive=True)}
+        if "zero_mean_flux" in d:
+            z = d["zero_mean_flux"]
+            if not isinstance(z, bool):
+                raise SceneError(f"{path}zero_mean_flux = {z!r}: must be true or false (hold the wave "
+                                 f"side's mean inflow at zero, as a piston wavemaker does)")
+            if z and wk == "solitary":
+                raise SceneError(f"{path}zero_mean_flux = true: only for a periodic wave (sine or "
+                                 f"cnoidal); a solitary wave brings its volume in")
+            spec.wave["zero_mean_flux"] = z
     elif kind in ("farfield", "nearfield"):
         expected = "nearfield" if model == "farfield" else "farfield"
         if kind != expected:

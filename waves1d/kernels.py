@@ -44,7 +44,13 @@ from .dispersion import sgn_source
 # Wave kinds for WAVE boundaries: params = [kind, amplitude, crest|period, h0, ...]
 SOLITARY, SINE, CNOIDAL = 0, 1, 2
 N_HARMONICS = 12  # cnoidal waves: Fourier harmonics kept of eta(t)
-N_PARAMS = 8 + 2 * N_HARMONICS
+N_PARAMS = 11 + 2 * N_HARMONICS
+# the last slots of a WAVE side's params: a velocity offset into the domain (m/s) added to the
+# incident wave, which the model sets once a period to hold the side's mean inflow at zero
+# (``zero_mean_flux``), the volume come in at the last such update (m^2) and the next one's time
+P_UOFF = N_PARAMS - 1
+P_VPREV = N_PARAMS - 2
+P_TNEXT = N_PARAMS - 3
 
 # Shu-Osher coefficients: stage k computes  q_k = a_k q_0 + b_k (q_{k-1} + dt L(q_{k-1}))
 # at time t + c_k dt; w_k is the weight of stage k's fluxes in the full step.
@@ -196,8 +202,16 @@ def incident_wave(params, t, g):
     The incoming invariant built from a velocity that does not match the
     model's own dispersion makes the boundary see part of its own wave as
     reflected: the generated amplitude then comes out 2 c0 / (c0 + c_p)
-    times too large (19 % at kh = 2).
+    times too large (19 % at kh = 2). params[P_UOFF], a velocity into the
+    domain, is added to u (the model's mean-flux control; 0 by default).
     """
+    eta, u = _incident(params, t, g)
+    return eta, u + params[5] * params[P_UOFF]
+
+
+@njit(cache=True)
+def _incident(params, t, g):
+    """``incident_wave`` without the mean-flux offset."""
     kind = int(params[0])
     a = params[1]
     h0 = params[3]

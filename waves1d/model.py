@@ -345,8 +345,36 @@ class ShallowWater1D:
         self.ledger[keep] += acc[keep]
         return s_max
 
+    def _hold_mean_flux(self):
+        """Periodic wave sides with ``zero_mean_flux``: once a period, the offset that zeroes their mean inflow.
+
+        At each whole period n (t = n T, the same phase of the wave, so that
+        the volume the wave itself carries in and out cancels), V_n, the
+        volume come in through the side so far, gives the net inflow of the
+        last period dV = V_n - V_(n-1); the incident velocity's offset into
+        the domain becomes u_off -= (dV + V_n / 2) / (h0 T): an integral
+        control of the period's net inflow with a proportional return of the
+        volume already in (a change of the incoming invariant moves the
+        boundary velocity by half as much, hence gains of one half).
+        """
+        for s, bnd in enumerate((self.left, self.right)):
+            if bnd.kind != K.WAVE or not getattr(bnd, "zero_mean_flux", False):
+                continue
+            p = self._params[s]
+            period = p[2]
+            if p[K.P_TNEXT] == 0.0:
+                p[K.P_TNEXT] = period
+            if self.time + 1e-12 < p[K.P_TNEXT]:
+                continue
+            v = self.ledger[K.L_IN_LEFT if s == 0 else K.L_IN_RIGHT]
+            p[K.P_UOFF] -= 0.5 * (v - p[K.P_VPREV] + 0.5 * v) / (p[3] * period)
+            p[K.P_VPREV] = v
+            p[K.P_TNEXT] += period
+
     def step(self, dt, _depth=0):
         """Advance by dt (s). A step that would break positivity is split in halves."""
+        if _depth == 0:
+            self._hold_mean_flux()
         if self._fipy_backend:
             s = self._ssp_step_fipy(dt)
         else:

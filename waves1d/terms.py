@@ -181,12 +181,21 @@ class Wave(Boundary):
     the long nonlinear waves a sine forcing would split into harmonics. The still depth
     is the depth at the boundary at t = 0. Reflected waves leave through the
     outgoing invariant.
+
+    ``zero_mean_flux`` (sine and cnoidal waves) holds the side's mean inflow at
+    zero, as a piston wavemaker's zero net stroke does: once a period the
+    incident velocity gets an offset into the domain that cancels the last
+    period's net inflow (``ShallowWater1D._hold_mean_flux``). Without it the
+    boundary state carries part of the wave train's mass flux g H^2 / (8 c)
+    in or out (Hansen & Svendsen's waves on their beach: 0.024 m^2 in over
+    40 s, which piled up in the surf zone as a spurious setup).
     """
 
     wave_kind: str
     amplitude: float
     crest: float = float("nan")
     period: float = float("nan")
+    zero_mean_flux: bool = False
     kind = WAVE
     name = "wave"
 
@@ -212,12 +221,14 @@ class Wave(Boundary):
         return p
 
     def describe(self):
+        held = "; mean inflow held at zero" if self.zero_mean_flux else ""
         if self.wave_kind == "solitary":
-            return f"wave: solitary, amplitude {self.amplitude:g} m, crest at x = {self.crest:g} m at t = 0"
+            return (f"wave: solitary, amplitude {self.amplitude:g} m, crest at x = {self.crest:g} m "
+                    f"at t = 0" + held)
         if self.wave_kind == "cnoidal":
             return (f"wave: cnoidal, height {2 * self.amplitude:g} m (amplitude {self.amplitude:g} m), "
-                    f"period {self.period:g} s")
-        return f"wave: sine, amplitude {self.amplitude:g} m, period {self.period:g} s"
+                    f"period {self.period:g} s" + held)
+        return f"wave: sine, amplitude {self.amplitude:g} m, period {self.period:g} s" + held
 
 
 class External(Boundary):

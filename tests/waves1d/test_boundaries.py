@@ -315,3 +315,38 @@ def test_cnoidal_wave_boundary_generates_a_permanent_wave():
     assert np.all(np.abs(hc / H - 1.0) < 0.05), hc
     hs = np.array(heights["sine"])
     assert np.ptp(hs) > 2.0 * np.ptp(hc), (hs, hc)
+
+
+def test_zero_mean_flux_wave_side_stops_carrying_water_in():
+    # Given still water 0.36 m deep, 12 m long (dx = 4 cm), the SGN far field, a cnoidal wave
+    # side H = 0.041 m, T = 3.33 s on the left (Hansen & Svendsen's wave) and an open right end,
+    # with and without the zero-mean-flux control
+    from waves1d import DispersionSGN
+    from waves1d import kernels as WK
+    h0, H, T = 0.36, 0.041, 3.33
+    came_in, heights = {}, {}
+    for z in (False, True):
+        model = ShallowWater1D(0.0, 12.0, 300, bed=-h0, right=Open(),
+                               left=Wave("cnoidal", H / 2, period=T, zero_mean_flux=z),
+                               dispersion=DispersionSGN(1.153))
+        model.set_state(h0, 0.0)
+        vs, ts, es = [], [], []
+        # When it runs 16 periods, the volume come in read at each whole period (the same phase)
+        for n in range(1, 17):
+            while model.time < n * T - 1e-9:
+                model.step(min(model.max_dt(), n * T - model.time))
+                ts.append(model.time)
+                es.append(model.eta_at(np.array([6.0]))[0])
+            vs.append(model.ledger[WK.L_IN_LEFT])
+        t, e = np.array(ts), np.array(es)
+        came_in[z] = np.array(vs)
+        heights[z] = np.mean([np.ptp(e[(t > 16 * T - (p + 1) * T) & (t <= 16 * T - p * T)])
+                              for p in range(3)])
+    # Then without the control the side carries in about a third of the train's mass flux
+    # g H^2 / (8 c) every period (measured 1.2e-3 m^2 per period, 0.022 m^2 over 16);
+    # with it the volume come in returns to zero: below 1e-3 m^2 (a tenth of the uncontrolled
+    # total; measured |V| <= 7e-4 m^2 after the 10th period), and the wave height at x = 6 m
+    # is the same within 2 % (the offset is a return current of 2 mm/s)
+    assert came_in[False][-1] > 0.015 and np.all(np.diff(came_in[False][3:]) > 0.0)
+    assert np.all(np.abs(came_in[True][9:]) < 1e-3), came_in[True]
+    assert abs(heights[True] / heights[False] - 1.0) < 0.02, heights

@@ -309,7 +309,8 @@ def test_incident_solitary_wave_is_a_sech2(direction):
     # Given a solitary wave a = 0.2 m on h0 = 1 m, crest at x = -20 (or +20) at t = 0,
     # travelling towards the boundary at x_b = 0
     a, h0, crest, x_b = 0.2, 1.0, -20.0 * direction, 0.0
-    params = np.array([K.SOLITARY, a, crest, h0, x_b, direction, 0.0, 0.0])
+    params = np.zeros(K.N_PARAMS)  # the layout of kernels.incident_wave, no mean-flux offset
+    params[:6] = [K.SOLITARY, a, crest, h0, x_b, direction]
     c = math.sqrt(G * (h0 + a))
     k = math.sqrt(3.0 * a / (4.0 * h0 ** 2 * (h0 + a)))
     for t in np.linspace(0.0, 12.0, 49):
@@ -329,7 +330,8 @@ def test_incident_solitary_wave_is_a_sech2(direction):
 def test_incident_sine_wave_is_a_simple_wave(direction):
     # Given a sine wave of amplitude 0.05 m, period 4 s on h0 = 2 m
     a, period, h0 = 0.05, 4.0, 2.0
-    params = np.array([K.SINE, a, period, h0, 0.0, direction, 0.0, 0.0])
+    params = np.zeros(K.N_PARAMS)  # the layout of kernels.incident_wave, no mean-flux offset
+    params[:6] = [K.SINE, a, period, h0, 0.0, direction]
     for t in np.linspace(0.0, 8.0, 33):
         eta, u = K.incident_wave(params, t, G)
         # Then eta = a sin(2 pi t / T) and u is the shallow-water simple-wave velocity
