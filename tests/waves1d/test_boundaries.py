@@ -346,7 +346,8 @@ def test_zero_mean_flux_wave_side_stops_carrying_water_in():
     # g H^2 / (8 c) every period (measured 1.2e-3 m^2 per period, 0.022 m^2 over 16);
     # with it the volume come in returns to zero: below 1e-3 m^2 (a tenth of the uncontrolled
     # total; measured |V| <= 7e-4 m^2 after the 10th period), and the wave height at x = 6 m
-    # is the same within 2 % (the offset is a return current of 2 mm/s)
+    # is the same within 2 % (measured 0.0416 m with and without: the offset is a return
+    # current of 1.8 mm/s)
     assert came_in[False][-1] > 0.015 and np.all(np.diff(came_in[False][3:]) > 0.0)
     assert np.all(np.abs(came_in[True][9:]) < 1e-3), came_in[True]
     assert abs(heights[True] / heights[False] - 1.0) < 0.02, heights
