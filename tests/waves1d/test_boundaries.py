@@ -343,8 +343,8 @@ def test_zero_mean_flux_wave_side_stops_carrying_water_in():
         heights[z] = np.mean([np.ptp(e[(t > 16 * T - (p + 1) * T) & (t <= 16 * T - p * T)])
                               for p in range(3)])
     # Then without the control the side carries in about a third of the train's mass flux
-    # g H^2 / (8 c) every period (measured 1.2e-3 m^2 per period, 0.022 m^2 over 16);
-    # with it the volume come in returns to zero: below 1e-3 m^2 (a tenth of the uncontrolled
+    # g H^2 / (8 c) every period (measured 1.2e-3 m^2 per period, 0.020 m^2 over 16);
+    # with it the volume come in returns to zero: below 1e-3 m^2 (a twentieth of the uncontrolled
     # total; measured |V| <= 7e-4 m^2 after the 10th period), and the wave height at x = 6 m
     # is the same within 2 % (measured 0.0416 m with and without: the offset is a return
     # current of 1.8 mm/s)
