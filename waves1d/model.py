@@ -352,10 +352,12 @@ class ShallowWater1D:
         the volume the wave itself carries in and out cancels), V_n, the
         volume come in through the side so far, gives the net inflow of the
         last period dV = V_n - V_(n-1); the incident velocity's offset into
-        the domain becomes u_off -= (dV + V_n / 2) / (h0 T): an integral
+        the domain becomes u_off -= (dV + V_n / 2) / (2 h0 T): an integral
         control of the period's net inflow with a proportional return of the
         volume already in (a change of the incoming invariant moves the
-        boundary velocity by half as much, hence gains of one half).
+        boundary velocity by half as much; the gains are halved once more so
+        that a closed flume's seiche does not ring: with full gains the
+        volume of a 12 m flume swung by +-0.007 m^2 after the wave reflected).
         """
         for s, bnd in enumerate((self.left, self.right)):
             if bnd.kind != K.WAVE or not getattr(bnd, "zero_mean_flux", False):
