@@ -1011,10 +1011,14 @@ class WCSPH2D:
         if near.size == 0:
             return -math.inf
         order = near[np.argsort(zb[near])[::-1]]
-        r2 = (radius * self.dx) ** 2
+        r = radius * self.dx
+        # the neighbours counted lie within r in x of a candidate: a slice of the fluid, not all of it
+        xc = x[order[:candidates]]
+        sub = np.flatnonzero((x >= xc.min() - r) & (x <= xc.max() + r))
+        xs, zs = x[sub], z[sub]
         for k in order[:candidates]:
-            d2 = (x - x[k]) ** 2 + (z - z[k]) ** 2
-            if np.count_nonzero(d2 <= r2) >= count:  # itself and count - 1 more
+            d2 = (xs - x[k]) ** 2 + (zs - z[k]) ** 2
+            if np.count_nonzero(d2 <= r * r) >= count:  # itself and count - 1 more
                 return float(zb[k])
         return float(zb[order[min(candidates, order.size) - 1]])
 
