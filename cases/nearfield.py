@@ -438,10 +438,9 @@ def build_nearfield(scene):
             if spec[side] != "wall" and spec[side]["type"] == "wave":
                 raise SceneError(f"nearfield.settle = {spec['settle']:g}: not with a wave side "
                                  f"(nearfield.{side}), which generates its wave from t = 0")
-    model = WCSPH2D(x0, x1, dx, bed=scene.bed, left=sides[0], right=sides[1], surface=surface, velocity=velocity,
+    return WCSPH2D(x0, x1, dx, bed=scene.bed, left=sides[0], right=sides[1], surface=surface, velocity=velocity,
                    gravity=scene.gravity, density=spec["density"], sound_speed=spec["sound_speed"],
                    smoothing_ratio=spec["smoothing_ratio"], cfl=spec["cfl"], viscosity=visc,
                    density_diffusion=diff, kernel_gradient_correction=kgc, top=spec["top"],
                    layers=spec["layers"], wall_viscosity=spec["slip"] == "no-slip",
                    column_spacing=spec["column_spacing"], kinematics=kinematics)
-    return model

@@ -159,12 +159,11 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
         if shoreline:
             loop["runup"] = model.highest_wet_bed(wet_depth)
             loop["runup_time"] = model.time
-            if hasattr(model, "highest_film_bed"):
-                loop["runup_film"] = model.highest_film_bed(wet_depth)
-                loop["runup_film_time"] = model.time
     runup, runup_time = loop["runup"], loop["runup_time"]
     # particles also give the runup of their film (a cluster, not a pair: WCSPH2D.highest_film_bed)
     film_of = getattr(model, "highest_film_bed", None) if shoreline else None
+    if film_of is not None and "runup_film" not in loop:
+        loop["runup_film"], loop["runup_film_time"] = film_of(wet_depth), model.time
     film, film_time = loop.get("runup_film", -math.inf), loop.get("runup_film_time")
     has_check = hasattr(model, "check")
 

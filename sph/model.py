@@ -319,6 +319,8 @@ class WCSPH2D:
         self._perm = np.zeros(cap, dtype=np.int64)
         self._cellw = np.zeros(cap, dtype=np.int64)
         self._col_wet = np.zeros(self._ncx + 1, dtype=np.int64)
+        self._n_sorts = 0  # sorts so far: what the runup rules' shared candidates are keyed on
+        self._shore = None
         self._fluid_idx = np.zeros(cap, dtype=np.int64)
         self._wall_idx = np.zeros(cap, dtype=np.int64)
         self._stats = np.zeros((2, cap))
@@ -676,6 +678,7 @@ class WCSPH2D:
         P.n_used = n_used
         P.dirty = False
         self.n_fluid, self.n_wall = nf, nw
+        self._n_sorts += 1
 
     def _sort_from_state(self):
         """Sort after particles were added or removed between steps."""
@@ -999,18 +1002,27 @@ class WCSPH2D:
         """
         return self._highest_bed(5, 3.0, 64)
 
+    def _shore_candidates(self):
+        """(x, z, z_b, order) of the fluid, order = the near-bed particles by bed elevation, highest first.
+
+        Both runup rules read it after the same step: computed once per
+        state (keyed on the sort count and the step).
+        """
+        key = (self._n_sorts, self.steps)
+        if self._shore is None or self._shore[0] != key:
+            f = self.fluid()
+            S = self.particles.S
+            x, z = S[K.X, f], S[K.Z, f]
+            zb = self.bed_at(x)
+            near = np.flatnonzero(z - zb < 2.0 * self.dx)
+            self._shore = (key, (x, z, zb, near[np.argsort(zb[near])[::-1]]))
+        return self._shore[1]
+
     def _highest_bed(self, count, radius, candidates):
         """Highest bed under a near-bed fluid particle with ``count`` particles within ``radius`` dx."""
-        f = self.fluid()
-        if f.size == 0:
+        x, z, zb, order = self._shore_candidates()
+        if order.size == 0:
             return -math.inf
-        S = self.particles.S
-        x, z = S[K.X, f], S[K.Z, f]
-        zb = self.bed_at(x)
-        near = np.flatnonzero(z - zb < 2.0 * self.dx)
-        if near.size == 0:
-            return -math.inf
-        order = near[np.argsort(zb[near])[::-1]]
         r = radius * self.dx
         # the neighbours counted lie within r in x of a candidate: a slice of the fluid, not all of it
         xc = x[order[:candidates]]

@@ -362,16 +362,13 @@ class ShallowWater1D:
         for s, bnd in enumerate((self.left, self.right)):
             if bnd.kind != K.WAVE or not getattr(bnd, "zero_mean_flux", False):
                 continue
-            p = self._params[s]
-            period = p[2]
-            if p[K.P_TNEXT] == 0.0:
-                p[K.P_TNEXT] = period
+            p = self._params[s]  # P_TNEXT starts at one period (Wave.parameters)
             if self.time + 1e-12 < p[K.P_TNEXT]:
                 continue
-            v = self.ledger[K.L_IN_LEFT if s == 0 else K.L_IN_RIGHT]
-            p[K.P_UOFF] -= 0.5 * (v - p[K.P_VPREV] + 0.5 * v) / (p[3] * period)
+            v = self.diagnostics_inflow(s)
+            p[K.P_UOFF] -= 0.5 * (v - p[K.P_VPREV] + 0.5 * v) / (p[3] * p[2])
             p[K.P_VPREV] = v
-            p[K.P_TNEXT] += period
+            p[K.P_TNEXT] += p[2]
 
     def step(self, dt, _depth=0):
         """Advance by dt (s). A step that would break positivity is split in halves."""

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kernels import (CNOIDAL, DISCHARGE, EXTERNAL, LEVEL, N_HARMONICS, N_PARAMS, OPEN, SINE,
-                      SOLITARY, WALL, WAVE)
+from .kernels import (CNOIDAL, DISCHARGE, EXTERNAL, LEVEL, N_HARMONICS, N_PARAMS, OPEN, P_TNEXT,
+                      SINE, SOLITARY, WALL, WAVE)
 
 
 @dataclass(frozen=True)
@@ -218,6 +218,8 @@ class Wave(Boundary):
         p[3] = h_b
         p[4] = x_b
         p[5] = -side  # the incident wave travels into the domain
+        if self.zero_mean_flux:
+            p[P_TNEXT] = self.period  # the first update of the mean-flux control
         return p
 
     def describe(self):
