@@ -53,15 +53,15 @@ def test_flagship_runup_against_the_laboratory(tmp_path):
     assert ov["substeps_per_step"] > 5
 
 
-@pytest.mark.xfail(strict=False, reason="measured (session 4, with the wall contact safeguard): the "
-                   "maximum runup 0.0808 m is 6.2 % below the analytic 0.0861 m on the free-slip bed "
-                   "(0.0806 m, -6.4 %, with the scene's alpha = 0.005; no-slip: -16 %); session 5, the "
-                   "coupled side read by the particles' volume: 0.0797 m, -7.4 %")
 def test_nonbreaking_runup_against_the_analytic_value(tmp_path):
-    # Given the same beach at H/d = 0.0185 (d = 1 m), the wave handed to SPH at a
-    # still depth of 0.1 m (about 10 minutes on 2 cores)
+    # Given the same beach at H/d = 0.0185 (d = 1 m), the wave carried by the shallow-water
+    # far field and handed to SPH (dx = 3 mm) at a still depth of 0.05 m (about 20 minutes
+    # on one core)
     s = run_scene(load_scene("coupled_runup_nonbreaking"), tmp_path, progress=False)
     assert s["status"] == "completed", s["reason"]
-    # Then the maximum runup is within 5 % of 2.831 sqrt(cot beta) (H/d)^(5/4) d
+    # Then the maximum runup is within 5 % of 2.831 sqrt(cot beta) (H/d)^(5/4) d (issue 6;
+    # measured -0.4 %; at dx = 5 mm -4.6 %: the SPH film's tip converges with dx)
     err = s["error"]
     assert abs(err["runup_relative_error"]) <= 0.05, err
+    # and the particles' film (five within 3 dx) reaches as high within the same 5 % (-0.7 %)
+    assert abs(s["runup_max_film"] / err["runup_exact"] - 1.0) <= 0.05, s
