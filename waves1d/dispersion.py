@@ -63,7 +63,12 @@ class DispersionSGN:
     amplitude without the taper; 0.33 % with L = 6.7 h, 0.16 % with 10 h:
     ``tests/waves1d/test_dispersion.py``). Over the taper the wave travels
     as a shallow-water wave, so the ramp should be short against the
-    distance over which it would steepen. Wave (generating) sides have no
+    distance over which it would steepen: measured on ``coupled_regular_waves``
+    at a = 0.025 m (H/h = 0.33, kh = 0.5), the default 10 h (1.5 m) turns the
+    crests into bores before the interface and SPH receives them as a jump of
+    35 mm in 0.1 s, which throws a jet up next to its buffer (SPH crests 35-69 %
+    above the far field alone's within 0.5 m of the interface); with
+    taper = 2 h (0.3 m) they are within -7 / +8 %. Wave (generating) sides have no
     taper: their incoming invariant already uses the model's own phase speed.
     """
 
