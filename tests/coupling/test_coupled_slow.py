@@ -54,14 +54,13 @@ def test_flagship_runup_against_the_laboratory(tmp_path):
 
 
 def test_nonbreaking_runup_against_the_analytic_value(tmp_path):
-    # Given the same beach at H/d = 0.0185 (d = 1 m), the wave carried by the shallow-water
-    # far field and handed to SPH (dx = 3 mm) at a still depth of 0.05 m (about 20 minutes
-    # on one core)
+    # Given the same beach at H/d = 0.0185 (d = 1 m), the wave carried by the SGN far field
+    # and handed to SPH (dx = 3 mm) at a still depth of 0.05 m (about 20 minutes on one core)
     s = run_scene(load_scene("coupled_runup_nonbreaking"), tmp_path, progress=False)
     assert s["status"] == "completed", s["reason"]
     # Then the maximum runup is within 5 % of 2.831 sqrt(cot beta) (H/d)^(5/4) d (issue 6;
-    # measured -0.4 %; at dx = 5 mm -4.6 %: the SPH film's tip converges with dx)
+    # measured -3.5 %; dx = 5 mm from x = -2.0 m: -6.2 %, the SPH film's tip converges with dx)
     err = s["error"]
     assert abs(err["runup_relative_error"]) <= 0.05, err
-    # and the particles' film (five within 3 dx) reaches as high within the same 5 % (-0.7 %)
+    # and the particles' film (five within 3 dx) reaches as high within the same 5 % (-3.8 %)
     assert abs(s["runup_max_film"] / err["runup_exact"] - 1.0) <= 0.05, s
