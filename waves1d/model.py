@@ -360,7 +360,7 @@ class ShallowWater1D:
         volume of a 12 m flume swung by +-0.007 m^2 after the wave reflected).
         """
         for s, bnd in enumerate((self.left, self.right)):
-            if bnd.kind != K.WAVE or not getattr(bnd, "zero_mean_flux", False):
+            if bnd.kind != K.WAVE or not bnd.zero_mean_flux:
                 continue
             p = self._params[s]  # P_TNEXT starts at one period (Wave.parameters)
             if self.time + 1e-12 < p[K.P_TNEXT]:

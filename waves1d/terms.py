@@ -199,6 +199,11 @@ class Wave(Boundary):
     kind = WAVE
     name = "wave"
 
+    def __post_init__(self):
+        if self.zero_mean_flux and self.wave_kind == "solitary":
+            raise ValueError("zero_mean_flux: only for a periodic wave (sine or cnoidal); a solitary "
+                             "wave brings its volume in")
+
     def parameters(self, side, x_b, zb_b, h_b, u_b, g):
         p = np.zeros(N_PARAMS)
         if self.wave_kind == "solitary":
@@ -225,8 +230,7 @@ class Wave(Boundary):
     def describe(self):
         held = "; mean inflow held at zero" if self.zero_mean_flux else ""
         if self.wave_kind == "solitary":
-            return (f"wave: solitary, amplitude {self.amplitude:g} m, crest at x = {self.crest:g} m "
-                    f"at t = 0" + held)
+            return f"wave: solitary, amplitude {self.amplitude:g} m, crest at x = {self.crest:g} m at t = 0"
         if self.wave_kind == "cnoidal":
             return (f"wave: cnoidal, height {2 * self.amplitude:g} m (amplitude {self.amplitude:g} m), "
                     f"period {self.period:g} s" + held)
