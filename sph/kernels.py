@@ -461,11 +461,13 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
         for t in range(ch * chunk, min(nf, (ch + 1) * chunk)):
             a = fluid_idx[t]
             if kind[a] == BUFFER:
-                # open-boundary buffer (issue 5): moves with its imposed velocity, its
-                # density (hydrostatic) is set between steps; it is a neighbour only
+                # open-boundary buffer (issue 5): moves with its column's velocity (U1: the
+                # depth mean u_b, so columns stay vertical under a vertical profile; U is
+                # the velocity its neighbours see), its density (hydrostatic) is set
+                # between steps; it is a neighbour only
                 for v in range(NV_WORK):
                     SW[v, a] = S[v, a]
-                SW[X, a] = x[a] + dt * u[a]
+                SW[X, a] = x[a] + dt * S[U1, a]
                 kind_w[a] = kind[a]
                 pid_w[a] = pid[a]
                 stats[0, t] = u[a] * u[a]
@@ -917,18 +919,51 @@ def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, 
     return n_free, n_rm, n_add
 
 
+W_SURFACE_MAX, U_SPREAD_MAX, ACCEL_MAX = 0.3, 0.15, 0.5
+
+
+@njit(cache=True)
+def bounded_profile(u_x, u_xx, gam, h, g):
+    """(u_x, u_xx, Gamma) clipped to |h u_x| <= 0.3 c, |h^2 u_xx / 2| <= 0.15 c, |h Gamma| <= g / 2.
+
+    c = sqrt(g h); h <= 0 gives a depth-uniform, hydrostatic profile (zeros).
+    See ``open_set_buffers``.
+    """
+    if h <= 0.0:
+        return 0.0, 0.0, 0.0
+    c = math.sqrt(g * h)
+    lim = W_SURFACE_MAX * c / h
+    u_x = min(max(u_x, -lim), lim)
+    lim = 2.0 * U_SPREAD_MAX * c / (h * h)
+    u_xx = min(max(u_xx, -lim), lim)
+    lim = ACCEL_MAX * g / h
+    gam = min(max(gam, -lim), lim)
+    return u_x, u_xx, gam
+
+
 @njit(cache=True)
 def open_set_buffers(S, kind, n_used, is_open, mid, eta_p, u_b, rho0, g, b_eos, zb_b, h_b, prof):
     """Every BUFFER particle (left of ``mid``: the left side's) gets the boundary kinematics and pressure.
 
     Depth-uniform (``prof[s]`` = 0): u = u_b, w = 0, the hydrostatic p = rho0 g
-    (eta_p - z). With the vertical profile of a dispersive (Serre-Green-Naghdi)
+    (eta_p - z). Either way a buffer particle is advected by the depth mean u_b
+    (its U1 row): the bins of ``open_convert`` assume vertical columns, and a
+    column sheared by u(z) put a created particle on top of one that had
+    crossed into the next bin by 2e-7 m (a density of 1850 kg/m^3 next step). With the vertical profile of a dispersive (Serre-Green-Naghdi)
     far field, ``prof[s]`` = (u_x, u_xx, Gamma) at the boundary, zeta = z - z_b
     in [0, h_b] (flat-bed forms; Serre 1953, Green & Naghdi 1976):
     u = u_b + (h_b^2 / 6 - zeta^2 / 2) u_xx (depth mean u_b), w = -zeta u_x,
     p = rho0 g (eta_p - z) + rho0 (h_b^2 - zeta^2) / 2 Gamma with
     Gamma = u_x^2 - u_xt - u u_xx (minus the vertical acceleration over zeta).
     p clipped at 0; rho from the inverse Tait EOS; the lagged terms are zeroed.
+
+    The profile is bounded (``bounded_profile``) by what a wave short of
+    breaking can carry: the surface's vertical velocity |h u_x| <= 0.3 c, the
+    spread of u over the depth |h^2 u_xx / 2| <= 0.15 c (c = sqrt(g h_b)), the
+    vertical acceleration at the surface |h Gamma| <= g / 2 (a limiting crest's,
+    Longuet-Higgins 1963): a safeguard against a far-field bore front, whose
+    derivatives no weakly dispersive profile describes. A Serre solitary wave
+    up to a/h = 0.4 stays inside the bounds (0.12 c, 0.086 c, 0.24 g).
     """
     for a in range(n_used):
         if kind[a] != BUFFER:
@@ -941,15 +976,16 @@ def open_set_buffers(S, kind, n_used, is_open, mid, eta_p, u_b, rho0, g, b_eos, 
         wb = 0.0
         if prof[s, 0] != 0.0 or prof[s, 1] != 0.0 or prof[s, 2] != 0.0:
             hb = h_b[s]
+            u_x, u_xx, gam = bounded_profile(prof[s, 0], prof[s, 1], prof[s, 2], hb, g)
             zeta = min(max(S[Z, a] - zb_b[s], 0.0), hb)
-            ub += (hb * hb / 6.0 - 0.5 * zeta * zeta) * prof[s, 1]
-            wb = -zeta * prof[s, 0]
-            p += rho0 * 0.5 * (hb * hb - zeta * zeta) * prof[s, 2]
+            ub += (hb * hb / 6.0 - 0.5 * zeta * zeta) * u_xx
+            wb = -zeta * u_x
+            p += rho0 * 0.5 * (hb * hb - zeta * zeta) * gam
         if p < 0.0:
             p = 0.0
         rho = tait_density(p, rho0, b_eos)
         S[U, a] = ub
-        S[U1, a] = ub
+        S[U1, a] = u_b[s]
         S[W, a] = wb
         S[W1, a] = wb
         S[RHO, a] = rho

@@ -191,3 +191,71 @@ def test_volume_measurement_reads_the_particles_water_and_its_mean_velocity():
     assert hv == pytest.approx(0.2, rel=1e-12)
     # and the depth-mean velocity is the lattice's
     assert uv == pytest.approx(0.5, rel=1e-12)
+
+
+# ---------------------------------------------------------------- the dispersive buffer profile
+def _serre_solitary_kinematics(ratio, h0=0.15, n=40001):
+    """(depth, u_x, u_xx, Gamma) along a Serre solitary wave a/h0 = ratio (Rayleigh 1876's form).
+
+    eta = a sech^2(k x), k = sqrt(3 a / (4 h0^2 (h0 + a))), u = c eta / (h0 + eta),
+    c = sqrt(g (h0 + a)); Gamma = 2 u_x^2 + g eta_xx, the coupler's shallow-water form.
+    Derivatives by central differences on a grid 1/2000 of the wave's length.
+    """
+    a = ratio * h0
+    k = math.sqrt(3.0 * a / (4.0 * h0 * h0 * (h0 + a)))
+    c = math.sqrt(G * (h0 + a))
+    x = np.linspace(-6.0 / k, 6.0 / k, n)
+    dx = x[1] - x[0]
+    eta = a / np.cosh(k * x) ** 2
+    u = c * eta / (h0 + eta)
+    u_x = np.gradient(u, dx)
+    return h0 + eta, u_x, np.gradient(u_x, dx), 2.0 * u_x ** 2 + G * np.gradient(np.gradient(eta, dx), dx)
+
+
+@pytest.mark.parametrize("ratio", [0.1, 0.2, 0.3, 0.4])
+def test_the_profile_bound_leaves_a_solitary_wave_short_of_breaking_alone(ratio):
+    # the bounds (0.3 c, 0.15 c, g / 2) sit above what a Serre solitary wave carries up to
+    # a/h = 0.4 (0.12 c, 0.086 c, 0.24 g): they only act on what such a profile cannot describe
+    depth, u_x, u_xx, gam = _serre_solitary_kinematics(ratio)
+    for j in range(0, depth.size, 97):
+        got = K.bounded_profile(u_x[j], u_xx[j], gam[j], depth[j], G)
+        assert got == (u_x[j], u_xx[j], gam[j])
+
+
+def test_the_profile_bound_clips_a_bore_front_to_its_limits():
+    h = 0.16
+    c = math.sqrt(G * h)
+    # a 35 mm jump over two 1 cm cells: derivatives a hundred times a solitary wave's
+    for sgn in (1.0, -1.0):
+        u_x, u_xx, gam = K.bounded_profile(sgn * 20.0, sgn * 2000.0, -sgn * 400.0, h, G)
+        assert u_x == pytest.approx(sgn * 0.3 * c / h)
+        assert u_xx == pytest.approx(sgn * 2.0 * 0.15 * c / h ** 2)
+        assert gam == pytest.approx(-sgn * 0.5 * G / h)
+    assert K.bounded_profile(1.0, 1.0, 1.0, 0.0, G) == (0.0, 0.0, 0.0)
+
+
+def test_buffer_columns_carry_the_profile_and_move_with_the_depth_mean():
+    # one buffer column at the left side, depth h_b, bed at z = 0: the profile of
+    # kernels.open_set_buffers against its formulas (Serre 1953; Green & Naghdi 1976)
+    dx, h_b, u_b, rho0, b_eos = 0.01, 0.15, 0.2, 1000.0, 1000.0 * 20.0 ** 2 / K.GAMMA
+    nz = 15
+    S = np.zeros((K.NV_STATE, nz))
+    S[K.X] = -0.005
+    S[K.Z] = (np.arange(nz) + 0.5) * dx
+    kind = np.full(nz, K.BUFFER, dtype=np.int8)  # the dtype of Particles.kind
+    prof = np.array([[-0.5, 3.0, -6.0], [0.0, 0.0, 0.0]])
+    K.open_set_buffers(S, kind, nz,
+                       np.array([True, False]), 1.0, np.array([h_b, 0.0]), np.array([u_b, 0.0]),
+                       rho0, G, b_eos, np.array([0.0, 0.0]), np.array([h_b, 0.0]), prof)
+    zeta = S[K.Z]
+    u_x, u_xx, gam = K.bounded_profile(*prof[0], h_b, G)
+    assert (u_x, u_xx, gam) == tuple(prof[0])  # inside the bounds: used as given
+    np.testing.assert_allclose(S[K.U], u_b + (h_b ** 2 / 6 - zeta ** 2 / 2) * u_xx, rtol=0, atol=1e-15)
+    # depth mean u_b: the midpoint sum of zeta^2 misses h^3/3 by h dx^2/12
+    assert np.mean(S[K.U]) == pytest.approx(u_b + dx ** 2 / 24 * u_xx, abs=1e-12)
+    np.testing.assert_allclose(S[K.W], -zeta * u_x, rtol=0, atol=1e-15)
+    p = rho0 * G * (h_b - zeta) + rho0 * (h_b ** 2 - zeta ** 2) / 2 * gam
+    np.testing.assert_allclose(S[K.P], p, rtol=1e-12)
+    np.testing.assert_allclose(S[K.RHO], rho0 * (p / b_eos + 1.0) ** (1.0 / K.GAMMA), rtol=1e-12)
+    # advected by the depth mean: the column stays vertical (open_convert's bins)
+    np.testing.assert_array_equal(S[K.U1], u_b)
