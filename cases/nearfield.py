@@ -49,10 +49,15 @@ the coupler sets from the far field (``method`` and ``filter_time`` as above;
 velocity and the hydrostatic pressure) or ``"dispersive"`` (experimental: the
 vertical profile of the far field's Serre-Green-Naghdi kinematics, u(z) with
 its quadratic correction, w(z) linear in z, the non-hydrostatic pressure;
-measured on ``coupled_solitary``: the pressure alone leaves the transmitted
-crest unchanged within 0.5 %, and with the velocity profile the buffer's
-fluid runs away when the crest passes, even with the exact solitary wave's
-kinematics: not for production); ``measure = "kernel"`` (default: the inside
+the buffer's columns advected by the depth mean, since a column sheared by
+u(z) got a created particle on top of another and blew up (the failure of
+``coupled_regular_waves`` at a = 0.025 m, t = 6.5 s, traced in session 8; it
+now runs through). Measured: on ``coupled_solitary`` the
+pressure alone leaves the transmitted crest unchanged within 0.5 %; on
+``coupled_regular_waves`` at a = 0.025 m with a 0.3 m taper the SPH crests are
+-12 to +2 % of the far field alone's (uniform: -8 to +8 %) but the troughs up
+to 36 % deeper (uniform: 11 %); on ``coupled_breaking_slope`` (taper 0.3 m) the
+surf zone's H is within 28 % of the data (uniform: 37 %): not the default); ``measure = "kernel"`` (default: the inside
 state it sends to the far field read from the kernel-sum density, as the
 free-surface columns) or ``"volume"`` (from the particles' own water: a
 solitary wave reflects 2.2 % instead of 5.5 % of a, but under regular waves
