@@ -16,7 +16,10 @@ Keys an open side adds (optional): ``method = "riemann"`` (default: the founding
 talk's Riemann-invariant boundary state) or ``"imposed"`` (fixed velocity at a
 discharge/wave side, fixed depth at a level/open side: the talk's first
 attempt, for comparison); ``filter_time`` (s) over which the measured inside
-state is relaxed (default 2h / sqrt(g H)); ``mass_time`` (s, default off):
+state is relaxed (default 2h / sqrt(g H)); ``measure_distance`` (m) from
+the boundary to that state's measuring line (default 5h at a ``farfield``
+side, where 2h read the fluid the buffer disturbs and pumped the crests up by
+10-17 %, 2h at the others; see ``sph.OpenBoundary``); ``mass_time`` (s, default off):
 integral action that makes the boundary-state flux the buffer books follow
 what its particles carry (see ``sph.terms.OpenBoundary``; on in the shock
 bump, whose outlet otherwise books 2.7 % more than its particles carry).
@@ -76,11 +79,12 @@ ALLOWED = {"x", "dx", "top", "density", "viscosity", "density_diffusion", "left"
            "slip", "column_spacing", "settle"}
 OPEN_TYPES = ("open", "discharge", "level", "wave")
 COUPLED_TYPES = ("farfield", "nearfield")
-SIDE_KEYS = {"wall": {"type"}, "open": {"type", "method", "filter_time", "mass_time"},
-             "discharge": {"type", "q", "level", "method", "filter_time", "mass_time"},
-             "level": {"type", "level", "method", "filter_time", "mass_time"},
-             "wave": {"type", "wave", "method", "filter_time", "mass_time"},
-             "farfield": {"type", "method", "filter_time", "mass_time", "profile", "measure"}}
+_OPEN_KEYS = {"type", "method", "filter_time", "mass_time", "measure_distance"}
+SIDE_KEYS = {"wall": {"type"}, "open": _OPEN_KEYS,
+             "discharge": _OPEN_KEYS | {"q", "level"},
+             "level": _OPEN_KEYS | {"level"},
+             "wave": _OPEN_KEYS | {"wave"},
+             "farfield": _OPEN_KEYS | {"profile", "measure"}}
 MAX_PARTICLES = 5_000_000
 
 
@@ -249,7 +253,8 @@ def _side(b, path, kind):
     if kind == "wall":
         return "wall"
     out = {"type": kind, "method": b.get("method", "riemann"), "q": math.nan, "level": math.nan,
-           "wave": None, "filter_time": None, "mass_time": None, "measure": "kernel"}
+           "wave": None, "filter_time": None, "mass_time": None, "measure": "kernel",
+           "measure_distance": None}
     if kind == "farfield":
         out["measure"] = b.get("measure", "kernel")
         if out["measure"] not in ("kernel", "volume"):
@@ -267,6 +272,9 @@ def _side(b, path, kind):
         if ft < 0:
             raise SceneError(f"{path}.filter_time = {ft!r}: must be >= 0")
         out["filter_time"] = ft
+    if "measure_distance" in b:
+        md = _side_number(b, path, "measure_distance", positive=True)
+        out["measure_distance"] = md
     if "mass_time" in b:
         mt = _side_number(b, path, "mass_time")
         if mt < 0:
@@ -420,6 +428,10 @@ def build_nearfield(scene):
             sides.append(None)
             continue
         xb = x0 if side == "left" else x1
+        md = b["measure_distance"]
+        if md is not None and not md < 0.5 * (x1 - x0):
+            raise SceneError(f"nearfield.{side}.measure_distance = {md:g}: the measuring line must lie "
+                             f"in the side's half of the region (< {0.5 * (x1 - x0):g} m)")
         h_b = float(np.max(surface(np.array([xb])) - scene.bed(np.array([xb]))))
         if b["type"] in ("level", "wave") and not (h_b > 0 or b["type"] == "level"):
             raise SceneError(f"nearfield.{side}: the boundary at x = {xb:g} is dry at t = 0; a wave "
@@ -430,7 +442,8 @@ def build_nearfield(scene):
         sides.append(OpenBoundary("external" if b["type"] == "farfield" else b["type"],
                                   q=b["q"], level=b["level"], wave=b["wave"],
                                   method=b["method"], filter_time=b["filter_time"],
-                                  mass_time=b["mass_time"], measure=b["measure"]))
+                                  mass_time=b["mass_time"], measure=b["measure"],
+                                  measure_distance=b["measure_distance"]))
     if spec["settle"] > 0.0:
         ini = scene.initial
         moving = ("solitary wave" if ini.solitary is not None and scene.farfield is None else

@@ -434,9 +434,24 @@ class WCSPH2D:
         self._band = (1.5, 0.5)
         self._open_sides = [s_ for s_ in range(2) if self._open[s_]]
         self._ob_wgt = np.zeros(2)
-        # the measuring lines, one kernel support inside, and the bed under them
-        self._ob_xm = np.array([self.x_start + 2.0 * self.h, self.x_end - 2.0 * self.h])
+        # the measuring lines (OpenBoundary.measure_distance: 5h inside a coupled side, one
+        # kernel support inside the others) and the bed under them
+        dist = np.zeros(2)
+        for s_, b in enumerate((self.left, self.right)):
+            if self._open[s_]:
+                d = b.measure_distance
+                dist[s_] = (d if d is not None else
+                            (5.0 if b.kind == "external" else 2.0) * self.h)
+        if self._open[0] and self._open[1] and dist.sum() >= self.x_end - self.x_start:
+            raise ValueError(f"measure_distance: the two measuring lines ({dist[0]:g} and {dist[1]:g} m "
+                             f"inside) cross in a region {self.x_end - self.x_start:g} m long")
+        if max(dist) >= self.x_end - self.x_start:
+            raise ValueError(f"measure_distance = {max(dist):g} m: outside the region "
+                             f"({self.x_end - self.x_start:g} m long)")
+        self._ob_xm = np.array([self.x_start + dist[0], self.x_end - dist[1]])
         self._ob_zbm = np.array([K.bed_at(x, self._bed_x0, self._bed_dx, self._bed_z) for x in self._ob_xm])
+        # the still depth on the line (see _h_inside), until the first measurement
+        self._hi = np.where(self._hi > 0.0, np.maximum(self._hi - (self._ob_zbm - self._ob_zb), 0.0), 0.0)
         self._vol_scale = np.array([lattice_volume_scale(x, self.x_start, self.dx, self.h)
                                     for x in self._ob_xm])
         self._x_mid = 0.5 * (self.x_start + self.x_end)
@@ -568,7 +583,7 @@ class WCSPH2D:
                 self._dsurf[s_] = d_old[s_] + (wd / wgt[s_]) * (self._dsurf[s_] - d_old[s_])
         for s_ in sides:
             sgn = -1.0 if s_ == 0 else 1.0
-            hb, ub, reg = OB.boundary_state(self._ob_kind[s_], self._ob_method[s_], sgn, self._hi[s_],
+            hb, ub, reg = OB.boundary_state(self._ob_kind[s_], self._ob_method[s_], sgn, self._h_inside(s_),
                                             self._ui[s_], self._ob_zb[s_], self._ob_params[s_],
                                             self.time, self.g)
             if self._mass_tau[s_] > 0.0 and reg <= OB.SUBCRITICAL_OUTFLOW:
@@ -636,7 +651,21 @@ class WCSPH2D:
         """
         if not self._open[side]:
             raise ValueError(f"side {side} is a wall, not an open (coupled) side")
-        return float(self._hi[side]), float(self._ui[side])
+        return self._h_inside(side), float(self._ui[side])
+
+    def _h_inside(self, side):
+        """The measured inside depth referred to the boundary's bed: the surface is what carries over.
+
+        The line sits 2h inside, where a sloping bed stands zbm - z_b higher
+        than at the boundary; its depth taken for the boundary's would make
+        still water flow in (on Hansen & Svendsen's 1:34.25 slope at dx = 1 cm,
+        0.8 mm less depth on the line: 3 mm/s of inflow until the SPH region
+        stood 0.8 mm high). A dry line stays dry.
+        """
+        h = float(self._hi[side])
+        if h <= 0.0:
+            return 0.0
+        return max(h + float(self._ob_zbm[side] - self._ob_zb[side]), 0.0)
 
     def set_external(self, side, w_in, h_ext, u_ext, profile=None):
         """Data of an ``external`` side (0 left, 1 right), set by a coupler before each step.

@@ -159,13 +159,20 @@ class OpenBoundary:
     "kernel" (default: the kernel-sum density, water where rho > 0.5 rho0, the
     rule of the free-surface columns) or "volume" (the particles' own water,
     ``kernels.volume_line``; see ``WCSPH2D.interface_state`` for what each
-    gives).
+    gives). ``measure_distance`` (m, optional): how far inside the region the
+    measuring line sits; default 5h at an external (coupled) side, 2h (one
+    kernel support) at the others. At 2h a coupled side read the fluid the
+    buffer itself disturbs: on ``coupled_regular_waves`` (a = 0.025 m, dx = 1
+    cm) the crests 0.1-0.5 m inside stood 10-17 % above the far field alone's
+    and the discharge 9-20 % above, the far side's crest at the interface 19 %
+    below (an antiphase reflection); at 5h, -6 to +5 % and -1 to +2 %, the far
+    side -3 %; at 10h the crests -12 to +2 %.
     """
 
     name = "open"
 
     def __init__(self, kind, q=math.nan, level=math.nan, wave=None, method="riemann",
-                 filter_time=None, mass_time=None, measure="kernel"):
+                 filter_time=None, mass_time=None, measure="kernel", measure_distance=None):
         if kind not in ("open", "discharge", "level", "wave", "external"):
             raise ValueError(f"open boundary kind = {kind!r}: allowed 'open', 'discharge', 'level', "
                              f"'wave', 'external'")
@@ -188,6 +195,9 @@ class OpenBoundary:
         if mass_time is not None:
             _check("mass_time", mass_time)
         self.mass_time = mass_time
+        if measure_distance is not None:
+            _check("measure_distance", measure_distance, strict=True)
+        self.measure_distance = measure_distance
 
     def describe(self):
         extra = {"open": "", "discharge": f", q = {self.q:g} m^2/s"

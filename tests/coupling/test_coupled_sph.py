@@ -52,6 +52,9 @@ def test_a_settled_coupled_near_field_starts_at_the_far_fields_time_from_still_w
     ([("nearfield.right", {"type": "farfield"})], "nearfield.right.type = 'farfield'"),
     ([("nearfield.left", {"type": "nearfield"})], "nearfield.left.type = 'nearfield'"),
     ([("nearfield.left", {"type": "farfield", "measure": "depth"})], "nearfield.left.measure = 'depth'"),
+    ([("nearfield.left", {"type": "farfield", "measure_distance": 0.0})],
+     "nearfield.left.measure_distance = 0.0: must be > 0"),
+    ([("nearfield.left", {"type": "farfield", "measure_distance": 1.5})], "measure_distance"),
     ([("initial.solitary", {"amplitude": 0.015, "crest": -0.1})], "initial.solitary.crest"),
     ([("initial.solitary", {"amplitude": 0.015, "crest": 0.5})], "initial.solitary.crest"),
 ])
@@ -61,6 +64,15 @@ def test_coupled_scene_errors_name_the_key(over, fragment):
     with pytest.raises(SceneError) as e:
         build(small(over))
     assert fragment in str(e.value)
+
+
+def test_measuring_lines_default_to_5h_inside_a_coupled_side_and_2h_inside_an_open_one():
+    m = build(small())
+    nb = m.near
+    assert nb._ob_xm[0] == pytest.approx(nb.x_start + 5.0 * nb.h)
+    assert nb._ob_xm[1] == pytest.approx(nb.x_end - 2.0 * nb.h)
+    m = build(small([("nearfield.left", {"type": "farfield", "measure_distance": 0.03})]))
+    assert m.near._ob_xm[0] == pytest.approx(m.near.x_start + 0.03)
 
 
 def test_farfield_side_without_a_far_field_is_an_error():
@@ -103,6 +115,29 @@ def test_still_water_stays_still_across_the_interface():
     assert abs(mismatch) <= dx * dx, mismatch
     # and the near field was subcycled
     assert m.substeps >= 5 * m.steps
+
+
+def test_still_water_on_a_slope_stays_still_across_the_interface():
+    # Given still water over a bed that rises 1:10 through the SPH region (0.15 m deep at
+    # the interface, 0.05 m at the open right end): the measuring lines (5h = 6.5 cm inside
+    # the coupled side) stand on a bed 6.5 mm higher than the boundary's
+    m = build(small([("initial.solitary", UNSET),
+                     ("bed.points", [[-6.0, -0.15], [0.0, -0.15], [1.0, -0.05]])]))
+    worst, late = [0.0], []
+
+    def record(mm):
+        worst[0] = max(worst[0], float(np.max(np.abs(mm.far.eta))))
+        if mm.time > 0.5:
+            late.append(mm.near.interface_state(0)[1])
+    # When it runs 1 s
+    step_to(m, 1.0, record)
+    # Then the boundary state is still: the line's depth referred to the boundary's bed (its
+    # depth taken for the boundary's drove a steady inflow of c dh / (2 h) = 2.5 cm/s, 2 % of
+    # sqrt(g h), and drew the far field down by 3 mm, measured); the far field flat within a
+    # tenth of dx as on the flat bed, the mean interface velocity of the last 0.5 s below
+    # 0.5 % of sqrt(g h) (the released lattice on the slope swings it by ~0.3 %)
+    assert worst[0] <= 0.1 * m.near.dx, worst
+    assert abs(np.mean(late)) <= 0.005 * math.sqrt(9.81 * 0.15), np.mean(late)
 
 
 def test_solitary_wave_enters_the_sph_region():
