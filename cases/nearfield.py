@@ -18,8 +18,9 @@ discharge/wave side, fixed depth at a level/open side: the talk's first
 attempt, for comparison); ``filter_time`` (s) over which the measured inside
 state is relaxed (default 2h / sqrt(g H)); ``measure_distance`` (m) from
 the boundary to that state's measuring line (default 5h at a ``farfield``
-side, where 2h read the fluid the buffer disturbs and pumped the crests up by
-10-17 %, 2h at the others; see ``sph.OpenBoundary``); ``mass_time`` (s, default off):
+side read by the kernel sum, where 2h read the fluid the buffer disturbs and
+pumped regular-wave crests up by 10-17 %; 2h at the others, and by volume,
+where a solitary wave reflects 2.2 % at 2h, 3.8 % at 5h; see ``sph.OpenBoundary``); ``mass_time`` (s, default off):
 integral action that makes the boundary-state flux the buffer books follow
 what its particles carry (see ``sph.terms.OpenBoundary``; on in the shock
 bump, whose outlet otherwise books 2.7 % more than its particles carry).

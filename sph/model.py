@@ -434,14 +434,14 @@ class WCSPH2D:
         self._band = (1.5, 0.5)
         self._open_sides = [s_ for s_ in range(2) if self._open[s_]]
         self._ob_wgt = np.zeros(2)
-        # the measuring lines (OpenBoundary.measure_distance: 5h inside a coupled side, one
-        # kernel support inside the others) and the bed under them
+        # the measuring lines (OpenBoundary.measure_distance: 5h inside a coupled side read
+        # by the kernel sum, one kernel support inside the others) and the bed under them
         dist = np.zeros(2)
         for s_, b in enumerate((self.left, self.right)):
             if self._open[s_]:
                 d = b.measure_distance
-                dist[s_] = (d if d is not None else
-                            (5.0 if b.kind == "external" else 2.0) * self.h)
+                coupled_kernel = b.kind == "external" and getattr(b, "measure", "kernel") == "kernel"
+                dist[s_] = d if d is not None else (5.0 if coupled_kernel else 2.0) * self.h
         if self._open[0] and self._open[1] and dist.sum() >= self.x_end - self.x_start:
             raise ValueError(f"measure_distance: the two measuring lines ({dist[0]:g} and {dist[1]:g} m "
                              f"inside) cross in a region {self.x_end - self.x_start:g} m long")

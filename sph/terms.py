@@ -160,13 +160,14 @@ class OpenBoundary:
     rule of the free-surface columns) or "volume" (the particles' own water,
     ``kernels.volume_line``; see ``WCSPH2D.interface_state`` for what each
     gives). ``measure_distance`` (m, optional): how far inside the region the
-    measuring line sits; default 5h at an external (coupled) side, 2h (one
-    kernel support) at the others. At 2h a coupled side read the fluid the
+    measuring line sits; default 5h at an external (coupled) side read by the
+    kernel sum, 2h (one kernel support) at the others. At 2h such a side read the fluid the
     buffer itself disturbs: on ``coupled_regular_waves`` (a = 0.025 m, dx = 1
     cm) the crests 0.1-0.5 m inside stood 10-17 % above the far field alone's
     and the discharge 9-20 % above, the far side's crest at the interface 19 %
     below (an antiphase reflection); at 5h, -6 to +5 % and -1 to +2 %, the far
-    side -3 %; at 10h the crests -12 to +2 %.
+    side -3 %; at 10h the crests -12 to +2 %. Read by volume, the solitary
+    wave of ``coupled_solitary`` reflects 2.2 % at 2h and 3.8 % at 5h.
     """
 
     name = "open"

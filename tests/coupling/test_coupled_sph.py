@@ -67,10 +67,12 @@ def test_coupled_scene_errors_name_the_key(over, fragment):
 
 
 def test_measuring_lines_default_to_5h_inside_a_coupled_side_and_2h_inside_an_open_one():
-    m = build(small())
+    m = build(small([("nearfield.left", {"type": "farfield"})]))  # read by the kernel sum
     nb = m.near
     assert nb._ob_xm[0] == pytest.approx(nb.x_start + 5.0 * nb.h)
     assert nb._ob_xm[1] == pytest.approx(nb.x_end - 2.0 * nb.h)
+    nb = build(small()).near  # the scene's coupled side reads by volume: 2h
+    assert nb._ob_xm[0] == pytest.approx(nb.x_start + 2.0 * nb.h)
     m = build(small([("nearfield.left", {"type": "farfield", "measure_distance": 0.03})]))
     assert m.near._ob_xm[0] == pytest.approx(m.near.x_start + 0.03)
 
@@ -119,9 +121,10 @@ def test_still_water_stays_still_across_the_interface():
 
 def test_still_water_on_a_slope_stays_still_across_the_interface():
     # Given still water over a bed that rises 1:10 through the SPH region (0.15 m deep at
-    # the interface, 0.05 m at the open right end): the measuring lines (5h = 6.5 cm inside
-    # the coupled side) stand on a bed 6.5 mm higher than the boundary's
-    m = build(small([("initial.solitary", UNSET),
+    # the interface, 0.05 m at the open right end), the coupled side read by the kernel sum
+    # (the default): its measuring line (5h = 6.5 cm inside) stands on a bed 6.5 mm higher
+    # than the boundary's
+    m = build(small([("initial.solitary", UNSET), ("nearfield.left", {"type": "farfield"}),
                      ("bed.points", [[-6.0, -0.15], [0.0, -0.15], [1.0, -0.05]])]))
     worst, late = [0.0], []
 
