@@ -365,9 +365,10 @@ def _pair_sums(xa, za, ua, wa, rhoa, irhoa, pra, ix, iz, x, z, u, w, rho, pr, ir
 
 
 @njit(cache=True)
-def _contact(xa, za, un, wn, ua, wa, contact, bed_x0, bed_dx, bed_z, x_left, x_right):
-    """The wall contact safeguard of ``force_and_update``: both leapfrog levels lose the
-    velocity component into the bed line or a side wall when closer than ``contact``."""
+def _contact(xa, za, un, wn, ua, wa, ax, az, contact, bed_x0, bed_dx, bed_z, x_left, x_right):
+    """The wall contact safeguard of ``force_and_update``: both leapfrog levels and the
+    position update's acceleration (ax, az) lose their component into the bed line or a
+    side wall when closer than ``contact``."""
     zb, sl = bed_and_slope(xa, bed_x0, bed_dx, bed_z)
     if za - zb < contact:
         inv = 1.0 / math.sqrt(1.0 + sl * sl)
@@ -381,13 +382,19 @@ def _contact(xa, za, un, wn, ua, wa, contact, bed_x0, bed_dx, bed_z, x_left, x_r
         if vn < 0.0:
             ua -= vn * nx
             wa -= vn * nz
+        vn = ax * nx + az * nz
+        if vn < 0.0:
+            ax -= vn * nx
+            az -= vn * nz
     if xa - x_left < contact:
         un = max(un, 0.0)
         ua = max(ua, 0.0)
+        ax = max(ax, 0.0)
     if x_right - xa < contact:
         un = min(un, 0.0)
         ua = min(ua, 0.0)
-    return un, wn, ua, wa
+        ax = min(ax, 0.0)
+    return un, wn, ua, wa, ax, az
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -409,7 +416,10 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
     same with and without: tests/sph/test_properties.py); the thin swash of
     a beach does (the flagship's runup R/d 0.511 -> 0.525). It acts where the
     wall particles' pressure, extrapolated from the fluid (Adami et al.
-    2012), fails to hold a particle,
+    2012), fails to hold a particle (the acceleration's part of the position
+    update, 0.5 dt^2 a, loses its component into the wall too: without it a
+    swash particle on Hansen & Svendsen's beach, pressed down for a few hundred
+    steps, sank half a dx below the bed),
     as in a void of low pressure at the foot of an open or coupled buffer at
     low viscosity, through which particles otherwise sank into the bed.
     ``contact_top[ix]``: the highest bed in cell column ix plus ``contact``;
@@ -533,8 +543,8 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
                 rn = S[RHO1, a] + dt_span * dr_t
             if contact > 0.0 and (za < contact_top[ix] or xa - x_left < contact
                                   or x_right - xa < contact):
-                un, wn, ua, wa = _contact(xa, za, un, wn, ua, wa, contact, bed_x0, bed_dx, bed_z,
-                                          x_left, x_right)
+                un, wn, ua, wa, ax_t, az_t = _contact(xa, za, un, wn, ua, wa, ax_t, az_t, contact,
+                                                      bed_x0, bed_dx, bed_z, x_left, x_right)
             SW[X, a] = xa + dt * ua + 0.5 * dt * dt * ax_t
             SW[Z, a] = za + dt * wa + 0.5 * dt * dt * az_t
             SW[U, a] = un
