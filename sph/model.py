@@ -628,7 +628,11 @@ class WCSPH2D:
         return float(self._acc_clip[side])
 
     def interface_state(self, side):
-        """(h, u) measured on the line 2h inside ``side`` (0 left, 1 right): what a coupler reads.
+        """(h, u) measured on the line inside ``side`` (0 left, 1 right): what a coupler reads.
+
+        The line sits ``OpenBoundary.measure_distance`` inside (default 5h at a
+        coupled side read by the kernel sum, else 2h); h is referred to the
+        boundary's bed (``_h_inside``).
 
         The depth and depth-mean velocity of ``_open_update``'s step 2, relaxed
         over ``filter_time``: the state whose outgoing invariant the boundary
@@ -656,11 +660,11 @@ class WCSPH2D:
     def _h_inside(self, side):
         """The measured inside depth referred to the boundary's bed: the surface is what carries over.
 
-        The line sits 2h inside, where a sloping bed stands zbm - z_b higher
-        than at the boundary; its depth taken for the boundary's would make
-        still water flow in (on Hansen & Svendsen's 1:34.25 slope at dx = 1 cm,
-        0.8 mm less depth on the line: 3 mm/s of inflow until the SPH region
-        stood 0.8 mm high). A dry line stays dry.
+        The line sits ``measure_distance`` inside, where a sloping bed stands
+        zbm - z_b higher than at the boundary; its depth taken for the
+        boundary's made still water flow in (on Hansen & Svendsen's 1:34.25
+        slope at dx = 1 cm, 2h inside: 0.8 mm less depth on the line, 3 mm/s of
+        inflow until the SPH region stood 0.8 mm high). A dry line stays dry.
         """
         h = float(self._hi[side])
         if h <= 0.0:
@@ -1122,9 +1126,9 @@ class WCSPH2D:
             out[f"u_b_{side}"] = ((), float(self._ub[s_]), {"units": "m s-1", "long_name":
                                   f"boundary velocity imposed in the {side} buffer"})
             out[f"h_i_{side}"] = ((), float(self._hi[s_]), {"units": "m", "long_name":
-                                  f"depth measured 2h inside the {side} side"})
+                                  f"depth measured on the {side} side's measuring line"})
             out[f"u_i_{side}"] = ((), float(self._ui[s_]), {"units": "m s-1", "long_name":
-                                  f"depth-mean velocity measured 2h inside the {side} side"})
+                                  f"depth-mean velocity measured on the {side} side's measuring line"})
         return out
 
     def describe(self):
