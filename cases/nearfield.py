@@ -20,7 +20,7 @@ state is relaxed (default 2h / sqrt(g H)); ``measure_distance`` (m) from
 the boundary to that state's measuring line (default 5h at a ``farfield``
 side read by the kernel sum, where 2h read the fluid the buffer disturbs and
 pumped regular-wave crests up by 10-17 %; 2h at the others, and by volume,
-where a solitary wave reflects 2.2 % at 2h, 3.8 % at 5h; see ``sph.OpenBoundary``); ``mass_time`` (s, default off):
+where a solitary wave reflects 2.2 % at 2h, 3.1 % at 5h; see ``sph.OpenBoundary``); ``mass_time`` (s, default off):
 integral action that makes the boundary-state flux the buffer books follow
 what its particles carry (see ``sph.terms.OpenBoundary``; on in the shock
 bump, whose outlet otherwise books 2.7 % more than its particles carry).

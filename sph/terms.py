@@ -165,9 +165,9 @@ class OpenBoundary:
     buffer itself disturbs: on ``coupled_regular_waves`` (a = 0.025 m, dx = 1
     cm) the crests 0.1-0.5 m inside stood 10-17 % above the far field alone's
     and the discharge 9-20 % above, the far side's crest at the interface 19 %
-    below (an antiphase reflection); at 5h, -6 to +5 % and -1 to +2 %, the far
+    below (an antiphase reflection); at 5h, -7 to +5 % (0.05-0.5 m inside) and -1 to +2 %, the far
     side -3 %; at 10h the crests -12 to +2 %. Read by volume, the solitary
-    wave of ``coupled_solitary`` reflects 2.2 % at 2h and 3.8 % at 5h.
+    wave of ``coupled_solitary`` reflects 2.2 % at 2h and 3.1 % at 5h.
     """
 
     name = "open"
