@@ -56,7 +56,7 @@ its quadratic correction, w(z) linear in z, the non-hydrostatic pressure;
 the buffer's columns advected by the depth mean, since a column sheared by
 u(z) got a created particle on top of another and blew up (the failure of
 ``coupled_regular_waves`` at a = 0.025 m, t = 6.5 s, traced in session 8; it
-now runs through). Measured: on ``coupled_solitary`` the
+now runs through). Measured (with the measuring line at 2h): on ``coupled_solitary`` the
 pressure alone leaves the transmitted crest unchanged within 0.5 %; on
 ``coupled_regular_waves`` at a = 0.025 m with a 0.3 m taper the SPH crests are
 -12 to +2 % of the far field alone's (uniform: -8 to +8 %) but the troughs up
