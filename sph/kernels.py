@@ -975,6 +975,9 @@ def open_set_buffers(S, kind, n_used, is_open, mid, eta_p, u_b, rho0, g, b_eos, 
     derivatives no weakly dispersive profile describes. A Serre solitary wave
     up to a/h = 0.4 stays inside the bounds (0.12 c, 0.086 c, 0.24 g).
     """
+    bp = np.zeros((2, 3))  # the bounded profile of each side, once per call
+    for s in range(2):
+        bp[s, 0], bp[s, 1], bp[s, 2] = bounded_profile(prof[s, 0], prof[s, 1], prof[s, 2], h_b[s], g)
     for a in range(n_used):
         if kind[a] != BUFFER:
             continue
@@ -986,11 +989,10 @@ def open_set_buffers(S, kind, n_used, is_open, mid, eta_p, u_b, rho0, g, b_eos, 
         wb = 0.0
         if prof[s, 0] != 0.0 or prof[s, 1] != 0.0 or prof[s, 2] != 0.0:
             hb = h_b[s]
-            u_x, u_xx, gam = bounded_profile(prof[s, 0], prof[s, 1], prof[s, 2], hb, g)
             zeta = min(max(S[Z, a] - zb_b[s], 0.0), hb)
-            ub += (hb * hb / 6.0 - 0.5 * zeta * zeta) * u_xx
-            wb = -zeta * u_x
-            p += rho0 * 0.5 * (hb * hb - zeta * zeta) * gam
+            ub += (hb * hb / 6.0 - 0.5 * zeta * zeta) * bp[s, 1]
+            wb = -zeta * bp[s, 0]
+            p += rho0 * 0.5 * (hb * hb - zeta * zeta) * bp[s, 2]
         if p < 0.0:
             p = 0.0
         rho = tait_density(p, rho0, b_eos)

@@ -440,14 +440,13 @@ class WCSPH2D:
         for s_, b in enumerate((self.left, self.right)):
             if self._open[s_]:
                 d = b.measure_distance
-                coupled_kernel = b.kind == "external" and getattr(b, "measure", "kernel") == "kernel"
+                coupled_kernel = b.kind == "external" and b.measure == "kernel"
                 dist[s_] = d if d is not None else (5.0 if coupled_kernel else 2.0) * self.h
-        if self._open[0] and self._open[1] and dist.sum() >= self.x_end - self.x_start:
-            raise ValueError(f"measure_distance: the two measuring lines ({dist[0]:g} and {dist[1]:g} m "
-                             f"inside) cross in a region {self.x_end - self.x_start:g} m long")
-        if max(dist) >= self.x_end - self.x_start:
-            raise ValueError(f"measure_distance = {max(dist):g} m: outside the region "
-                             f"({self.x_end - self.x_start:g} m long)")
+        half = 0.5 * (self.x_end - self.x_start)
+        if max(dist) >= half:
+            # the scene loader's rule too (cases/nearfield.py), which names the key
+            raise ValueError(f"measure_distance = {max(dist):g} m: the measuring line must lie in "
+                             f"its side's half of the region (< {half:g} m)")
         self._ob_xm = np.array([self.x_start + dist[0], self.x_end - dist[1]])
         self._ob_zbm = np.array([K.bed_at(x, self._bed_x0, self._bed_dx, self._bed_z) for x in self._ob_xm])
         # the still depth on the line (see _h_inside), until the first measurement
