@@ -331,7 +331,8 @@ def _boundary(d, path, model):
     kind = _choice(d, "type", path, BOUNDARY_TYPES)
     allowed = {"wall": {"type"}, "open": {"type"}, "discharge": {"type", "q", "level"},
                "level": {"type", "level"},
-               "wave": {"type", "wave", "zero_mean_flux"} if model == "farfield" else {"type", "wave"},
+               "wave": ({"type", "wave", "zero_mean_flux", "ramp"} if model == "farfield"
+                        else {"type", "wave"}),
                "farfield": {"type"}, "nearfield": {"type"}}[kind]
     _table(d, path, allowed, path.rstrip("."))
     spec = BoundarySpec(type=kind)
@@ -366,6 +367,12 @@ def _boundary(d, path, model):
                 raise SceneError(f"{path}zero_mean_flux = true: only for a periodic wave (sine or "
                                  f"cnoidal); a solitary wave brings its volume in")
             spec.wave["zero_mean_flux"] = z
+        if "ramp" in d:
+            r = _number(d, "ramp", path, nonnegative=True)
+            if r > 0 and wk == "solitary":
+                raise SceneError(f"{path}ramp = {r!r}: only for a periodic wave (sine or cnoidal); "
+                                 f"a solitary wave enters whole")
+            spec.wave["ramp"] = r
     elif kind in ("farfield", "nearfield"):
         expected = "nearfield" if model == "farfield" else "farfield"
         if kind != expected:

@@ -44,13 +44,15 @@ from .dispersion import sgn_source
 # Wave kinds for WAVE boundaries: params = [kind, amplitude, crest|period, h0, ...]
 SOLITARY, SINE, CNOIDAL = 0, 1, 2
 N_HARMONICS = 12  # cnoidal waves: Fourier harmonics kept of eta(t)
-N_PARAMS = 11 + 2 * N_HARMONICS
+N_PARAMS = 12 + 2 * N_HARMONICS
 # the last slots of a WAVE side's params: a velocity offset into the domain (m/s) added to the
 # incident wave, which the model sets once a period to hold the side's mean inflow at zero
-# (``zero_mean_flux``), the volume come in at the last such update (m^2) and the next one's time
+# (``zero_mean_flux``), the volume come in at the last such update (m^2) and the next one's time;
+# before them the duration of the wave's start-up ramp (s; 0: none, ``Wave.ramp``)
 P_UOFF = N_PARAMS - 1
 P_VPREV = N_PARAMS - 2
 P_TNEXT = N_PARAMS - 3
+P_RAMP = N_PARAMS - 4
 
 # Shu-Osher coefficients: stage k computes  q_k = a_k q_0 + b_k (q_{k-1} + dt L(q_{k-1}))
 # at time t + c_k dt; w_k is the weight of stage k's fluxes in the full step.
@@ -204,8 +206,15 @@ def incident_wave(params, t, g):
     reflected: the generated amplitude then comes out 2 c0 / (c0 + c_p)
     times too large (19 % at kh = 2). params[P_UOFF], a velocity into the
     domain, is added to u (the model's mean-flux control; 0 by default).
+    With params[P_RAMP] = T_r > 0 the wave (eta and u, not the offset) is
+    multiplied by (1 - cos(pi t / T_r)) / 2 until t = T_r (``Wave.ramp``).
     """
     eta, u = _incident(params, t, g)
+    t_r = params[P_RAMP]
+    if t_r > 0.0 and t < t_r:
+        r = 0.5 * (1.0 - math.cos(math.pi * max(t, 0.0) / t_r))
+        eta *= r
+        u *= r
     return eta, u + params[5] * params[P_UOFF]
 
 

@@ -409,7 +409,13 @@ class ShallowWater1D:
         self.zb[:] = state["zb"]
         p = np.asarray(state["params"])
         self._params[:] = 0.0
-        self._params[:, :p.shape[1]] = p  # checkpoints from before the cnoidal harmonics: 8 columns
+        if p.shape[1] == K.N_PARAMS - 1:
+            # checkpoints from before the start-up ramp's slot (P_RAMP): no ramp, the three
+            # mean-flux slots last
+            self._params[:, :K.P_RAMP] = p[:, :K.P_RAMP]
+            self._params[:, K.P_RAMP + 1:] = p[:, K.P_RAMP:]
+        else:
+            self._params[:, :p.shape[1]] = p  # checkpoints from before the cnoidal harmonics: 8 columns
         self.ledger[:] = state["ledger"]
         self.regime_counts[:] = state["regime_counts"]
         t, speed, steps, retries = state["scalars"]

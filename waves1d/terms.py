@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kernels import (CNOIDAL, DISCHARGE, EXTERNAL, LEVEL, N_HARMONICS, N_PARAMS, OPEN, P_TNEXT,
-                      SINE, SOLITARY, WALL, WAVE)
+from .kernels import (CNOIDAL, DISCHARGE, EXTERNAL, LEVEL, N_HARMONICS, N_PARAMS, OPEN, P_RAMP,
+                      P_TNEXT, SINE, SOLITARY, WALL, WAVE)
 
 
 @dataclass(frozen=True)
@@ -189,6 +189,12 @@ class Wave(Boundary):
     boundary state carries part of the wave train's mass flux g H^2 / (8 c)
     in or out (Hansen & Svendsen's waves on their beach: 0.024 m^2 in over
     40 s, which piled up in the surf zone as a spurious setup).
+
+    ``ramp`` (s, periodic waves; 0: none) starts the wave smoothly, as a
+    laboratory wavemaker does: the incident eta and u are multiplied by
+    (1 - cos(pi t / ramp)) / 2 until t = ramp. A cnoidal wave switched on at
+    full height sends its first crest in without the trough before it, a
+    mass pulse that leaves a long wave sloshing in a closed flume.
     """
 
     wave_kind: str
@@ -196,6 +202,7 @@ class Wave(Boundary):
     crest: float = float("nan")
     period: float = float("nan")
     zero_mean_flux: bool = False
+    ramp: float = 0.0
     kind = WAVE
     name = "wave"
 
@@ -203,6 +210,11 @@ class Wave(Boundary):
         if self.zero_mean_flux and self.wave_kind == "solitary":
             raise ValueError("zero_mean_flux: only for a periodic wave (sine or cnoidal); a solitary "
                              "wave brings its volume in")
+        if not (self.ramp >= 0.0 and math.isfinite(self.ramp)):
+            raise ValueError(f"ramp = {self.ramp!r}: must be a finite duration >= 0 (s)")
+        if self.ramp > 0.0 and self.wave_kind == "solitary":
+            raise ValueError("ramp: only for a periodic wave (sine or cnoidal); a solitary wave "
+                             "enters whole")
 
     def parameters(self, side, x_b, zb_b, h_b, u_b, g):
         p = np.zeros(N_PARAMS)
@@ -225,10 +237,13 @@ class Wave(Boundary):
         p[5] = -side  # the incident wave travels into the domain
         if self.zero_mean_flux:
             p[P_TNEXT] = self.period  # the first update of the mean-flux control
+        p[P_RAMP] = self.ramp
         return p
 
     def describe(self):
         held = "; mean inflow held at zero" if self.zero_mean_flux else ""
+        if self.ramp > 0.0:
+            held += f"; ramped up over {self.ramp:g} s"
         if self.wave_kind == "solitary":
             return f"wave: solitary, amplitude {self.amplitude:g} m, crest at x = {self.crest:g} m at t = 0"
         if self.wave_kind == "cnoidal":

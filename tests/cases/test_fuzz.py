@@ -95,8 +95,8 @@ CONTRACT_KEYS = (
     + [f"nearfield.{s}.{k}" for s in ("left", "right") for k in ("method", "filter_time", "mass_time",
                                                                   "profile", "measure")]
     + [f"nearfield.{k}" for k in NEARFIELD_KEYS]
-    # what a far-field wave side adds (the mean-flux control)
-    + [f"farfield.{s}.zero_mean_flux" for s in ("left", "right")]
+    # what a far-field wave side adds (the mean-flux control, the start-up ramp)
+    + [f"farfield.{s}.{k}" for s in ("left", "right") for k in ("zero_mean_flux", "ramp")]
 )
 KNOWN = set(CONTRACT_KEYS)
 KEY_NAMES = sorted({k.split(".")[-1] for k in CONTRACT_KEYS})

@@ -351,3 +351,72 @@ def test_zero_mean_flux_wave_side_stops_carrying_water_in():
     assert came_in[False][-1] > 0.015 and np.all(np.diff(came_in[False][3:]) > 0.0)
     assert np.all(np.abs(came_in[True][9:]) < 1e-3), came_in[True]
     assert abs(heights[True] / heights[False] - 1.0) < 0.02, heights
+
+
+def test_wave_ramp_starts_the_train_without_a_mass_pulse():
+    # Given still water 0.36 m deep, 12 m long (dx = 4 cm), the SGN far field and Hansen &
+    # Svendsen's cnoidal wave (H = 0.041 m, T = 3.33 s) on the left, an open right end, the
+    # wave switched on at full height or ramped up over two periods
+    from waves1d import DispersionSGN
+    from waves1d import kernels as WK
+    h0, H, T = 0.36, 0.041, 3.33
+    first, heights = {}, {}
+    for ramp in (0.0, 2 * T):
+        model = ShallowWater1D(0.0, 12.0, 300, bed=-h0, right=Open(),
+                               left=Wave("cnoidal", H / 2, period=T, ramp=ramp),
+                               dispersion=DispersionSGN(1.153))
+        model.set_state(h0, 0.0)
+        ts, es, peak = [], [], 0.0
+        # When it runs 8 periods, with the largest volume come in over the first two
+        while model.time < 8 * T - 1e-9:
+            model.step(min(model.max_dt(), 8 * T - model.time))
+            if model.time <= 2 * T:
+                peak = max(peak, model.ledger[WK.L_IN_LEFT])
+            ts.append(model.time)
+            es.append(model.eta_at(np.array([4.0]))[0])
+        t, e = np.array(ts), np.array(es)
+        first[ramp] = peak
+        heights[ramp] = np.mean([np.ptp(e[(t > 8 * T - (p + 1) * T) & (t <= 8 * T - p * T)])
+                                 for p in range(2)])
+    # Then the ramped side lets in less than half the unramped first crest's volume (the
+    # crest that comes in without its trough: measured 0.0155 against 0.0407 m^2 come in at
+    # most), and once ramped up the train is the same: its height at x = 4 m within 1 %
+    # (measured 0.041570 and 0.041572 m)
+    assert first[2 * T] < 0.5 * first[0.0], first
+    assert abs(heights[2 * T] / heights[0.0] - 1.0) < 0.01, heights
+
+
+def test_wave_ramp_is_checked():
+    # Given a ramp that is negative, not finite, or on a solitary wave, the Wave side says
+    # what is wrong
+    with pytest.raises(ValueError, match="ramp"):
+        Wave("sine", 0.01, period=2.0, ramp=-1.0)
+    with pytest.raises(ValueError, match="ramp"):
+        Wave("sine", 0.01, period=2.0, ramp=float("inf"))
+    with pytest.raises(ValueError, match="ramp: only for a periodic wave"):
+        Wave("solitary", 0.01, crest=-5.0, ramp=2.0)
+
+
+def test_a_checkpoint_from_before_the_ramp_slot_loads_its_mean_flux_control():
+    # Given a model with a zero-mean-flux wave side that has run two periods (its control
+    # has set an offset), saved in the layout before the ramp's slot (one column fewer)
+    from waves1d import kernels as WK
+    h0, T = 0.36, 3.33
+    def fresh():
+        m = ShallowWater1D(0.0, 12.0, 60, bed=-h0, right=Open(),
+                           left=Wave("sine", 0.02, period=T, zero_mean_flux=True))
+        m.set_state(h0, 0.0)
+        return m
+    model = fresh()
+    while model.time < 2 * T + 0.1:
+        model.step(model.max_dt())
+    state = model.state_dict()
+    old = dict(state, params=np.delete(state["params"], WK.P_RAMP, axis=1))
+    # When a fresh model loads it
+    other = fresh()
+    other.load_state(old)
+    # Then the offset, the volume at the last update and the next update's time are where the
+    # control left them, with no ramp
+    assert model._params[0, WK.P_UOFF] != 0.0
+    np.testing.assert_array_equal(other._params, model._params)
+    assert other._params[0, WK.P_RAMP] == 0.0

@@ -326,6 +326,25 @@ def test_incident_solitary_wave_is_a_sech2(direction):
     assert eta == pytest.approx(a, rel=1e-15)
 
 
+def test_incident_wave_ramp_scales_eta_and_u_until_the_ramp_ends():
+    # Given a sine wave a = 0.02 m, T = 2 s on h0 = 0.3 m with a 5 s start-up ramp
+    # (params[P_RAMP]) and a mean-flux offset of 1 mm/s, against the same wave unramped
+    a, T, h0, t_r, u_off = 0.02, 2.0, 0.3, 5.0, 1e-3
+    plain = np.zeros(K.N_PARAMS)
+    plain[:6] = [K.SINE, a, T, h0, 0.0, 1.0]
+    plain[K.P_UOFF] = u_off
+    ramped = plain.copy()
+    ramped[K.P_RAMP] = t_r
+    for t in np.linspace(0.0, 9.0, 37):
+        e0, u0 = K.incident_wave(plain, t, G)
+        e1, u1 = K.incident_wave(ramped, t, G)
+        # Then eta and the wave's u are multiplied by (1 - cos(pi t / T_r)) / 2 until T_r and
+        # are the same after it; the offset (the mean-flux control's) is not ramped
+        r = 0.5 * (1.0 - math.cos(math.pi * t / t_r)) if t < t_r else 1.0
+        assert e1 == pytest.approx(r * e0, rel=1e-14, abs=1e-300)
+        assert u1 - u_off == pytest.approx(r * (u0 - u_off), rel=1e-12, abs=1e-15)
+
+
 @pytest.mark.parametrize("direction", [1.0, -1.0])
 def test_incident_sine_wave_is_a_simple_wave(direction):
     # Given a sine wave of amplitude 0.05 m, period 4 s on h0 = 2 m
