@@ -29,10 +29,12 @@ Cases (``python benchmarks/coupled_validation.py CASE [options]``):
   ``wavecouple run`` and prints runup against the laboratory, the ledger, the
   coupling overhead and the subcycling ratio, and the runup and wall time
   against the full-SPH reference.
-- ``breaking_slope RUN_DIR``: reads a run folder of ``coupled_breaking_slope``
-  (Hansen & Svendsen 1979, test 031041) and prints the wave height and setup
-  at the gauges on the data's x over the last six periods, and the largest
-  height error in the surf zone.
+- ``breaking_slope RUN_DIR [--periods N]``: reads a run folder of
+  ``coupled_breaking_slope`` (Hansen & Svendsen 1979, test 031041) and prints
+  the wave height and setup at the gauges on the data's x over the last N
+  periods (default 6), the spread of the per-period mean levels (the flume's
+  long-wave seiche, period ~10 wave periods: N = 10 averages it out, which
+  needs a run of about 70 s), and the largest height error in the surf zone.
 
 Prints figures; asserts nothing.
 """
@@ -188,20 +190,25 @@ def breaking_slope(run_dir, periods=6, period=3.33, surf_from=9.3, still=3.0):
         k = int(np.argmin(np.abs(xd - x)))
         if abs(xd[k] - x) > 1e-3:
             continue
-        hs = []
+        hs, ms = [], []
         for p in range(periods):
             sel = (t > t1 - (p + 1) * period) & (t <= t1 - p * period)
             hs.append(float(np.ptp(eta[sel, j])))
+            ms.append(float(np.mean(eta[sel, j])))
         sel = t > t1 - periods * period
         # the setup from the gauge's own still-water reading (t < still: before the first wave
         # reaches any gauge): SPH's kernel-sum surface stands ~0.3 dx above the still level
         zero = float(np.mean(eta[t < still, j]))
         H, S = float(np.mean(hs)), float(np.mean(eta[sel, j])) - zero
+        # the spread of the per-period means: the flume's long-wave seiche (period ~30 s, several
+        # mm at 7-10 m in a 40 s run) that the window's mean does not average out
         out["gauges"].append({"x": float(x), "H": H, "H_data": float(Hd[k]),
                               "H_rel_error": H / Hd[k] - 1.0, "setup": S, "setup_data": float(Sd[k]),
-                              "H_spread": float(np.ptp(hs)), "still_reading": zero})
+                              "H_spread": float(np.ptp(hs)), "setup_spread": float(np.ptp(ms)),
+                              "still_reading": zero})
         print(f"x = {x:6.3f} m  H = {H:.4f} m (data {Hd[k]:.4f}, {100 * (H / Hd[k] - 1):+5.1f} %)  "
-              f"setup {1000 * S:+6.2f} mm (data {1000 * Sd[k]:+6.2f})")
+              f"setup {1000 * S:+6.2f} mm (data {1000 * Sd[k]:+6.2f}; per-period means spread "
+              f"{1000 * np.ptp(ms):.1f} mm)")
     surf = [g for g in out["gauges"] if g["x"] >= surf_from]
     if surf:
         out["surf_H_max_rel_error"] = max(abs(g["H_rel_error"]) for g in surf)
@@ -223,6 +230,8 @@ def main(argv=None):
     p.add_argument("--save", default=None, help="solitary: write the gauge series to this .npz")
     p.add_argument("--filter-time", type=float, default=None,
                    help="the SPH side's measurement filter time, s (default: the scene's)")
+    p.add_argument("--periods", type=int, default=6,
+                   help="breaking_slope: the last N wave periods the statistics cover (default 6)")
     a = p.parse_args(argv)
     if a.case == "solitary":
         extra = [] if a.profile is None else [("nearfield.left.profile", a.profile)]
@@ -237,7 +246,9 @@ def main(argv=None):
     elif a.case == "breaking_slope":
         if not a.dirs:
             sys.exit("breaking_slope: give the run folder of coupled_breaking_slope")
-        breaking_slope(a.dirs[0])
+        if a.periods < 1:
+            sys.exit(f"--periods {a.periods}: must be >= 1")
+        breaking_slope(a.dirs[0], periods=a.periods)
     else:
         if not a.dirs:
             sys.exit("flagship: give the run folder of flagship_solitary_breaking (and of flagship_full_sph)")
