@@ -259,3 +259,48 @@ def test_buffer_columns_carry_the_profile_and_move_with_the_depth_mean():
     np.testing.assert_allclose(S[K.RHO], rho0 * (p / b_eos + 1.0) ** (1.0 / K.GAMMA), rtol=1e-12)
     # advected by the depth mean: the column stays vertical (open_convert's bins)
     np.testing.assert_array_equal(S[K.U1], u_b)
+
+
+def test_an_overfull_buffer_bin_frees_its_closest_packed_particles_into_the_account():
+    # Given the left side's buffer (boundary at x = 0, one bin of dx, bed at z = 0, h_b =
+    # 0.0595 m: ceil(h_b / dx) + 1 = 7 particles at most, as a seeded column holds) holding
+    # 9 particles: a lattice column of 6 and 3 more packed between them a fifth of dx
+    # above a lattice particle (fluid that left the region packed closer than dx)
+    dx, h_b = 0.01, 0.0595
+    z = list((np.arange(6) + 0.5) * dx) + [0.5 * dx + 0.2 * dx, 2.5 * dx + 0.2 * dx,
+                                           3.5 * dx + 0.25 * dx]
+    n = len(z)
+    S = np.zeros((K.NV_STATE, n + 64))
+    S[K.X, :n] = -0.5 * dx
+    S[K.Z, :n] = z
+    kind = np.full(n + 64, K.FREE, dtype=np.int8)
+    kind[:n] = K.BUFFER
+    pid = np.arange(n + 64, dtype=np.int64)
+    free_ids = np.zeros(n + 64, dtype=np.int64)
+    acc = np.zeros(2)
+    add = np.zeros(64)
+    add_side = np.zeros(64, dtype=np.int64)
+    # When the conversions run (one layer: no column is seeded, the bin is full height)
+    n_free, n_rm, n_add = K.open_convert(
+        S, kind, pid, n, free_ids, 0, np.array([True, False]), np.array([0.0, 1.0]), 0.5,
+        1.0 * dx, dx, 1, np.array([0.0, 0.0]), np.array([h_b, 0.0]), acc, np.zeros(2, np.int64),
+        np.zeros(2, np.int64), add, add.copy(), add_side, 1.5, 0.5, np.zeros(2))
+    # Then two particles are freed, each the lower member of a pair 0.2 dx apart, their
+    # volume booked into the side's account; the top stays and nothing is added
+    assert (n_rm, n_add) == (2, 0)
+    gone = sorted(np.flatnonzero(kind[:n] == K.FREE))
+    assert gone == [0, 2]
+    assert acc[0] == pytest.approx(2 * dx * dx, rel=1e-12)
+    assert n_free == 2 and sorted(free_ids[:2]) == [0, 2]
+    live = np.sort(S[K.Z, :n][kind[:n] == K.BUFFER])
+    assert live.size == 7 and live[-1] == pytest.approx(5.5 * dx)
+    # And a bin that is not overfull is left alone
+    kind2 = np.full(n + 64, K.FREE, dtype=np.int8)
+    kind2[:6] = K.BUFFER
+    acc2 = np.zeros(2)
+    _, n_rm2, n_add2 = K.open_convert(
+        S, kind2, pid.copy(), 6, np.zeros(n + 64, dtype=np.int64), 0, np.array([True, False]),
+        np.array([0.0, 1.0]), 0.5, 1.0 * dx, dx, 1, np.array([0.0, 0.0]), np.array([h_b, 0.0]),
+        acc2, np.zeros(2, np.int64), np.zeros(2, np.int64), add, add.copy(), add_side, 1.5, 0.5,
+        np.zeros(2))
+    assert (n_rm2, n_add2, acc2[0]) == (0, 0, 0.0)
