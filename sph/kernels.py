@@ -74,7 +74,6 @@ from numba import njit, prange
 
 # particle kinds (one int8 per slot)
 FLUID, WALL, BUFFER, FREE = 0, 1, 2, 3
-BIN_CAPACITY = 512  # buffer particles one bin of ``open_convert`` lists (more: its count rule skips the bin)
 KIND_NAMES = ("fluid", "wall", "buffer", "free")
 
 # state rows; the first NV_WORK are carried from step to step
@@ -829,15 +828,7 @@ def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, 
     side (left of ``mid``: left) with d <= 0 becomes FLUID (``n_in``); BUFFER beyond
     d > wb is freed (its volume back into ``acc``). Then, in bins of dx from the
     boundary, a top particle above z_b + h_b + band_hi dx is freed, one below
-    z_b + h_b - band_lo dx gets a new particle dx above it (``model`` passes 1/2 and 3/2);
-    a bin holding more than ceil(h_b/dx) + 1 particles (the most a seeded
-    column holds) frees, one at a time, a member of its closest vertical pair
-    (not the top), its volume back into ``acc``: fluid that left the region
-    packed closer than dx (on Hansen & Svendsen's slope, under the troughs'
-    outflow, 15-18 particles in bins where 14 belong) would otherwise come back
-    in packed, and the packing piled up at the interface (70 s: 185 particles
-    more than the kernel-sum surface there holds, 16 mm of depth over the first
-    0.5 m); the account reseeds it as lattice columns. And while the outermost buffer column has moved
+    z_b + h_b - band_lo dx gets a new particle dx above it (``model`` passes 1/2 and 3/2); and while the outermost buffer column has moved
     a whole dx in, a column is seeded behind it from the bed up holding the
     accumulated flux (whole particles, at most ceil(h_b/dx) + 1). The account is
     bounded by one column (|acc| <= h_b dx + dx^2); what the bound writes off is
@@ -852,9 +843,6 @@ def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, 
     n_add = 0
     top_k = np.empty(layers, dtype=np.int64)
     top_z = np.empty(layers)
-    cap = BIN_CAPACITY
-    bin_n = np.zeros(layers, dtype=np.int64)
-    bin_k = np.empty((layers, cap), dtype=np.int64)
     for s in range(2):
         if not is_open[s]:
             continue
@@ -864,7 +852,6 @@ def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, 
         for b in range(layers):
             top_k[b] = -1
             top_z[b] = -math.inf
-            bin_n[b] = 0
         for a in range(n_used):
             ka = kind[a]
             if ka != FLUID and ka != BUFFER:
@@ -900,50 +887,13 @@ def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, 
                 b = 0
             if b > layers - 1:
                 b = layers - 1
-            if bin_n[b] < cap:
-                bin_k[b, bin_n[b]] = a
-            bin_n[b] += 1
             if S[Z, a] > top_z[b]:
                 top_z[b] = S[Z, a]
                 top_k[b] = a
         eta_b = zb_b[s] + h_b[s]
-        n_keep = int(math.ceil(h_b[s] / dx)) + 1
-        for b in range(layers):
-            if bin_n[b] <= n_keep or bin_n[b] > cap:
-                continue
-            n_live = bin_n[b]
-            while n_live > n_keep:
-                # the closest vertical pair of the bin's live particles; free its lower member
-                # (never the top, which has no particle above it)
-                best = math.inf
-                victim = -1
-                for i in range(bin_n[b]):
-                    ki = bin_k[b, i]
-                    if kind[ki] != BUFFER:
-                        continue
-                    zi = S[Z, ki]
-                    for j in range(bin_n[b]):
-                        kj = bin_k[b, j]
-                        if j == i or kind[kj] != BUFFER:
-                            continue
-                        gap = S[Z, kj] - zi
-                        if 0.0 <= gap < best and (gap > 0.0 or kj > ki):
-                            best = gap
-                            victim = ki
-                if victim < 0:
-                    break
-                free_ids[n_free] = pid[victim]
-                n_free += 1
-                kind[victim] = FREE
-                pid[victim] = -1
-                n_rm += 1
-                acc[s] += d2
-                n_live -= 1
-                if victim == top_k[b]:
-                    top_k[b] = -1
         for b in range(layers):
             k = top_k[b]
-            if k < 0 or kind[k] != BUFFER:
+            if k < 0:
                 continue
             if top_z[b] > eta_b + band_hi * dx:
                 free_ids[n_free] = pid[k]
