@@ -32,9 +32,11 @@ Cases (``python benchmarks/coupled_validation.py CASE [options]``):
 - ``breaking_slope RUN_DIR [--periods N]``: reads a run folder of
   ``coupled_breaking_slope`` (Hansen & Svendsen 1979, test 031041) and prints
   the wave height and setup at the gauges on the data's x over the last N
-  periods (default 6), the spread of the per-period mean levels (the flume's
-  long-wave seiche, period ~10 wave periods: N = 10 averages it out, which
-  needs a run of about 70 s), and the largest height error in the surf zone.
+  periods (default 10: the flume's long-wave seiche has a period of ~10 wave
+  periods, which fewer do not average out; the scene runs 70 s for them), the
+  spread of the per-period mean levels, the largest height error in the surf
+  zone, and where the SPH region's water stands (``water_budget``: particle
+  volume against the kernel-sum surface, bin by bin).
 
 Prints figures; asserts nothing.
 """
@@ -169,54 +171,127 @@ def flagship(run_dir, full_dir=None):
               f"{f['wall_seconds']['total'] / s['wall_seconds']['total']:.1f}x the coupled run")
 
 
-def breaking_slope(run_dir, periods=6, period=3.33, surf_from=9.3, still=3.0):
+def breaking_slope(run_dir, periods=10, period=3.33, surf_from=9.3, still=3.0):
     """Wave height and setup of a ``coupled_breaking_slope`` run against Hansen & Svendsen (1979).
 
     From the run folder's gauges.nc: at each gauge, over the last ``periods``
     whole wave periods, H = the mean over those periods of (max - min) of eta,
-    setup = the mean of eta; compared at the gauges that sit on the data's x
-    (surf zone: x >= ``surf_from``, past the break point near 9.15 m).
+    setup = the mean of eta less the gauge's own still reading (t < ``still``);
+    compared at the gauges that sit on the data's x (surf zone: x >= ``surf_from``,
+    past the break point near 9.15 m). Both readings of an SPH gauge when the
+    file has them: ``eta``, the kernel-sum surface, and ``eta_volume``, the
+    water the particles carry (``sph.WCSPH2D.eta_volume_at``).
     """
     import xarray as xr
     from cases.references import load_hansen_svendsen
     xd, Hd, Sd = load_hansen_svendsen()
     with xr.open_dataset(Path(run_dir) / "gauges.nc") as ds:
         t = ds.time.values
-        eta = ds.eta.values
+        readings = {"": ds.eta.values}
+        if "eta_volume" in ds:
+            readings["_volume"] = ds.eta_volume.values
         xg = ds.x.values
     t1 = t[-1]
+    if t1 < periods * period + still:
+        print(f"note: the run ends at t = {t1:.1f} s; {periods} periods reach back to "
+              f"t = {t1 - periods * period:.1f} s, before the waves are established")
     out = {"run": str(run_dir), "periods": periods, "t_end": float(t1), "gauges": []}
+    sel = t > t1 - periods * period
     for j, x in enumerate(xg):
         k = int(np.argmin(np.abs(xd - x)))
         if abs(xd[k] - x) > 1e-3:
             continue
-        hs, ms = [], []
-        for p in range(periods):
-            sel = (t > t1 - (p + 1) * period) & (t <= t1 - p * period)
-            hs.append(float(np.ptp(eta[sel, j])))
-            ms.append(float(np.mean(eta[sel, j])))
-        sel = t > t1 - periods * period
-        # the setup from the gauge's own still-water reading (t < still: before the first wave
-        # reaches any gauge): SPH's kernel-sum surface stands ~0.3 dx above the still level
-        zero = float(np.mean(eta[t < still, j]))
-        H, S = float(np.mean(hs)), float(np.mean(eta[sel, j])) - zero
-        # the spread of the per-period means: the flume's long-wave seiche (period ~30 s, several
-        # mm at 7-10 m in a 40 s run) that the window's mean does not average out
-        out["gauges"].append({"x": float(x), "H": H, "H_data": float(Hd[k]),
-                              "H_rel_error": H / Hd[k] - 1.0, "setup": S, "setup_data": float(Sd[k]),
-                              "H_spread": float(np.ptp(hs)), "setup_spread": float(np.ptp(ms)),
-                              "still_reading": zero})
-        print(f"x = {x:6.3f} m  H = {H:.4f} m (data {Hd[k]:.4f}, {100 * (H / Hd[k] - 1):+5.1f} %)  "
-              f"setup {1000 * S:+6.2f} mm (data {1000 * Sd[k]:+6.2f}; per-period means spread "
-              f"{1000 * np.ptp(ms):.1f} mm)")
+        g = {"x": float(x), "H_data": float(Hd[k]), "setup_data": float(Sd[k])}
+        for tag, eta in readings.items():
+            hs, ms = [], []
+            for p in range(periods):
+                w = (t > t1 - (p + 1) * period) & (t <= t1 - p * period)
+                hs.append(float(np.ptp(eta[w, j])))
+                ms.append(float(np.mean(eta[w, j])))
+            # the setup from the gauge's own still-water reading (t < still: before the first
+            # wave reaches any gauge): SPH's kernel-sum surface stands ~0.3 dx above the still
+            # level, the volume reading of the lattice up to a row below it
+            zero = float(np.mean(eta[t < still, j]))
+            H, S = float(np.mean(hs)), float(np.mean(eta[sel, j])) - zero
+            # the spread of the per-period means: the flume's long-wave seiche (period ~33 s)
+            g.update({f"H{tag}": H, f"H{tag}_rel_error": H / Hd[k] - 1.0, f"setup{tag}": S,
+                      f"H{tag}_spread": float(np.ptp(hs)), f"setup{tag}_spread": float(np.ptp(ms)),
+                      f"still_reading{tag}": zero})
+        out["gauges"].append(g)
+        line = (f"x = {x:6.3f} m  H = {g['H']:.4f} m (data {Hd[k]:.4f}, {100 * g['H_rel_error']:+5.1f} %)  "
+                f"setup {1000 * g['setup']:+6.2f} mm (data {1000 * Sd[k]:+6.2f}; per-period means "
+                f"spread {1000 * g['setup_spread']:.1f} mm)")
+        if "_volume" in readings:
+            line += (f"  | by volume: H {g['H_volume']:.4f} m ({100 * g['H_volume_rel_error']:+5.1f} %), "
+                     f"setup {1000 * g['setup_volume']:+6.2f} mm")
+        print(line)
     surf = [g for g in out["gauges"] if g["x"] >= surf_from]
     if surf:
-        out["surf_H_max_rel_error"] = max(abs(g["H_rel_error"]) for g in surf)
-        out["surf_setup_mean"] = float(np.mean([g["setup"] for g in surf]))
+        for tag in readings:
+            out[f"surf_H{tag}_max_rel_error"] = max(abs(g[f"H{tag}_rel_error"]) for g in surf)
+            out[f"surf_setup{tag}_mean"] = float(np.mean([g[f"setup{tag}"] for g in surf]))
+            out[f"surf_setup{tag}_max_abs_error"] = max(abs(g[f"setup{tag}"] - g["setup_data"])
+                                                        for g in surf)
         out["surf_setup_mean_data"] = float(np.mean([g["setup_data"] for g in surf]))
-        print(f"surf zone (x >= {surf_from} m): max |H error| {100 * out['surf_H_max_rel_error']:.1f} %; "
-              f"mean setup {1000 * out['surf_setup_mean']:+.2f} mm (data {1000 * out['surf_setup_mean_data']:+.2f})")
+        for tag in readings:
+            name = "kernel-sum surface" if tag == "" else "particle volume"
+            print(f"surf zone (x >= {surf_from} m), {name}: max |H error| "
+                  f"{100 * out[f'surf_H{tag}_max_rel_error']:.1f} %; mean setup "
+                  f"{1000 * out[f'surf_setup{tag}_mean']:+.2f} mm (data "
+                  f"{1000 * out['surf_setup_mean_data']:+.2f}), max |setup error| "
+                  f"{1000 * out[f'surf_setup{tag}_max_abs_error']:.2f} mm")
+    near = Path(run_dir) / "nearfield.nc"
+    if near.exists():
+        out["water_budget"] = water_budget(near, t1 - periods * period, still)
     return out
+
+
+def water_budget(near_nc, t_from, still=3.0, width=0.5):
+    """Where the SPH region's water stands: particle volume against the kernel-sum surface.
+
+    In bins of ``width`` from the interface, the mean level rise over the
+    snapshots after ``t_from`` relative to the mean of those before ``still``,
+    once from the fluid particles' count (dx^2 each, per bin length) and once
+    from the surface columns' eta (rho > 0.5 rho0). Where the two differ the
+    particles are packed closer than dx (volume above the surface: water the
+    surface, and so the coupled side's reading, does not show) or spread apart
+    (surface above the volume: aerated, disordered water in the surf zone).
+    """
+    import xarray as xr
+    with xr.open_dataset(near_nc) as ds:
+        t = ds.time.values
+        kind = ds.pkind.values
+        px = ds.px.values
+        eta = ds.eta.values
+        xs = ds.xs.values
+        dx = float(ds.attrs.get("dx", np.nan)) if "dx" in ds.attrs else np.nan
+    if not np.isfinite(dx):
+        dx = float(np.median(np.diff(xs)))
+    late = np.where(t >= t_from)[0]
+    early = np.where(t < still)[0]
+    if late.size == 0 or early.size == 0:
+        return {}
+    x0 = float(np.nanmin(xs)) - 0.5 * dx
+    edges = np.arange(x0, float(np.nanmax(xs)) + width, width)
+
+    def counts(idx):
+        c = np.zeros(edges.size - 1)
+        for i in idx:
+            c += np.histogram(px[i][kind[i] == 0], edges)[0]
+        return c / idx.size
+
+    d_vol = (counts(late) - counts(early)) * dx * dx / width
+    rise = np.nanmean(eta[late], axis=0) - np.nanmean(eta[early], axis=0)
+    d_eta = np.array([np.nanmean(rise[(xs >= a) & (xs < b)]) if np.any((xs >= a) & (xs < b))
+                      else np.nan for a, b in zip(edges[:-1], edges[1:])])
+    gain = float(np.sum(d_vol) * width)
+    print(f"SPH water after t = {t_from:.1f} s against t < {still:g} s: {gain:+.4f} m^2 "
+          f"({gain / (dx * dx):+.0f} particles); mean level rise per {width:g} m bin "
+          f"(mm, particle volume / kernel surface):")
+    print("  " + "  ".join(f"{a:.1f}: {1e3 * v:+.1f}/{1e3 * e:+.1f}"
+                           for a, v, e in zip(edges[:-1], d_vol, d_eta)))
+    return {"gain": gain, "bins": edges.tolist(), "volume_rise": d_vol.tolist(),
+            "surface_rise": d_eta.tolist()}
 
 
 def main(argv=None):
@@ -230,8 +305,9 @@ def main(argv=None):
     p.add_argument("--save", default=None, help="solitary: write the gauge series to this .npz")
     p.add_argument("--filter-time", type=float, default=None,
                    help="the SPH side's measurement filter time, s (default: the scene's)")
-    p.add_argument("--periods", type=int, default=6,
-                   help="breaking_slope: the last N wave periods the statistics cover (default 6)")
+    p.add_argument("--periods", type=int, default=10,
+                   help="breaking_slope: the last N wave periods the statistics cover (default 10: "
+                        "one ~33 s seiche period of the flume)")
     a = p.parse_args(argv)
     if a.case == "solitary":
         extra = [] if a.profile is None else [("nearfield.left.profile", a.profile)]

@@ -2,8 +2,9 @@
 
 It drives any model of the protocol of DESIGN.md (``time``, ``max_dt()``,
 ``step(dt)``, ``diagnostics()``, ``to_dataset()``); a model that also offers
-``eta_at(xs, out)`` feeds gauges, ``highest_wet_bed(wet_depth)`` the runup,
-and ``check()`` a blow-up test after every step.
+``eta_at(xs, out)`` feeds gauges (and ``eta_volume_at(xs, out)``, the SPH
+particles' water-volume reading, their ``eta_volume``), ``highest_wet_bed(wet_depth)``
+the runup, and ``check()`` a blow-up test after every step.
 
 Snapshots fall exactly on multiples of ``output.every`` (the step is shortened
 to land on them). SIGINT and SIGTERM end the run after the current step; the
@@ -119,7 +120,8 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
     if duration - snap_times[-1] > 1e-9 * duration:
         snap_times.append(duration)
 
-    gauges = GaugeRecorder(scene.output.gauges) if scene.output.gauges else None
+    gauges = (GaugeRecorder(scene.output.gauges, volume=hasattr(model, "eta_volume_at"))
+              if scene.output.gauges else None)
     shoreline = _has_shoreline(model, scene)
     wet_depth = scene.output.wet_depth
     if resume:

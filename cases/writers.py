@@ -87,25 +87,35 @@ class GaugeRecorder:
     is dropped and the stride doubles, so at least ``max_rows / 2`` rows of the
     whole run are always kept. ``resample`` then writes at most ``max_rows``.
     The latest sample is always kept too (even between strides), so the
-    series ends at the last time recorded.
+    series ends at the last time recorded. With ``volume=True`` a second
+    reading is kept beside eta, row for row: the model's ``eta_volume_at``
+    (SPH: the surface of the water the particles carry, see
+    ``sph.WCSPH2D.eta_volume_at``).
     """
 
-    def __init__(self, xs, max_rows=10_000):
+    def __init__(self, xs, max_rows=10_000, volume=False):
         self.xs = np.asarray(xs, float)
         self.max_rows = max_rows
         self.capacity = 4 * max_rows
         self.t = np.empty(self.capacity)
         self.eta = np.empty((self.capacity, self.xs.size))
+        self.vol = np.empty((self.capacity, self.xs.size)) if volume else None
         self.n = 0
         self.stride = 1
         self.calls = 0
         self._buf = np.empty(self.xs.size)
+        self._buf_vol = np.empty(self.xs.size)
         self._pending = None  # time of the latest sample when it fell between strides
+
+    def _read(self, model):
+        model.eta_at(self.xs, self._buf)
+        if self.vol is not None:
+            model.eta_volume_at(self.xs, self._buf_vol)
 
     def record(self, t, model, force=False):
         self.calls += 1
         if not force and (self.calls - 1) % self.stride:
-            model.eta_at(self.xs, self._buf)
+            self._read(model)
             self._pending = t
             return
         self._pending = None
@@ -113,19 +123,27 @@ class GaugeRecorder:
             half = self.capacity // 2
             self.t[:half] = self.t[0:self.capacity:2]
             self.eta[:half] = self.eta[0:self.capacity:2]
+            if self.vol is not None:
+                self.vol[:half] = self.vol[0:self.capacity:2]
             self.n = half
             self.stride *= 2
-        model.eta_at(self.xs, self._buf)
+        self._read(model)
         self.t[self.n] = t
         self.eta[self.n] = self._buf
+        if self.vol is not None:
+            self.vol[self.n] = self._buf_vol
         self.n += 1
 
     def state_dict(self):
         """Buffers and counters, for a checkpoint."""
-        return {"t": self.t[:self.n], "eta": self.eta[:self.n],
-                "counters": np.array([self.n, self.stride, self.calls]),
-                "pending": np.array([np.nan if self._pending is None else self._pending]),
-                "buf": self._buf}
+        d = {"t": self.t[:self.n], "eta": self.eta[:self.n],
+             "counters": np.array([self.n, self.stride, self.calls]),
+             "pending": np.array([np.nan if self._pending is None else self._pending]),
+             "buf": self._buf}
+        if self.vol is not None:
+            d["eta_volume"] = self.vol[:self.n]
+            d["buf_volume"] = self._buf_vol
+        return d
 
     def load_state(self, state):
         n, self.stride, self.calls = (int(v) for v in state["counters"])
@@ -135,13 +153,29 @@ class GaugeRecorder:
         p = float(state["pending"][0])
         self._pending = None if np.isnan(p) else p
         self._buf[:] = state["buf"]
+        if self.vol is not None:
+            if "eta_volume" in state:
+                self.vol[:n] = state["eta_volume"]
+                self._buf_vol[:] = state["buf_volume"]
+            else:  # a checkpoint written before the volume reading: the run goes on without it
+                self.vol = None
 
     def series(self, every=None):
+        """(t, eta): the kept rows, resampled every ``every`` s or to at most ``max_rows``."""
+        return self._series(self.eta, self._buf, every)
+
+    def series_volume(self, every=None):
+        """(t, eta_volume) as ``series``, or None without the volume reading."""
+        if self.vol is None:
+            return None
+        return self._series(self.vol, self._buf_vol, every)
+
+    def _series(self, rows, buf, every):
         t = self.t[:self.n]
-        eta = self.eta[:self.n]
+        eta = rows[:self.n]
         if self._pending is not None:
             t = np.append(t, self._pending)
-            eta = np.vstack([eta, self._buf[None, :]])
+            eta = np.vstack([eta, buf[None, :]])
         if t.size == 0:
             return t, eta
         if every is not None:
@@ -176,6 +210,13 @@ def write_gauges(path, recorder, every=None, model_of_gauge=None):
         v = nc.createVariable("eta", "f8", ("time", "gauge"))
         v.setncatts({"units": "m", "long_name": "free-surface elevation at the gauge"})
         v[:] = eta
+        vol = recorder.series_volume(every)
+        if vol is not None:
+            v = nc.createVariable("eta_volume", "f8", ("time", "gauge"))
+            v.setncatts({"units": "m", "long_name": "surface of the water column's volume at the gauge: "
+                         "the far field's surface, or in the near field the bed plus the depth the "
+                         "SPH particles carry within 2h of the gauge (dx^2 each)"})
+            v[:] = vol[1]
         if model_of_gauge is not None:
             nc.createVariable("model", str, ("gauge",))[:] = np.array(model_of_gauge, dtype=object)
 

@@ -299,6 +299,17 @@ class Coupler:
 
     def eta_at(self, xs, out=None):
         """Surface at gauges: from the model whose region holds each x."""
+        return self._gauges(xs, out, self.near.eta_at)
+
+    @property
+    def eta_volume_at(self):
+        """The gauges' water-volume reading (xs, out=None): the far field's surface, or the SPH
+        particles' volume (``WCSPH2D.eta_volume_at``) where the near field holds x. Absent
+        (AttributeError, so ``hasattr`` is False) when the near field has no such reading."""
+        near_reading = self.near.eta_volume_at  # AttributeError: no volume reading
+        return lambda xs, out=None: self._gauges(xs, out, near_reading)
+
+    def _gauges(self, xs, out, near_reading):
         xs = np.asarray(xs, float)
         out = np.empty(xs.shape) if out is None else out
         far_x = (self.far.x_start, self.far.x_end)
@@ -306,7 +317,7 @@ class Coupler:
         if np.any(in_far):
             out[in_far] = self.far.eta_at(xs[in_far])
         if np.any(~in_far):
-            out[~in_far] = self.near.eta_at(xs[~in_far])
+            out[~in_far] = near_reading(xs[~in_far])
         return out
 
     def to_dataset(self):

@@ -1064,6 +1064,20 @@ def volume_line(xc, z_lo, z_hi, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz,
 
 
 @njit(cache=True)
+def volume_columns(xs, scales, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, h, m, rho0, depth):
+    """``volume_line`` at every x of ``xs`` over the grid's whole height: the particles' water depth.
+
+    ``scales[k]``: the lattice normalisation of ``volume_line`` at xs[k]; the
+    depths are written to ``depth`` (the gauges' volume reading, ``WCSPH2D.eta_volume_at``).
+    """
+    z_lo = gz0
+    z_hi = gz0 + (ncz - 0.5) / inv_cs
+    for k in range(xs.size):
+        depth[k] = volume_line(xs[k], z_lo, z_hi, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz,
+                               h, m, rho0, scales[k])[0]
+
+
+@njit(cache=True)
 def open_measure(is_open, xm, zbm, z_cap, z_ceiling, dz, S, kind, cell_start, gx0, gz0, inv_cs, ncx,
                  ncz, reach, h, m, rho0, g, x_left, x_right, wgt, h_i, u_i, dsurf, use_dsurf,
                  by_volume, vol_scale, vol_offset):

@@ -1006,6 +1006,39 @@ class WCSPH2D:
         self._columns_into(xs, out, depth, u)
         return out
 
+    def eta_volume_at(self, xs, out=None):
+        """Water-column surface at xs from the particles' volume: bed + sum_b dx^2 W1(x - x_b) (m).
+
+        The second gauge reading (``gauges.nc`` ``eta_volume``): the depth the
+        fluid particles carry within a kernel support 2h of the line
+        (``kernels.volume_line``, each particle its lattice volume dx^2), where
+        ``eta_at`` reads the kernel-sum surface (rho > 0.5 rho0). The two
+        differ where the particles are packed closer than dx (the volume reads
+        higher: water the surface does not show) or spread apart (the surface
+        reads higher: disordered, aerated water behind a breaker, where a
+        resistance gauge, which measures the immersed water, reads low too).
+        On the lattice of t = 0 it reads whole rows (the initial surface less
+        up to a row); buffer and wall particles are not counted, so a line within
+        2h of an open side or a wall reads low.
+        """
+        xs = np.ascontiguousarray(np.atleast_1d(np.asarray(xs, float)))
+        if out is None:
+            out = np.empty(xs.shape)
+        cache = self.__dict__.setdefault("_vscale_cache", {})
+        key = xs.tobytes()
+        scales = cache.get(key)
+        if scales is None:
+            scales = np.array([lattice_volume_scale(x, self.x_start, self.dx, self.h) for x in xs])
+            if len(cache) > 8:
+                cache.clear()
+            cache[key] = scales
+        P = self.particles
+        gx0, gz0, inv_cs, ncx, ncz, _ = self._grid()
+        K.volume_columns(xs, scales, P.S, P.kind, self._cell_start, gx0, gz0, inv_cs, ncx, ncz,
+                         self.h, self.mass, self.rho0, out)
+        out += self.bed_at(xs)
+        return out
+
     def has_shoreline(self, level):
         """True when the bed rises above the still level ``level`` inside the region and water is there."""
         zb = self.bed_at(self.xs)
