@@ -242,16 +242,17 @@ def breaking_slope(run_dir, periods=10, period=3.33, surf_from=9.3, still=3.0):
                   f"{1000 * out[f'surf_setup{tag}_max_abs_error']:.2f} mm")
     near = Path(run_dir) / "nearfield.nc"
     if near.exists():
-        out["water_budget"] = water_budget(near, t1 - periods * period, still)
+        dx = json.loads((Path(run_dir) / "scene.json").read_text())["raw"]["nearfield"]["dx"]
+        out["water_budget"] = water_budget(near, float(dx), t1 - periods * period, still)
     return out
 
 
-def water_budget(near_nc, t_from, still=3.0, width=0.5):
+def water_budget(near_nc, dx, t_from, still=3.0, width=0.5):
     """Where the SPH region's water stands: particle volume against the kernel-sum surface.
 
     In bins of ``width`` from the interface, the mean level rise over the
     snapshots after ``t_from`` relative to the mean of those before ``still``,
-    once from the fluid particles' count (dx^2 each, per bin length) and once
+    once from the fluid particles' count (``dx``^2 each, per bin length) and once
     from the surface columns' eta (rho > 0.5 rho0). Where the two differ the
     particles are packed closer than dx (volume above the surface: water the
     surface, and so the coupled side's reading, does not show) or spread apart
@@ -264,9 +265,6 @@ def water_budget(near_nc, t_from, still=3.0, width=0.5):
         px = ds.px.values
         eta = ds.eta.values
         xs = ds.xs.values
-        dx = float(ds.attrs.get("dx", np.nan)) if "dx" in ds.attrs else np.nan
-    if not np.isfinite(dx):
-        dx = float(np.median(np.diff(xs)))
     late = np.where(t >= t_from)[0]
     early = np.where(t < still)[0]
     if late.size == 0 or early.size == 0:

@@ -282,6 +282,7 @@ class WCSPH2D:
             P.add(K.BUFFER, bux, buz, u=np.asarray(vel_fn(bux), float), w=0.0,
                   rho=self.rho0 * (p_b / self.b_eos + 1.0) ** (1.0 / K.GAMMA))
         self.n_fluid0 = n_f
+        self._vscale_cache = {}  # eta_volume_at: the lattice normalisation per gauge set
         self._init_open(vel_fn, eta0, zb_c)
         # a side measuring by volume reads the lattice's whole rows, not the initial surface:
         # their offset at t = 0 on the measuring line is taken off every reading (see
@@ -1024,14 +1025,13 @@ class WCSPH2D:
         xs = np.ascontiguousarray(np.atleast_1d(np.asarray(xs, float)))
         if out is None:
             out = np.empty(xs.shape)
-        cache = self.__dict__.setdefault("_vscale_cache", {})
         key = xs.tobytes()
-        scales = cache.get(key)
+        scales = self._vscale_cache.get(key)
         if scales is None:
             scales = np.array([lattice_volume_scale(x, self.x_start, self.dx, self.h) for x in xs])
-            if len(cache) > 8:
-                cache.clear()
-            cache[key] = scales
+            if len(self._vscale_cache) > 8:
+                self._vscale_cache.clear()
+            self._vscale_cache[key] = scales
         P = self.particles
         gx0, gz0, inv_cs, ncx, ncz, _ = self._grid()
         K.volume_columns(xs, scales, P.S, P.kind, self._cell_start, gx0, gz0, inv_cs, ncx, ncz,
