@@ -818,9 +818,37 @@ def column_pressure_surface(xc, zb, depth, S, kind, cell_start, gx0, gz0, inv_cs
 
 
 # ---------------------------------------------------------------- open boundaries (issue 5): between steps
+ROOM_MIN = 0.75  # open_convert creates a particle only where none lies within 0.75 dx (a lattice's nearest: 1 dx)
+
+
+@njit(cache=True)
+def _add_if_room(xn, zn, s, S, kind, near, n_near, add_x, add_z, add_side, a0, n_add, room2, acc, d2):
+    """List a new particle of side s at (xn, zn) and take its volume d2 from ``acc[s]``, unless a
+    FLUID or BUFFER particle of ``near[:n_near]`` or one listed since ``a0`` lies within
+    sqrt(room2) of it (``open_convert``). Returns the new count of listed particles."""
+    for t in range(n_near):
+        a = near[t]
+        if kind[a] != FLUID and kind[a] != BUFFER:  # freed in this call
+            continue
+        ex = S[X, a] - xn
+        ez = S[Z, a] - zn
+        if ex * ex + ez * ez < room2:
+            return n_add
+    for j in range(a0, n_add):
+        ex = add_x[j] - xn
+        ez = add_z[j] - zn
+        if ex * ex + ez * ez < room2:
+            return n_add
+    add_x[n_add] = xn
+    add_z[n_add] = zn
+    add_side[n_add] = s
+    acc[s] -= d2
+    return n_add + 1
+
+
 @njit(cache=True)
 def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, dx, layers, zb_b, h_b,
-                 acc, n_in, n_out, add_x, add_z, add_side, band_lo, band_hi, acc_clip):
+                 acc, n_in, n_out, add_x, add_z, add_side, band_lo, band_hi, acc_clip, room=ROOM_MIN):
     """Conversions, deletions and creations of the open sides (``model._open_update`` steps 3-5).
 
     For each open side s (0 left, 1 right; outward normal sgn = -1, +1; d = sgn (x - x_b)
@@ -836,19 +864,37 @@ def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, 
     carry) so the ledger can show it. Freed slots are
     marked FREE and their numbers pushed on ``free_ids``; new particles are only
     listed (``add_x``, ``add_z``, ``add_side``) for the caller to create.
+
+    A particle is only created where there is room for it: none of the fluid
+    or buffer particles near the boundary (nor one created before it in this
+    call) lies within ``room`` dx of it; otherwise it is skipped and its volume
+    stays in the account (seeded later, in a column with room). Without the
+    check a bin whose top particle lies low while the next bin's particles,
+    displaced by half a dx, fill the space above it got a particle on top of
+    them: on Hansen & Svendsen (dx = 1 cm, 12 s) 20 of 34 top-rule creations
+    landed within 0.7 dx of a particle (14 within 0.5 dx, the closest 0.07 dx),
+    and a crest's inflow stacked nine of them 0.5 dx from a displaced column.
+    Such a particle starts with the buffer's hydrostatic density, so the
+    continuity density never shows the packing: a blob 20 % denser than the
+    lattice (kernel number density 1.2) drifted into the fluid and the region
+    kept that water below a kernel-sum surface that did not show it.
     Returns (n_free, n_removed, n_add).
     """
     d2 = dx * dx
+    room2 = (room * dx) ** 2
     n_rm = 0
     n_add = 0
     top_k = np.empty(layers, dtype=np.int64)
     top_z = np.empty(layers)
+    near = np.empty(n_used, dtype=np.int64)  # fluid and buffer within a dx (plus room) of the buffer
     for s in range(2):
         if not is_open[s]:
             continue
         sgn = -1.0 if s == 0 else 1.0
         xb = x_b[s]
         dmax = -math.inf
+        n_near = 0
+        add0 = n_add
         for b in range(layers):
             top_k[b] = -1
             top_z[b] = -math.inf
@@ -858,6 +904,9 @@ def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, 
                 continue
             xa = S[X, a]
             d = sgn * (xa - xb)
+            if d > -(1.0 + room) * dx:
+                near[n_near] = a
+                n_near += 1
             if ka == FLUID:
                 if d > 0.0:
                     kind[a] = BUFFER
@@ -903,11 +952,8 @@ def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, 
                 n_rm += 1
                 acc[s] += d2
             elif top_z[b] < eta_b - band_lo * dx and n_add < add_x.shape[0]:
-                add_x[n_add] = S[X, k]
-                add_z[n_add] = top_z[b] + dx
-                add_side[n_add] = s
-                n_add += 1
-                acc[s] -= d2
+                n_add = _add_if_room(S[X, k], top_z[b] + dx, s, S, kind, near, n_near, add_x, add_z,
+                                     add_side, add0, n_add, room2, acc, d2)
         if dmax == -math.inf:
             dmax = -0.5 * dx
         hb = h_b[s]
@@ -916,12 +962,9 @@ def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, 
             dmax += dx
             nc = int(math.floor(acc[s] / d2 + 0.5))
             nc = min(max(nc, 0), nmax, add_x.shape[0] - n_add)
-            acc[s] -= nc * d2
             for j in range(nc):
-                add_x[n_add] = xb + sgn * dmax
-                add_z[n_add] = zb_b[s] + (j + 0.5) * dx
-                add_side[n_add] = s
-                n_add += 1
+                n_add = _add_if_room(xb + sgn * dmax, zb_b[s] + (j + 0.5) * dx, s, S, kind, near, n_near,
+                                     add_x, add_z, add_side, add0, n_add, room2, acc, d2)
         lim = hb * dx + d2
         clipped = min(max(acc[s], -lim), lim)
         acc_clip[s] += acc[s] - clipped

@@ -536,7 +536,9 @@ class WCSPH2D:
            (bins of dx from the boundary): a top particle above
            eta_b + dx/2 is removed, one below eta_b - 3dx/2 gets a particle
            dx above it (the band is one particle wide so that columns seeded
-           with floor or ceil(h_b/dx) particles are left alone).
+           with floor or ceil(h_b/dx) particles are left alone), where there is
+           room for it (no particle within ``kernels.ROOM_MIN`` = 0.75 dx; else
+           its volume stays in the account).
         5. Inflow: where the outermost buffer column has moved a whole dx in
            from the outer edge, a new column is seeded behind it, from the bed
            up, holding the accumulated flux not yet seeded (rounded to whole

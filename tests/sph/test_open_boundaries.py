@@ -259,3 +259,44 @@ def test_buffer_columns_carry_the_profile_and_move_with_the_depth_mean():
     np.testing.assert_allclose(S[K.RHO], rho0 * (p / b_eos + 1.0) ** (1.0 / K.GAMMA), rtol=1e-12)
     # advected by the depth mean: the column stays vertical (open_convert's bins)
     np.testing.assert_array_equal(S[K.U1], u_b)
+
+
+def _buffer_update(columns, h_b, dx, room):
+    """``kernels.open_convert`` on a left side (boundary x = 0, 3 bins outside) holding
+    ``columns`` [(d, n)]: n particles from the bed (z = 0) up at distance d outside."""
+    xs, zs = [], []
+    for d, n in columns:
+        xs += [-d] * n
+        zs += [(j + 0.5) * dx for j in range(n)]
+    n = len(xs)
+    S = np.zeros((K.NV_STATE, n))
+    S[K.X], S[K.Z] = xs, zs
+    kind = np.full(n, K.BUFFER, dtype=np.int8)
+    pid = np.arange(n, dtype=np.int64)
+    free_ids = np.zeros(n + 8, dtype=np.int64)
+    acc = np.zeros(2)
+    add_x, add_z, add_side = np.zeros(8), np.zeros(8), np.zeros(8, dtype=np.int64)
+    n_free, n_rm, n_add = K.open_convert(
+        S, kind, pid, n, free_ids, 0, np.array([True, False]), np.array([0.0, 1.0]), 0.5,
+        3 * dx, dx, 3, np.zeros(2), np.array([h_b, 0.0]), acc, np.zeros(2, dtype=np.int64),
+        np.zeros(2, dtype=np.int64), add_x, add_z, add_side, 1.5, 0.5, np.zeros(2), room)
+    return n_rm, [(add_x[j], add_z[j]) for j in range(n_add)], acc[0]
+
+
+def test_the_buffer_creates_a_particle_only_where_there_is_room():
+    # Given a buffer column (bin 0) whose top particle lies 5 dx below the boundary
+    # surface, next to a full column of bin 1 that the flow has displaced to 0.52 dx from it
+    dx, h_b = 0.01, 0.1
+    low = (0.5 * dx, 5)
+    displaced = [low, (1.02 * dx, 10), (2.5 * dx, 10)]
+    # When the buffer's columns are updated with the room check (kernels.ROOM_MIN = 0.75 dx)
+    n_rm, added, acc = _buffer_update(displaced, h_b, dx, K.ROOM_MIN)
+    # Then no particle is put 0.52 dx from the displaced column (without the check one is:
+    # the packing that Hansen & Svendsen's buffer fed into its fluid) and the account keeps
+    # the water for a column with room
+    assert n_rm == 0 and added == [] and acc == 0.0
+    _, added0, acc0 = _buffer_update(displaced, h_b, dx, 0.0)
+    assert added0 == [(pytest.approx(-0.5 * dx), pytest.approx(5.5 * dx))] and acc0 == pytest.approx(-dx * dx)
+    # and with the next column a lattice dx away the bin's top rule adds its particle dx above
+    _, added1, acc1 = _buffer_update([low, (1.5 * dx, 10), (2.5 * dx, 10)], h_b, dx, K.ROOM_MIN)
+    assert added1 == [(pytest.approx(-0.5 * dx), pytest.approx(5.5 * dx))] and acc1 == pytest.approx(-dx * dx)
