@@ -37,12 +37,13 @@ def test_flagship_runup_against_the_laboratory(tmp_path):
     s = run_scene(load_scene("flagship_solitary_breaking"), tmp_path, progress=False)
     assert s["status"] == "completed", s["reason"]
     # Then the maximum runup is within 10 % of the laboratory R/d (NTHMP's criterion
-    # for laboratory data; measured 0.511 against 0.535, -4.6 %, interface at -1.5 m; 0.543
-    # before session 8's interface mends)
+    # for laboratory data; measured 0.5125 against 0.535, -4.3 %, interface at -1.5 m (session
+    # 12, the buffer creating only where there is room; session 8: 0.511); 0.543 before
+    # session 8's interface mends)
     err = s["error"]
     assert abs(err["relative_error"]) <= 0.10, err
     # and the ledger across the interface closes within 0.5 % of the gross
-    # interface throughput and a few particle volumes (issue 6; measured 0.07 %, 1.0
+    # interface throughput and a few particle volumes (issue 6; measured 0.07 %, 0.95
     # particle volume: the exchange lag; the SPH buffer's write-off, 11 particle volumes,
     # is refluxed into the far field, without which the defect was 0.81 %)
     led = s["ledger"]["coupled"]
@@ -60,12 +61,13 @@ def test_nonbreaking_runup_against_the_analytic_value(tmp_path):
     s = run_scene(load_scene("coupled_runup_nonbreaking"), tmp_path, progress=False)
     assert s["status"] == "completed", s["reason"]
     # Then the maximum runup is within 5 % of 2.831 sqrt(cot beta) (H/d)^(5/4) d (issue 6;
-    # measured -4.5 % (session 7: -3.5 %, before the measuring line moved to 5h, the line's
+    # measured -4.2 % (session 12, the buffer creating only where there is room; session 8:
+    # -4.5 %; session 7: -3.5 %, before the measuring line moved to 5h, the line's
     # depth was referred to the boundary's bed and the contact safeguard took the
     # acceleration's into-bed part too); dx = 5 mm from x = -2.0 m: -6.2 %, the SPH film's
     # tip converges with dx)
     err = s["error"]
     assert abs(err["runup_relative_error"]) <= 0.05, err
-    # and the particles' film (five within 3 dx) reaches as high within the same 5 % (-4.9 %;
-    # session 7: -3.8 %)
+    # and the particles' film (five within 3 dx) reaches as high within the same 5 % (-4.6 %;
+    # session 8: -4.9 %; session 7: -3.8 %)
     assert abs(s["runup_max_film"] / err["runup_exact"] - 1.0) <= 0.05, s
