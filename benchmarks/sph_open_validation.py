@@ -113,7 +113,8 @@ def _steady(name, dx, duration, t_avg, start=None, extra=()):
     else:
         from unittest import mock
         import cases.nearfield as NF
-        with mock.patch.object(NF, "_surface", lambda scene: start):
+        # cases.nearfield._surface(scene, density) -> (surface, velocity, kinematics)
+        with mock.patch.object(NF, "_surface", lambda scene, density=1000.0: (*start, None)):
             sc, m = _model(name, dx, duration, extra)
     xs = m.xs
     acc = {"n": 0, "eta": 0.0, "q": 0.0}

@@ -848,7 +848,8 @@ def _add_if_room(xn, zn, s, S, kind, near, n_near, add_x, add_z, add_side, a0, n
 
 @njit(cache=True)
 def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, dx, layers, zb_b, h_b,
-                 acc, n_in, n_out, add_x, add_z, add_side, band_lo, band_hi, acc_clip, room=ROOM_MIN):
+                 acc, n_in, n_out, add_x, add_z, add_side, band_lo, band_hi, acc_clip, room=ROOM_MIN,
+                 u_b=None):
     """Conversions, deletions and creations of the open sides (``model._open_update`` steps 3-5).
 
     For each open side s (0 left, 1 right; outward normal sgn = -1, +1; d = sgn (x - x_b)
@@ -865,10 +866,15 @@ def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, 
     marked FREE and their numbers pushed on ``free_ids``; new particles are only
     listed (``add_x``, ``add_z``, ``add_side``) for the caller to create.
 
-    A particle is only created where there is room for it: none of the fluid
-    or buffer particles near the boundary (nor one created before it in this
-    call) lies within ``room`` dx of it; otherwise it is skipped and its volume
-    stays in the account (seeded later, in a column with room). Without the
+    While the side flows in (``u_b`` given, -sgn u_b > 0), a particle is only
+    created where there is room for it: none of the fluid or buffer particles
+    near the boundary (nor one created before it in this call) lies within
+    ``room`` dx of it; otherwise it is skipped and its volume stays in the
+    account (seeded later, in a column with room). ``u_b`` None: the check on
+    both ways. While the side flows out the buffer's particles leave through
+    its outer edge, and the check held the buffer's column below h_b: a pulse
+    leaving through an ``open`` side (dx = 2 cm) reflected -0.104 with it
+    (room 0.6 dx: -0.105) against +0.089 without (issue 5: within 0.1). Without the
     check a bin whose top particle lies low while the next bin's particles,
     displaced by half a dx, fill the space above it got a particle on top of
     them: on Hansen & Svendsen (dx = 1 cm, 12 s) 20 of 34 top-rule creations
@@ -895,6 +901,8 @@ def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, 
         dmax = -math.inf
         n_near = 0
         add0 = n_add
+        # the room check only while the side flows in (u_b inward): see the docstring
+        room2_s = room2 if u_b is None or -sgn * u_b[s] > 0.0 else 0.0
         for b in range(layers):
             top_k[b] = -1
             top_z[b] = -math.inf
@@ -953,7 +961,7 @@ def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, 
                 acc[s] += d2
             elif top_z[b] < eta_b - band_lo * dx and n_add < add_x.shape[0]:
                 n_add = _add_if_room(S[X, k], top_z[b] + dx, s, S, kind, near, n_near, add_x, add_z,
-                                     add_side, add0, n_add, room2, acc, d2)
+                                     add_side, add0, n_add, room2_s, acc, d2)
         if dmax == -math.inf:
             dmax = -0.5 * dx
         hb = h_b[s]
@@ -964,7 +972,7 @@ def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, 
             nc = min(max(nc, 0), nmax, add_x.shape[0] - n_add)
             for j in range(nc):
                 n_add = _add_if_room(xb + sgn * dmax, zb_b[s] + (j + 0.5) * dx, s, S, kind, near, n_near,
-                                     add_x, add_z, add_side, add0, n_add, room2, acc, d2)
+                                     add_x, add_z, add_side, add0, n_add, room2_s, acc, d2)
         lim = hb * dx + d2
         clipped = min(max(acc[s], -lim), lim)
         acc_clip[s] += acc[s] - clipped

@@ -261,7 +261,7 @@ def test_buffer_columns_carry_the_profile_and_move_with_the_depth_mean():
     np.testing.assert_array_equal(S[K.U1], u_b)
 
 
-def _buffer_update(columns, h_b, dx, room):
+def _buffer_update(columns, h_b, dx, room, u_b=None):
     """``kernels.open_convert`` on a left side (boundary x = 0, 3 bins outside) holding
     ``columns`` [(d, n)]: n particles from the bed (z = 0) up at distance d outside."""
     xs, zs = [], []
@@ -279,7 +279,8 @@ def _buffer_update(columns, h_b, dx, room):
     n_free, n_rm, n_add = K.open_convert(
         S, kind, pid, n, free_ids, 0, np.array([True, False]), np.array([0.0, 1.0]), 0.5,
         3 * dx, dx, 3, np.zeros(2), np.array([h_b, 0.0]), acc, np.zeros(2, dtype=np.int64),
-        np.zeros(2, dtype=np.int64), add_x, add_z, add_side, 1.5, 0.5, np.zeros(2), room)
+        np.zeros(2, dtype=np.int64), add_x, add_z, add_side, 1.5, 0.5, np.zeros(2), room,
+        None if u_b is None else np.array([u_b, 0.0]))
     return n_rm, [(add_x[j], add_z[j]) for j in range(n_add)], acc[0]
 
 
@@ -293,8 +294,13 @@ def test_the_buffer_creates_a_particle_only_where_there_is_room():
     n_rm, added, acc = _buffer_update(displaced, h_b, dx, K.ROOM_MIN)
     # Then no particle is put 0.52 dx from the displaced column (without the check one is:
     # the packing that Hansen & Svendsen's buffer fed into its fluid) and the account keeps
-    # the water for a column with room
+    # the water for a column with room, on both ways without u_b and while the side flows in
     assert n_rm == 0 and added == [] and acc == 0.0
+    assert _buffer_update(displaced, h_b, dx, K.ROOM_MIN, u_b=0.2)[1:] == ([], 0.0)
+    # while it flows out (u_b < 0 at a left side) the buffer's column follows h_b unchecked
+    # (its particles leave through the outer edge; checked, an outgoing pulse reflected -0.104)
+    _, added_out, _ = _buffer_update(displaced, h_b, dx, K.ROOM_MIN, u_b=-0.2)
+    assert added_out == [(pytest.approx(-0.5 * dx), pytest.approx(5.5 * dx))]
     _, added0, acc0 = _buffer_update(displaced, h_b, dx, 0.0)
     assert added0 == [(pytest.approx(-0.5 * dx), pytest.approx(5.5 * dx))] and acc0 == pytest.approx(-dx * dx)
     # and with the next column a lattice dx away the bin's top rule adds its particle dx above
