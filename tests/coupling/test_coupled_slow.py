@@ -37,13 +37,13 @@ def test_flagship_runup_against_the_laboratory(tmp_path):
     s = run_scene(load_scene("flagship_solitary_breaking"), tmp_path, progress=False)
     assert s["status"] == "completed", s["reason"]
     # Then the maximum runup is within 10 % of the laboratory R/d (NTHMP's criterion
-    # for laboratory data; measured 0.5125 against 0.535, -4.3 %, interface at -1.5 m (session
-    # 12, the buffer creating only where there is room; session 8: 0.511); 0.543 before
-    # session 8's interface mends)
+    # for laboratory data; measured 0.511 against 0.535, -4.6 %, interface at -1.5 m (session
+    # 12 with the buffer creating only where there is room while flowing in, as in session 8;
+    # 0.5125 with that check on both ways); 0.543 before session 8's interface mends)
     err = s["error"]
     assert abs(err["relative_error"]) <= 0.10, err
     # and the ledger across the interface closes within 0.5 % of the gross
-    # interface throughput and a few particle volumes (issue 6; measured 0.07 %, 0.95
+    # interface throughput and a few particle volumes (issue 6; measured 0.07 %, 0.97
     # particle volume: the exchange lag; the SPH buffer's write-off, 11 particle volumes,
     # is refluxed into the far field, without which the defect was 0.81 %)
     led = s["ledger"]["coupled"]
