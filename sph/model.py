@@ -433,8 +433,6 @@ class WCSPH2D:
                                     for s_, b in enumerate((self.left, self.right))], dtype=np.bool_)
         # the buffer's top band (step 4 of _open_update): add below eta_b - 3dx/2, remove above eta_b + dx/2
         self._band = (1.5, 0.5)
-        self._room = K.ROOM_MIN  # the buffer creates a particle only where none lies within this many dx
-        self._room_inflow_only = True  # the check only while the side flows in (kernels.open_convert)
         self._open_sides = [s_ for s_ in range(2) if self._open[s_]]
         self._ob_wgt = np.zeros(2)
         # the measuring lines (OpenBoundary.measure_distance: 5h inside a coupled side read
@@ -599,7 +597,7 @@ class WCSPH2D:
             S, P.kind, P.pid, P.n_used, P.free_ids, P.n_free_ids, self._open_flags, self._ob_xb,
             self._x_mid, wb, dx, self.layers, self._ob_zb, self._hb, self._acc, self._n_in,
             self._n_out, self._add_x, self._add_z, self._add_side, self._band[0], self._band[1],
-            self._acc_clip, self._room, self._ub if self._room_inflow_only else None)
+            self._acc_clip, K.ROOM_MIN, self._ub)
         for s_ in sides:
             tau = self._mass_tau[s_]
             if tau > 0.0:
