@@ -182,13 +182,26 @@ class Wave(Boundary):
     is the depth at the boundary at t = 0. Reflected waves leave through the
     outgoing invariant.
 
+    The incident wave carries no net mass: its velocity is c eta / (h0 + eta)
+    (cnoidal) or c eta / h0 (sine), so h u = c eta averages to zero over a
+    period, as under a laboratory piston. What the side lets in or out beyond
+    that is what leaves the domain through the outgoing invariant: reflected
+    waves and long waves alike (a closed flume's seiche runs out through it;
+    tests/waves1d/test_boundaries.py). With an open far end the side lets in,
+    period after period, the water that end drains (a third of the train's
+    mass flux g H^2 / (8 c) on 0.36 m: the open end's state is a simple wave,
+    which carries it).
+
     ``zero_mean_flux`` (sine and cnoidal waves) holds the side's mean inflow at
-    zero, as a piston wavemaker's zero net stroke does: once a period the
+    zero, as a non-absorbing piston's zero net stroke does: once a period the
     incident velocity gets an offset into the domain that cancels the last
-    period's net inflow (``ShallowWater1D._hold_mean_flux``). Without it the
-    boundary state carries part of the wave train's mass flux g H^2 / (8 c)
-    in or out (Hansen & Svendsen's waves on their beach: 0.024 m^2 in over
-    40 s, which piled up in the surf zone as a spurious setup).
+    period's net inflow (``ShallowWater1D._hold_mean_flux``). The domain's
+    water is then conserved, but the side is a wall for any wave longer than a
+    few periods: a closed flume's long waves ring on (Hansen & Svendsen's
+    flume: per-period mean levels swinging by 3-5 mm with its 33 s closed-basin
+    period up to 100 s, where the plain side is steady within 0.1 mm from
+    35 s). Use it to emulate a closed, non-absorbing flume, not to model a
+    long one.
 
     ``ramp`` (s, periodic waves; 0: none) starts the wave smoothly, as a
     laboratory wavemaker does: the incident eta and u are multiplied by

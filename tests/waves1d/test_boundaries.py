@@ -343,7 +343,9 @@ def test_zero_mean_flux_wave_side_stops_carrying_water_in():
         heights[z] = np.mean([np.ptp(e[(t > 16 * T - (p + 1) * T) & (t <= 16 * T - p * T)])
                               for p in range(3)])
     # Then without the control the side carries in about a third of the train's mass flux
-    # g H^2 / (8 c) every period (measured 1.2e-3 m^2 per period, 0.020 m^2 over 16);
+    # g H^2 / (8 c) every period (measured 1.2e-3 m^2 per period, 0.020 m^2 over 16: what the
+    # open right end drains: 0.0233 m^2 out over the same time, 0.0034 m^2 more, all of it by
+    # the 4th period; from the 8th on the domain's volume is steady to 1e-7 m^2);
     # with it the volume come in returns to zero: below 1e-3 m^2 (a twentieth of the uncontrolled
     # total; measured |V| <= 7e-4 m^2 after the 10th period), and the wave height at x = 6 m
     # is the same within 2 % (measured 0.0416 m with and without: the offset is a return
@@ -420,3 +422,45 @@ def test_a_checkpoint_from_before_the_ramp_slot_loads_its_mean_flux_control():
     assert model._params[0, WK.P_UOFF] != 0.0
     np.testing.assert_array_equal(other._params, model._params)
     assert other._params[0, WK.P_RAMP] == 0.0
+
+
+def _per_period_means(control, cells=410, periods=21, gauges=(4.0, 8.0, 9.5)):
+    """Hansen & Svendsen's flume in the far field alone (SGN with the breaking switch, the
+    1:34.25 beach from x = 0 to its wall at 14.5 m, 6 m of flat bed before it) driven by
+    their cnoidal wave on the left; the mean level of each period at the gauges (m)."""
+    from waves1d import BreakingEtaOverH, DispersionSGN
+    h0, H, T = 0.36, 0.041, 3.33
+    bed = lambda x: np.where(x < 0.0, -h0, -h0 + x / 34.25)  # noqa: E731
+    model = ShallowWater1D(-6.0, 14.5, cells, bed=bed, right=Wall(),
+                           left=Wave("cnoidal", H / 2, period=T, zero_mean_flux=control),
+                           dispersion=DispersionSGN(1.153), breaking=BreakingEtaOverH())
+    model.set_state(np.maximum(-bed(model.x), 0.0), 0.0)
+    means = []
+    for n in range(1, periods + 1):
+        acc, steps = 0.0, 0
+        while model.time < n * T - 1e-9:
+            model.step(min(model.max_dt(), n * T - model.time))
+            acc = acc + model.eta_at(np.array(gauges))
+            steps += 1
+        means.append(acc / steps)
+    return np.array(means)
+
+
+def test_wave_side_lets_the_flume_seiche_out_and_the_mean_flux_control_holds_it_in():
+    # Given Hansen & Svendsen's flume in the far field alone (dx = 5 cm), the waves switched
+    # on at full height at t = 0 (the first crest's mass pulse starts a long wave that runs up
+    # the beach and back: the flume's closed-basin mode has a period of 2 x (6 m / sqrt(g h0)
+    # + 2 x 12.33 m / sqrt(g h0)) ~ 33 s, ten wave periods)
+    # When it runs 21 periods (70 s), with and without the zero-mean-flux control
+    free = _per_period_means(False)
+    held = _per_period_means(True)
+    # Then the plain generating-absorbing side lets the long wave out, as its outgoing
+    # invariant should: over the last 6 periods the per-period mean level at each gauge stays
+    # within 0.5 mm (measured 0.25-0.27 mm; at dx = 2 cm 0.15-0.24 mm), a steady setup
+    # profile; the control, which drives the volume come in back to zero every period, makes
+    # the side a wall for the long wave, which rings on: its spread is over 3x the free
+    # side's (measured 1.0 / 1.9 / 2.7 mm; at dx = 2 cm 1.2 / 2.3 / 1.8 mm, and 3-5 mm run
+    # to 100 s)
+    s_free, s_held = np.ptp(free[-6:], axis=0), np.ptp(held[-6:], axis=0)
+    assert np.all(s_free < 5e-4), s_free
+    assert s_held.max() > 3.0 * s_free.max(), (s_held, s_free)
