@@ -232,14 +232,25 @@ def breaking_slope(run_dir, periods=10, period=3.33, surf_from=9.3, still=3.0):
             out[f"surf_setup{tag}_mean"] = float(np.mean([g[f"setup{tag}"] for g in surf]))
             out[f"surf_setup{tag}_max_abs_error"] = max(abs(g[f"setup{tag}"] - g["setup_data"])
                                                         for g in surf)
+            out[f"surf_setup{tag}_rms_error"] = float(np.sqrt(np.mean(
+                [(g[f"setup{tag}"] - g["setup_data"]) ** 2 for g in surf])))
+            out[f"surf_setup{tag}_max_spread"] = max(g[f"setup{tag}_spread"] for g in surf)
         out["surf_setup_mean_data"] = float(np.mean([g["setup_data"] for g in surf]))
+        # the setup's scale: the data's range over the surf zone (set-down at the break to
+        # setup at the last gauge, 3.7 mm), against which a relative error of the setup reads
+        out["surf_setup_range_data"] = float(np.ptp([g["setup_data"] for g in surf]))
         for tag in readings:
             name = "kernel-sum surface" if tag == "" else "particle volume"
             print(f"surf zone (x >= {surf_from} m), {name}: max |H error| "
                   f"{100 * out[f'surf_H{tag}_max_rel_error']:.1f} %; mean setup "
                   f"{1000 * out[f'surf_setup{tag}_mean']:+.2f} mm (data "
                   f"{1000 * out['surf_setup_mean_data']:+.2f}), max |setup error| "
-                  f"{1000 * out[f'surf_setup{tag}_max_abs_error']:.2f} mm")
+                  f"{1000 * out[f'surf_setup{tag}_max_abs_error']:.2f} mm, RMS "
+                  f"{1000 * out[f'surf_setup{tag}_rms_error']:.2f} mm = "
+                  f"{100 * out[f'surf_setup{tag}_rms_error'] / out['surf_setup_range_data']:.0f} % "
+                  f"of the data's range {1000 * out['surf_setup_range_data']:.2f} mm (max "
+                  f"{100 * out[f'surf_setup{tag}_max_abs_error'] / out['surf_setup_range_data']:.0f} %); "
+                  f"per-period means spread up to {1000 * out[f'surf_setup{tag}_max_spread']:.1f} mm")
     near = Path(run_dir) / "nearfield.nc"
     if near.exists():
         dx = json.loads((Path(run_dir) / "scene.json").read_text())["raw"]["nearfield"]["dx"]

@@ -345,7 +345,7 @@ def test_zero_mean_flux_wave_side_stops_carrying_water_in():
     # Then without the control the side carries in about a third of the train's mass flux
     # g H^2 / (8 c) every period (measured 1.2e-3 m^2 per period, 0.020 m^2 over 16: what the
     # open right end drains: 0.0233 m^2 out over the same time, 0.0034 m^2 more, all of it by
-    # the 4th period; from the 8th on the domain's volume is steady to 1e-7 m^2);
+    # the 4th period; from the 8th on the domain's volume is steady to 2e-7 m^2);
     # with it the volume come in returns to zero: below 1e-3 m^2 (a twentieth of the uncontrolled
     # total; measured |V| <= 7e-4 m^2 after the 10th period), and the wave height at x = 6 m
     # is the same within 2 % (measured 0.0416 m with and without: the offset is a return
