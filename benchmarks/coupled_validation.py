@@ -171,7 +171,7 @@ def flagship(run_dir, full_dir=None):
               f"{f['wall_seconds']['total'] / s['wall_seconds']['total']:.1f}x the coupled run")
 
 
-def breaking_slope(run_dir, periods=10, period=3.33, surf_from=9.3, still=3.0):
+def breaking_slope(run_dir, periods=10, period=3.33, surf_from=9.3, still=0.2):
     """Wave height and setup of a ``coupled_breaking_slope`` run against Hansen & Svendsen (1979).
 
     From the run folder's gauges.nc: at each gauge, over the last ``periods``
@@ -208,9 +208,13 @@ def breaking_slope(run_dir, periods=10, period=3.33, surf_from=9.3, still=3.0):
                 w = (t > t1 - (p + 1) * period) & (t <= t1 - p * period)
                 hs.append(float(np.ptp(eta[w, j])))
                 ms.append(float(np.mean(eta[w, j])))
-            # the setup from the gauge's own still-water reading (t < still: before the first
-            # wave reaches any gauge): SPH's kernel-sum surface stands ~0.3 dx above the still
-            # level, the volume reading of the lattice up to a row below it
+            # the setup from the gauge's own still-water reading (t < still, 0.2 s: the state
+            # at rest before the models have exchanged anything): SPH's kernel-sum surface
+            # stands ~0.1 dx below the still level (-0.9 mm at dx = 7.5 mm, -1.2 mm at 1 cm),
+            # the volume reading of the lattice up to a row from it. Not a longer window: in
+            # the first seconds the coupled start-up draws the far field's level near the
+            # interface down by 0.4-0.5 mm (t < 3 s took that for the still level and read
+            # the far field's setup 0.2-0.5 mm high)
             zero = float(np.mean(eta[t < still, j]))
             H, S = float(np.mean(hs)), float(np.mean(eta[sel, j])) - zero
             # the spread of the per-period means: the flume's long-wave seiche (period ~33 s)

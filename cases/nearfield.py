@@ -65,7 +65,12 @@ surf zone's H is within 28 % of the data (uniform: 37 %): not the default); ``me
 state it sends to the far field read from the kernel-sum density, as the
 free-surface columns) or ``"volume"`` (from the particles' own water: a
 solitary wave reflects 2.2 % instead of 5.5 % of a, but under regular waves
-the fluid piles up against the buffer; see ``sph.WCSPH2D.interface_state``)).
+the fluid piles up against the buffer; see ``sph.WCSPH2D.interface_state``);
+``datum = "reading"`` (default: the two models' interface depths exchanged as
+each reads them) or ``"rest"`` (referred to their difference in the still
+water at t = 0, ``coupling.Coupler``: on a slope the far field's boundary cell
+reads its depth half a cell from the interface, 0.29 mm deeper on Hansen &
+Svendsen's 1:34.25 slope at dx = 2 cm, which "reading" takes for a level step)).
 """
 import json
 import math
@@ -85,7 +90,7 @@ SIDE_KEYS = {"wall": {"type"}, "open": _OPEN_KEYS,
              "discharge": _OPEN_KEYS | {"q", "level"},
              "level": _OPEN_KEYS | {"level"},
              "wave": _OPEN_KEYS | {"wave"},
-             "farfield": _OPEN_KEYS | {"profile", "measure"}}
+             "farfield": _OPEN_KEYS | {"profile", "measure", "datum"}}
 MAX_PARTICLES = 5_000_000
 
 
@@ -264,6 +269,11 @@ def _side(b, path, kind):
         if out["measure"] not in ("kernel", "volume"):
             raise SceneError(f"{path}.measure = {out['measure']!r}: allowed 'kernel' (the kernel-sum "
                              f"density, rho > 0.5 rho0) or 'volume' (the particles' own water)")
+        out["datum"] = b.get("datum", "reading")
+        if out["datum"] not in ("reading", "rest"):
+            raise SceneError(f"{path}.datum = {out['datum']!r}: allowed 'reading' (the two models' "
+                             f"interface depths exchanged as read) or 'rest' (referred to their "
+                             f"difference in the still water at t = 0)")
         out["profile"] = b.get("profile", "uniform")
         if out["profile"] not in ("uniform", "dispersive"):
             raise SceneError(f"{path}.profile = {out['profile']!r}: allowed 'uniform' (depth-uniform "

@@ -82,7 +82,7 @@ class Coupler:
     name = "coupled"
 
     def __init__(self, far, near, far_side=1, near_side=0, gravity=9.81, max_substeps=100000,
-                 profile="uniform", reflux=True, reflux_width=None, reflux_time=1.0):
+                 profile="uniform", reflux=True, reflux_width=None, reflux_time=1.0, datum="reading"):
         if far_side == near_side:
             raise ValueError("the interface is the far field's right side and the near field's "
                              "left side, or the mirror image")
@@ -95,6 +95,11 @@ class Coupler:
         if profile not in ("uniform", "dispersive"):
             raise ValueError(f"profile = {profile!r}: allowed 'uniform', 'dispersive'")
         self.profile = profile
+        if datum not in ("reading", "rest"):
+            raise ValueError(f"datum = {datum!r}: allowed 'reading', 'rest'")
+        self.datum = datum
+        self.depth_offset = 0.0
+        self._set_datum()
         self.time = far.time
         self.steps = 0
         self.substeps = 0
@@ -114,6 +119,32 @@ class Coupler:
         far.step_seconds = 0.0
         near.step_seconds = 0.0
 
+    def _set_datum(self):
+        """The near field's interface depth less the far field's, both at rest (``datum = "rest"``).
+
+        The two models read the same still water differently: the near field's
+        kernel-sum surface on its measuring line stands a fraction of a row
+        from the level its particles fill (dx = 7.5 mm on Hansen & Svendsen's
+        slope: 0.9 mm low, 1 cm: 1.2 mm), the far field's boundary cell sits
+        half a cell from the interface (on a slope, a depth of dx/2 times it).
+        Exchanging the readings as they are ("reading") takes that difference
+        for a level step: at t = 0 the far field's level near the interface
+        drops by half of it within 0.5 s and the near field fills by it.
+        With "rest" the near field's depth enters the far field less the
+        offset measured at construction, and the far field's depth enters the
+        near field plus it: still water stays still. Taken from the states at
+        construction, which must be at rest at the interface (every coupled
+        scene: the wave starts in the far field); ``settle_near`` retakes it.
+        """
+        self.depth_offset = 0.0
+        if self.datum == "rest":
+            reading = getattr(self.near, "reading_now", None)
+            h_n = (reading(self.near_side) if reading is not None
+                   else self.near.interface_state(self.near_side)[0])
+            h_f = self.far.interface_state(self.far_side)[0]
+            if h_n > 0.0 and h_f > 0.0:
+                self.depth_offset = float(h_n - h_f)
+
     def settle_near(self, duration):
         """Settle the near field (``WCSPH2D.settle``) against the far field's present interface state, held.
 
@@ -128,6 +159,7 @@ class Coupler:
                                                            self.near_side))
         self.near.settle(duration)
         self.near.time = self.time
+        self._set_datum()
         self._near_avg = self.near.interface_state(self.near_side)
 
     # sides as outward normals: left = -1, right = +1
@@ -136,8 +168,16 @@ class Coupler:
         return -1 if side == 0 else 1
 
     def _into(self, state, receiver_side):
-        """The outward-frame incoming invariant at ``receiver_side`` built from the other model's state."""
+        """The outward-frame incoming invariant at ``receiver_side`` built from the other model's state.
+
+        The depth is carried into the receiver's datum (``depth_offset``: 0
+        unless ``datum = "rest"``): plus the offset into the near field, minus
+        it into the far field.
+        """
         h, u = state
+        if self.depth_offset != 0.0 and h > 0.0:
+            sgn = 1.0 if receiver_side == self.near_side else -1.0
+            h = max(h + sgn * self.depth_offset, 0.0)
         r_plus, r_minus = riemann_invariants(h, u, self.g)
         _, w_in = outward(r_plus, r_minus, self._normal(receiver_side))
         return w_in, h, u

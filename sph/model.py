@@ -662,6 +662,30 @@ class WCSPH2D:
             raise ValueError(f"side {side} is a wall, not an open (coupled) side")
         return self._h_inside(side), float(self._ui[side])
 
+    def reading_now(self, side):
+        """The depth the measuring line of ``side`` reads in the present state, unfiltered, state untouched.
+
+        As ``interface_state``'s h (referred to the boundary's bed) but measured
+        now with weight 1 into scratch arrays; a coupler takes it at rest for
+        its datum (``coupling.Coupler``, ``datum = "rest"``).
+        """
+        if not self._open[side]:
+            raise ValueError(f"side {side} is a wall, not an open (coupled) side")
+        P = self.particles
+        if P.dirty:
+            self._sort_from_state()
+        h_i, u_i = self._hi.copy(), self._ui.copy()
+        dsurf = self._dsurf.copy()
+        z_cap = 2.0 * np.maximum(self._hi, self._hb) + 4.0 * self.h
+        K.open_measure(self._open_flags, self._ob_xm, self._ob_zbm, z_cap, self.z_ceiling,
+                       self.column_dz, P.S, P.kind, self._cell_start, *self._grid(), self.h, self.mass,
+                       self.rho0, self.g, self.x_start, self.x_end, np.ones(2), h_i, u_i,
+                       dsurf, False, self._by_volume, self._vol_scale, self._vol_offset)
+        h = float(h_i[side])
+        if h <= 0.0:
+            return 0.0
+        return max(h + float(self._ob_zbm[side] - self._ob_zb[side]), 0.0)
+
     def _h_inside(self, side):
         """The measured inside depth referred to the boundary's bed: the surface is what carries over.
 

@@ -186,3 +186,50 @@ def test_interface_kinematics_are_exact_on_quadratic_fields(side):
     assert ux == pytest.approx(-0.2 + 0.8 * xf, abs=1e-9)
     assert uxx == pytest.approx(0.8, abs=1e-8)
     assert etaxx == pytest.approx(-0.06, abs=1e-8)
+
+
+def _slope_pair(datum):
+    """Still water on a 1:34.25 slope, two shallow-water models coupled at x = 7 m (dx = 2 cm each)."""
+    from waves1d import Wall
+    bed = lambda x: -0.36 + x / 34.25  # noqa: E731
+    far = ShallowWater1D(0.0, 7.0, 350, bed=bed, gravity=G, left=Wall(), right=External())
+    near = ShallowWater1D(7.0, 12.0, 250, bed=bed, gravity=G, left=External(), right=Wall())
+    for m in (far, near):
+        m.set_state(np.maximum(-bed(m.x), 0.0), 0.0)
+    return far, near, Coupler(far, near, gravity=G, datum=datum)
+
+
+def test_rest_datum_keeps_still_water_on_a_slope_still():
+    # Given still water 0.156 m deep at the interface of two models on a 1:34.25 slope: each
+    # reads its depth in its boundary cell, half a cell either side of the interface, so the
+    # two readings of the same still level differ by dx / 34.25 = 0.58 mm
+    moved = {}
+    for datum in ("reading", "rest"):
+        far, near, c = _slope_pair(datum)
+        # When they run 5 s coupled
+        while c.time < 5.0 - 1e-12:
+            c.step(min(c.max_dt(), 5.0 - c.time))
+        moved[datum] = max(np.max(np.abs(far.eta)), np.max(np.abs(near.eta[near.h > 1e-6])))
+        if datum == "rest":
+            # the offset is the difference of the two readings at rest
+            assert c.depth_offset == pytest.approx(-1.0 / 34.25 * 0.02, rel=1e-9)
+    # Then exchanged as read, the difference is taken for a level step and the water moves
+    # (measured 0.47 mm within 5 s), while referred to their
+    # difference at rest the water stays still to round-off (measured 2e-16 m)
+    assert moved["reading"] > 1e-4, moved
+    assert moved["rest"] < 1e-12, moved
+
+
+def test_datum_is_checked():
+    # Given a datum that is not one of the two, the coupler and the scene loader say what is allowed
+    far, near, _ = _slope_pair("reading")
+    with pytest.raises(ValueError, match="datum = 'level': allowed 'reading', 'rest'"):
+        Coupler(far, near, gravity=G, datum="level")
+    from cases.nearfield import validate_nearfield
+    from cases.scene import SceneError
+    base = {"x": [7.0, 14.5], "dx": 0.01, "right": {"type": "wall"}}
+    assert validate_nearfield({**base, "left": {"type": "farfield"}})["left"]["datum"] == "reading"
+    assert validate_nearfield({**base, "left": {"type": "farfield", "datum": "rest"}})["left"][
+        "datum"] == "rest"
+    with pytest.raises(SceneError, match=r"nearfield\.left\.datum = 'still': allowed 'reading'"):
+        validate_nearfield({**base, "left": {"type": "farfield", "datum": "still"}})
