@@ -122,19 +122,20 @@ class Coupler:
     def _set_datum(self):
         """The near field's interface depth less the far field's, both at rest (``datum = "rest"``).
 
-        The two models read the same still water differently: the near field's
-        kernel-sum surface on its measuring line stands a fraction of a row
-        from the level its particles fill (dx = 7.5 mm on Hansen & Svendsen's
-        slope: 0.9 mm low, 1 cm: 1.2 mm), the far field's boundary cell sits
-        half a cell from the interface (on a slope, a depth of dx/2 times it).
-        Exchanging the readings as they are ("reading") takes that difference
-        for a level step: at t = 0 the far field's level near the interface
-        drops by half of it within 0.5 s and the near field fills by it.
-        With "rest" the near field's depth enters the far field less the
-        offset measured at construction, and the far field's depth enters the
-        near field plus it: still water stays still. Taken from the states at
-        construction, which must be at rest at the interface (every coupled
-        scene: the wave starts in the far field); ``settle_near`` retakes it.
+        The two models read the same still water differently: the far field's
+        boundary cell sits half a cell from the interface (on a slope, its
+        depth is dx/2 times the slope deeper: 0.29 mm on Hansen & Svendsen's
+        1:34.25 at dx = 2 cm), and an SPH lattice settling under its own
+        weight reads less on its measuring line than the fresh lattice does
+        (the fresh one reads the still depth within 0.01 mm; at dx = 1 cm on
+        that slope it sank 1.3 mm within 0.1 s unsettled, and a 1 s settle
+        leaves an offset of -0.60 mm). Exchanging the readings as they are
+        ("reading") takes the difference for a level step. With "rest" the
+        near field's depth enters the far field less the offset and the far
+        field's enters the near field plus it: still water stays still. Taken
+        at construction from states that must be at rest at the interface
+        (every coupled scene: the wave starts in the far field), retaken by
+        ``settle_near``, kept in checkpoints.
         """
         self.depth_offset = 0.0
         if self.datum == "rest":
@@ -319,7 +320,8 @@ class Coupler:
                                    self.throughput] + (list(self._kin[:2]) if self._kin is not None
                                                        else [np.nan, np.nan])
                                   + [self.refluxed, self._reflux_owed]
-                                  + [self._kin[2] if self._kin is not None else np.nan])
+                                  + [self._kin[2] if self._kin is not None else np.nan]
+                                  + [self.depth_offset])
         return out
 
     def load_state(self, state):
@@ -333,6 +335,9 @@ class Coupler:
             self._kin = np.array([c[8], c[9], c[12]], float)
         if len(c) > 11:
             self.refluxed, self._reflux_owed = float(c[10]), float(c[11])
+        # the datum taken at the start (after the settle, which a resumed run does not repeat);
+        # a checkpoint from before the datum had none
+        self.depth_offset = float(c[13]) if len(c) > 13 else 0.0
         self.time, self._near_avg = float(t), (float(h), float(u))
         self.steps, self.substeps = int(steps), int(sub)
         self.far.step_seconds, self.near.step_seconds = float(fs), float(ns)

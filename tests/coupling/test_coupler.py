@@ -233,3 +233,23 @@ def test_datum_is_checked():
         "datum"] == "rest"
     with pytest.raises(SceneError, match=r"nearfield\.left\.datum = 'still': allowed 'reading'"):
         validate_nearfield({**base, "left": {"type": "farfield", "datum": "still"}})
+
+
+def test_the_datum_is_kept_in_checkpoints():
+    # Given a coupled pair whose datum differs from what a fresh build would take (as after a
+    # settle, which a resumed run does not repeat), stepped a little
+    far, near, c = _slope_pair("rest")
+    c.depth_offset = -6.0e-4
+    for _ in range(3):
+        c.step(c.max_dt())
+    state = c.state_dict()
+    # When a fresh pair loads its checkpoint
+    _, _, other = _slope_pair("rest")
+    assert other.depth_offset != c.depth_offset
+    other.load_state(state)
+    # Then it exchanges with the saved datum, and a checkpoint from before the datum loads as
+    # "reading" (no offset)
+    assert other.depth_offset == c.depth_offset
+    _, _, old = _slope_pair("rest")
+    old.load_state(dict(state, coupler=state["coupler"][:13]))
+    assert old.depth_offset == 0.0
