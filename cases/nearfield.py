@@ -92,6 +92,15 @@ SIDE_KEYS = {"wall": {"type"}, "open": _OPEN_KEYS,
              "wave": _OPEN_KEYS | {"wave"},
              "farfield": _OPEN_KEYS | {"profile", "measure", "datum"}}
 MAX_PARTICLES = 5_000_000
+# a coupled side's choices: the allowed values (the first is the default) and what each does
+_COUPLED_CHOICES = {
+    "measure": {"kernel": "the kernel-sum density, rho > 0.5 rho0",
+                "volume": "the particles' own water"},
+    "datum": {"reading": "the two models' interface depths exchanged as read",
+              "rest": "referred to their difference in the still water at t = 0"},
+    "profile": {"uniform": "depth-uniform velocity, hydrostatic pressure",
+                "dispersive": "the vertical profile of the far field's Serre-Green-Naghdi kinematics"},
+}
 
 
 def _key(k):
@@ -265,20 +274,11 @@ def _side(b, path, kind):
            "wave": None, "filter_time": None, "mass_time": None, "measure": "kernel",
            "measure_distance": None}
     if kind == "farfield":
-        out["measure"] = b.get("measure", "kernel")
-        if out["measure"] not in ("kernel", "volume"):
-            raise SceneError(f"{path}.measure = {out['measure']!r}: allowed 'kernel' (the kernel-sum "
-                             f"density, rho > 0.5 rho0) or 'volume' (the particles' own water)")
-        out["datum"] = b.get("datum", "reading")
-        if out["datum"] not in ("reading", "rest"):
-            raise SceneError(f"{path}.datum = {out['datum']!r}: allowed 'reading' (the two models' "
-                             f"interface depths exchanged as read) or 'rest' (referred to their "
-                             f"difference in the still water at t = 0)")
-        out["profile"] = b.get("profile", "uniform")
-        if out["profile"] not in ("uniform", "dispersive"):
-            raise SceneError(f"{path}.profile = {out['profile']!r}: allowed 'uniform' (depth-uniform "
-                             f"velocity, hydrostatic pressure) or 'dispersive' (the vertical profile "
-                             f"of the far field's Serre-Green-Naghdi kinematics)")
+        for key, allowed in _COUPLED_CHOICES.items():
+            out[key] = b.get(key, next(iter(allowed)))
+            if out[key] not in allowed:
+                raise SceneError(f"{path}.{key} = {out[key]!r}: allowed " + " or ".join(
+                    f"'{v}' ({what})" for v, what in allowed.items()))
     if out["method"] not in ("riemann", "imposed"):
         raise SceneError(f"{path}.method = {out['method']!r}: allowed 'riemann', 'imposed'")
     if "filter_time" in b:

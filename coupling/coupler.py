@@ -98,7 +98,6 @@ class Coupler:
         if datum not in ("reading", "rest"):
             raise ValueError(f"datum = {datum!r}: allowed 'reading', 'rest'")
         self.datum = datum
-        self.depth_offset = 0.0
         self._set_datum()
         self.time = far.time
         self.steps = 0

@@ -570,13 +570,9 @@ class WCSPH2D:
         for s_ in sides:
             tau = self._ob_tau[s_]
             wgt[s_] = 1.0 - math.exp(-dt / tau) if tau > 0.0 else 1.0
-        z_cap = 2.0 * np.maximum(self._hi, self._hb) + 4.0 * self.h
         d_old = self._dsurf.copy()
         t_m = _clock()
-        K.open_measure(self._open_flags, self._ob_xm, self._ob_zbm, z_cap, self.z_ceiling,
-                       self.column_dz, S, P.kind, self._cell_start, *self._grid(), self.h, self.mass,
-                       self.rho0, self.g, self.x_start, self.x_end, wgt, self._hi, self._ui,
-                       self._dsurf, True, self._by_volume, self._vol_scale, self._vol_offset)
+        self._measure_lines(wgt, self._hi, self._ui, self._dsurf, True)
         self.measure_seconds += _clock() - t_m
         # optionally (dsurf_time > 0) the surface offset (see _set_buffers) is relaxed over
         # dsurf_time instead of the measurement's filter time; tried against the coupled
@@ -671,22 +667,22 @@ class WCSPH2D:
         """
         if not self._open[side]:
             raise ValueError(f"side {side} is a wall, not an open (coupled) side")
-        P = self.particles
-        if P.dirty:
+        if self.particles.dirty:
             self._sort_from_state()
-        h_i, u_i = self._hi.copy(), self._ui.copy()
-        dsurf = self._dsurf.copy()
+        h_i = self._hi.copy()
+        self._measure_lines(np.ones(2), h_i, self._ui.copy(), self._dsurf.copy(), False)
+        return self._h_inside(side, float(h_i[side]))
+
+    def _measure_lines(self, wgt, h_i, u_i, dsurf, use_dsurf):
+        """``kernels.open_measure`` on every open side's measuring line into (h_i, u_i, dsurf)."""
+        P = self.particles
         z_cap = 2.0 * np.maximum(self._hi, self._hb) + 4.0 * self.h
         K.open_measure(self._open_flags, self._ob_xm, self._ob_zbm, z_cap, self.z_ceiling,
                        self.column_dz, P.S, P.kind, self._cell_start, *self._grid(), self.h, self.mass,
-                       self.rho0, self.g, self.x_start, self.x_end, np.ones(2), h_i, u_i,
-                       dsurf, False, self._by_volume, self._vol_scale, self._vol_offset)
-        h = float(h_i[side])
-        if h <= 0.0:
-            return 0.0
-        return max(h + float(self._ob_zbm[side] - self._ob_zb[side]), 0.0)
+                       self.rho0, self.g, self.x_start, self.x_end, wgt, h_i, u_i, dsurf, use_dsurf,
+                       self._by_volume, self._vol_scale, self._vol_offset)
 
-    def _h_inside(self, side):
+    def _h_inside(self, side, h=None):
         """The measured inside depth referred to the boundary's bed: the surface is what carries over.
 
         The line sits ``measure_distance`` inside, where a sloping bed stands
@@ -694,8 +690,10 @@ class WCSPH2D:
         boundary's made still water flow in (on Hansen & Svendsen's 1:34.25
         slope at dx = 1 cm, 2h inside: 0.8 mm less depth on the line, 3 mm/s of
         inflow until the SPH region stood 0.8 mm high). A dry line stays dry.
+        ``h``: a depth read on the line other than the filtered one (``reading_now``).
         """
-        h = float(self._hi[side])
+        if h is None:
+            h = float(self._hi[side])
         if h <= 0.0:
             return 0.0
         return max(h + float(self._ob_zbm[side] - self._ob_zb[side]), 0.0)
