@@ -102,7 +102,7 @@ def parts(m, repeats):
                            m._wall_idx, m.n_wall, P.SW, P.kind_w, P.pid_w, m._stats,
                            *m._grid(), m.h, m.mass, m.g, m.c0, dt, 2.0 * dt, False,
                            m._alpha, m._nu, m._delta, m._hydro_dg, m._kgc, update, m.wall_viscosity,
-                           *m.contact_args())
+                           *m.contact_args(), m._beta_coef, m._renorm)
 
     fns = {"wall pass": m._wall_pressure, "pair loop": lambda: force(False),
            "pair loop + KGC refresh": lambda: force(True), "sort": lambda: m._sort(P.n_used)}

@@ -9,7 +9,7 @@ Keys of the contract (../shared/CASE_FORMAT.md):
 | ``top`` | optional ceiling above the highest bed point (m): the height of the side walls; default twice the largest initial depth plus the wall layers |
 | ``density`` | optional reference density rho0, default 1000 kg/m^3 |
 | ``viscosity`` | optional ``{model = "artificial", alpha = 0.01}`` (Monaghan 1992; the default model; ``beta``, default 0: its quadratic term beta mu^2, which acts where neighbours approach fast, as at a breaker's jet and bore front, and hardly in smooth flow) or ``{model = "laminar", nu = 1e-6}`` (Morris et al. 1997, m^2/s); absent: no viscous term |
-| ``density_diffusion`` | optional ``{model = "fourtakas", delta = 0.1}`` (delta-SPH without its hydrostatic part, Fourtakas et al. 2019; the default model) or ``{model = "molteni", delta = 0.1}`` (Molteni & Colagrossi 2009); absent: none |
+| ``density_diffusion`` | optional ``{model = "fourtakas", delta = 0.1}`` (delta-SPH without its hydrostatic part, Fourtakas et al. 2019; the default model), ``{model = "antuono", delta = 0.1}`` (without the pair's renormalised density gradients, Antuono et al. 2010: no packing under the kernel-gradient correction) or ``{model = "molteni", delta = 0.1}`` (Molteni & Colagrossi 2009); absent: none |
 | ``left``, ``right`` | ``{type = "wall"}``, ``{type = "open"}``, ``{type = "discharge", q, level}``, ``{type = "level", level}``, ``{type = "wave", wave = {kind = "solitary", amplitude, crest} or {kind = "sine", amplitude, period}}``: the far field's tables; an open side has a buffer zone of particles outside the region (issue 5) |
 
 Keys an open side adds (optional): ``method = "riemann"`` (default: the founding
@@ -223,9 +223,9 @@ def validate_nearfield(d):
     if "density_diffusion" in d:
         t = _subtable(d, "density_diffusion", {"model", "delta"})
         model = t.get("model", "fourtakas")
-        if model not in ("fourtakas", "molteni"):
+        if model not in ("fourtakas", "antuono", "molteni"):
             raise SceneError(f"nearfield.density_diffusion.model = {model!r}: allowed 'fourtakas', "
-                             f"'molteni'")
+                             f"'antuono', 'molteni'")
         spec["density_diffusion"] = {"model": model, "delta": _term_number(
             t, "nearfield.density_diffusion", "delta", 0.1)}
     if "kernel_gradient_correction" in d:
@@ -395,7 +395,8 @@ def _surface(scene, density=1000.0):
 
 def build_nearfield(scene):
     """The SPH near field of a validated scene, in its initial state."""
-    from sph import (DensityDiffusionFourtakas, DensityDiffusionMolteni, KernelGradientCorrection,
+    from sph import (DensityDiffusionAntuono, DensityDiffusionFourtakas, DensityDiffusionMolteni,
+                     KernelGradientCorrection,
                      OpenBoundary, ViscosityArtificial, ViscosityLaminar, WCSPH2D)
 
     spec = validate_nearfield(scene.nearfield)
@@ -432,7 +433,8 @@ def build_nearfield(scene):
     diff = None
     dd = spec["density_diffusion"]
     if dd is not None:
-        diff = (DensityDiffusionFourtakas if dd["model"] == "fourtakas" else DensityDiffusionMolteni)(dd["delta"])
+        diff = {"fourtakas": DensityDiffusionFourtakas, "antuono": DensityDiffusionAntuono,
+                "molteni": DensityDiffusionMolteni}[dd["model"]](dd["delta"])
     kgc = None
     if spec["kernel_gradient_correction"] is not None:
         kgc = KernelGradientCorrection(spec["kernel_gradient_correction"]["det_min"])

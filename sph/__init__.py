@@ -14,9 +14,11 @@ _os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 from .model import BlowUp, Columns, WCSPH2D, column_state
 from .particles import CapacityError, Particles
-from .terms import (DensityDiffusionFourtakas, DensityDiffusionMolteni, KernelGradientCorrection,
+from .terms import (DensityDiffusionAntuono, DensityDiffusionFourtakas, DensityDiffusionMolteni,
+                    KernelGradientCorrection,
                     OpenBoundary, ViscosityArtificial, ViscosityLaminar, Wall)
 
 __all__ = ["BlowUp", "Columns", "WCSPH2D", "column_state", "CapacityError", "Particles",
-           "DensityDiffusionFourtakas", "DensityDiffusionMolteni", "KernelGradientCorrection",
+           "DensityDiffusionAntuono", "DensityDiffusionFourtakas", "DensityDiffusionMolteni",
+           "KernelGradientCorrection",
            "OpenBoundary", "ViscosityArtificial", "ViscosityLaminar", "Wall"]

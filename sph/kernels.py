@@ -17,7 +17,13 @@ v_ab = v_a - v_b, r = |x_ab|, every particle has the same mass m = rho0 dx^2):
   hydrostatic density difference of the pair (Fourtakas, Vacondio, Rogers 2019,
   Int. J. Numer. Meth. Fluids 92?, and Fourtakas et al. 2019 Comput. Fluids 190,
   doi:10.1016/j.compfluid.2019.06.009), linearised in rho0 g dz / B (error below
-  1e-4 of the term at h = 1.3 dx); 0 for the plain Molteni term.
+  1e-4 of the term at h = 1.3 dx); 0 for the plain Molteni term. Antuono's form
+  (Antuono, Colagrossi, Marrone & Molteni 2010, Comput. Phys. Commun. 181,
+  doi:10.1016/j.cpc.2009.11.002) replaces rho^H_ba by the renormalised
+  gradients, -(G_a + G_b) . x_ab / 2 with G_a = sum_b (rho_b - rho_a) L_a grad_a W_ab V_b
+  over all neighbours (walls included), taken in the previous step's pair loop
+  (rows GRX, GRZ): the term vanishes on any linear density field, at the free
+  surface too; buffer particles carry the hydrostatic G = (0, -rho0 g / c0^2).
 - Momentum: dv_a/dt = m sum_b (p_a/rho_a^2 + p_b/rho_b^2) F_ab L_ab x_ab + g
   + viscous terms, L_ab = (L_a + L_b)/2 the optional kernel-gradient correction
   (Bonet & Lok 1999, Comput. Methods Appl. Mech. Engrg. 180,
@@ -77,10 +83,11 @@ FLUID, WALL, BUFFER, FREE = 0, 1, 2, 3
 KIND_NAMES = ("fluid", "wall", "buffer", "free")
 
 # state rows; the first NV_WORK are carried from step to step
-X, Z, U, W, RHO, U1, W1, RHO1, ADX, ADZ, DD, LXX, LXZ, LZZ = range(14)
-NV_WORK = 14
-P, PR, IRHO = 14, 15, 16  # pressure, p/rho^2 and 1/rho, derived each step
-NV_STATE = 17
+# (GRX, GRZ: the renormalised density gradient of the last step, Antuono's diffusion only)
+X, Z, U, W, RHO, U1, W1, RHO1, ADX, ADZ, DD, LXX, LXZ, LZZ, GRX, GRZ = range(16)
+NV_WORK = 16
+P, PR, IRHO = 16, 17, 18  # pressure, p/rho^2 and 1/rho, derived each step
+NV_STATE = 19
 
 # check() codes
 OK, NOT_FINITE, LEFT_WALL, RIGHT_WALL, BED, DENSITY = 0, 1, 2, 3, 4, 5
@@ -289,14 +296,16 @@ def wall_pressure(S, kind, pid, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx,
 @njit(cache=True, error_model="numpy")
 def _pair_sums(xa, za, ua, wa, rhoa, irhoa, pra, ix, iz, x, z, u, w, rho, pr, irho, lxx, lxz, lzz,
                kind, cell_start, ncx, ncz, reach, supp2, q2c, eta2, visc_coef, alpha, nu, delta,
-               hydro_dg, kgc_det_min, moment, wall_visc, beta_coef):
+               hydro_dg, kgc_det_min, moment, wall_visc, beta_coef, renorm, grx, grz, gxa, gza):
     """The gather sums of one fluid particle over its neighbours (``force_and_update``).
 
-    Returns (acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz), every sum
+    Returns (acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz, gsx, gsz), every sum
     without the kernel constant 35/(4 pi h^4) (the caller multiplies): the
     pressure sum, the continuity sum, the lagged viscous and diffusive sums,
     the moment matrix of the correction (only when ``moment``) and the
-    correction's sum_b (...) F L_b x_ab (the moment only when ``moment`` is
+    correction's sum_b (...) F L_b x_ab, the density gradient's sum_b (rho_b - rho_a)
+    F x_ab / rho_b (only when ``renorm``: Antuono's diffusion, whose neighbour
+    gradients are ``grx``, ``grz`` and own ``gxa``, ``gza``; the moment only when ``moment`` is
     not None; walls see the viscous terms only when ``wall_visc`` is not
     None): None or not at each call site, so every combination compiles to
     its own loop without those branches. Candidates are the contiguous index
@@ -314,6 +323,8 @@ def _pair_sums(xa, za, ua, wa, rhoa, irhoa, pra, ix, iz, x, z, u, w, rho, pr, ir
     mzz = 0.0
     scx = 0.0
     scz = 0.0
+    gsx = 0.0
+    gsz = 0.0
     c0_ = max(ix - reach, 0)
     c1_ = min(ix + reach, ncx - 1) + 1
     for jz in range(max(iz - reach, 0), min(iz + reach + 1, ncz)):
@@ -360,12 +371,18 @@ def _pair_sums(xa, za, ua, wa, rhoa, irhoa, pra, ix, iz, x, z, u, w, rho, pr, ir
                     adx += lam * dvx
                     adz += lam * dvz
             if delta is not None:
+                dr = rho[b] - rhoa
+                if renorm is not None:
+                    gv = dr * f * irho[b]
+                    gsx += gv * dx
+                    gsz += gv * dz
                 if kind[b] != WALL:
-                    dr = rho[b] - rhoa
-                    if hydro_dg is not None:
+                    if renorm is not None:
+                        dr += 0.5 * ((gxa + grx[b]) * dx + (gza + grz[b]) * dz)
+                    elif hydro_dg is not None:
                         dr -= hydro_dg * dz
                     dd += dr * f * irho[b]
-    return acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz
+    return acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz, gsx, gsz
 
 
 @njit(cache=True)
@@ -405,7 +422,8 @@ def _contact(xa, za, un, wn, ua, wa, ax, az, contact, bed_x0, bed_dx, bed_z, x_l
 def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, kind_w, pid_w,
                      stats, gx0, gz0, inv_cs, ncx, ncz, reach, h, m, g, c0, dt, dt_span, euler,
                      alpha, nu, delta, hydro_dg, kgc_det_min, kgc_update, wall_viscosity,
-                     contact, contact_top, bed_x0, bed_dx, bed_z, x_left, x_right, beta_coef=None):
+                     contact, contact_top, bed_x0, bed_dx, bed_z, x_left, x_right, beta_coef=None,
+                     renorm=None):
     """One pair loop over the fluid (gather form) and the Verlet update, written to the work arrays.
 
     Wall contact safeguard (``contact`` > 0, m; the model passes dx/5): a fluid
@@ -433,7 +451,9 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
     ``alpha`` artificial viscosity (``beta_coef`` = 2 beta h^2: its quadratic
     term), ``nu`` laminar kinematic viscosity (m^2/s),
     ``delta`` density diffusion, ``hydro_dg`` = rho0 g / c0^2 for the
-    hydrostatic correction of the diffusion, ``kgc_det_min`` the kernel-gradient
+    hydrostatic correction of the diffusion (Fourtakas), ``renorm`` = rho0 g / c0^2
+    for Antuono's renormalised-gradient correction instead (the buffer's
+    hydrostatic gradient; rows GRX, GRZ), ``kgc_det_min`` the kernel-gradient
     correction (its determinant threshold). ``euler`` selects the Euler step,
     ``dt_span`` = dt_{n-1} + dt_n the leapfrog span. Wall particles are copied
     unchanged. ``stats[0, t]``, ``stats[1, t]`` receive |v|^2 and |dv/dt|^2 of
@@ -462,6 +482,8 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
     lxx = S[LXX]
     lxz = S[LXZ]
     lzz = S[LZZ]
+    grx = S[GRX]
+    grz = S[GRZ]
     diff_coef = 0.0
     if delta is not None:
         diff_coef = 2.0 * delta * h * c0 * m
@@ -483,6 +505,9 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
                 for v in range(NV_WORK):
                     SW[v, a] = S[v, a]
                 SW[X, a] = x[a] + dt * S[U1, a]
+                if renorm is not None:
+                    SW[GRX, a] = 0.0
+                    SW[GRZ, a] = -renorm
                 kind_w[a] = kind[a]
                 pid_w[a] = pid[a]
                 stats[0, t] = u[a] * u[a]
@@ -499,24 +524,28 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
                     sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
                                       irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
                                       q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
-                                      1, 1, beta_coef)
+                                      1, 1, beta_coef, renorm, grx, grz,
+                                      S[GRX, a], S[GRZ, a])
                 else:
                     sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
                                       irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
                                       q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
-                                      1, None, beta_coef)
+                                      1, None, beta_coef, renorm, grx, grz,
+                                      S[GRX, a], S[GRZ, a])
             else:
                 if wall_viscosity:
                     sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
                                       irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
                                       q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
-                                      None, 1, beta_coef)
+                                      None, 1, beta_coef, renorm, grx, grz,
+                                      S[GRX, a], S[GRZ, a])
                 else:
                     sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
                                       irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
                                       q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
-                                      None, None, beta_coef)
-            acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz = sums
+                                      None, None, beta_coef, renorm, grx, grz,
+                                      S[GRX, a], S[GRZ, a])
+            acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz, gsx, gsz = sums
             axx = lxx[a]
             axz = lxz[a]
             azz = lzz[a]
@@ -561,6 +590,15 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
             SW[ADX, a] = adx
             SW[ADZ, a] = adz
             SW[DD, a] = dd
+            if renorm is not None:
+                # the renormalised density gradient G_a (L_a as of this step), for the next step
+                gsx *= -fcm
+                gsz *= -fcm
+                SW[GRX, a] = axx * gsx + axz * gsz
+                SW[GRZ, a] = axz * gsx + azz * gsz
+            else:
+                SW[GRX, a] = 0.0
+                SW[GRZ, a] = 0.0
             if kgc_det_min is not None:
                 if moment:
                     fm = fc * m

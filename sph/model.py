@@ -29,7 +29,8 @@ import numpy as np
 from . import kernels as K
 from .particles import Particles
 from . import openbc as OB
-from .terms import (DensityDiffusionFourtakas, DensityDiffusionMolteni, KernelGradientCorrection,
+from .terms import (DensityDiffusionAntuono, DensityDiffusionFourtakas, DensityDiffusionMolteni,
+                    KernelGradientCorrection,
                     OpenBoundary, ViscosityArtificial, ViscosityLaminar, Wall)
 
 Columns = namedtuple("Columns", "x eta depth u")
@@ -95,7 +96,7 @@ class WCSPH2D:
         and, with laminar viscosity, dt <= 0.125 h^2 / nu (Monaghan 1992;
         Morris et al. 1997).
     viscosity : ViscosityArtificial, ViscosityLaminar or None
-    density_diffusion : DensityDiffusionFourtakas, DensityDiffusionMolteni or None
+    density_diffusion : DensityDiffusionFourtakas, DensityDiffusionAntuono, DensityDiffusionMolteni or None
     kernel_gradient_correction : KernelGradientCorrection or None
     left, right : Wall or OpenBoundary
         Side boundaries. An open side has no wall: a buffer zone ``layers``
@@ -143,9 +144,10 @@ class WCSPH2D:
         if viscosity is not None and not isinstance(viscosity, (ViscosityArtificial, ViscosityLaminar)):
             raise TypeError("viscosity must be ViscosityArtificial, ViscosityLaminar or None")
         if density_diffusion is not None and not isinstance(
-                density_diffusion, (DensityDiffusionMolteni, DensityDiffusionFourtakas)):
+                density_diffusion, (DensityDiffusionMolteni, DensityDiffusionFourtakas,
+                                    DensityDiffusionAntuono)):
             raise TypeError("density_diffusion must be DensityDiffusionFourtakas, "
-                            "DensityDiffusionMolteni or None")
+                            "DensityDiffusionAntuono, DensityDiffusionMolteni or None")
         if kernel_gradient_correction is not None and not isinstance(
                 kernel_gradient_correction, KernelGradientCorrection):
             raise TypeError("kernel_gradient_correction must be KernelGradientCorrection or None")
@@ -337,6 +339,9 @@ class WCSPH2D:
         self._delta = density_diffusion.delta if density_diffusion is not None else None
         self._hydro_dg = (self.rho0 * self.g / self.c0 ** 2
                           if density_diffusion is not None and density_diffusion.hydrostatic else None)
+        # Antuono's renormalised gradients (rows GRX, GRZ); the value is the buffer's hydrostatic gradient
+        self._renorm = (self.rho0 * self.g / self.c0 ** 2
+                        if isinstance(density_diffusion, DensityDiffusionAntuono) else None)
         self._kgc = self.kgc.det_min if self.kgc is not None else None
         self.kgc_every = self.kgc.every if self.kgc is not None else 1
         if self.kgc is not None:
@@ -808,7 +813,8 @@ class WCSPH2D:
                            self._wall_idx, self.n_wall, P.SW, P.kind_w, P.pid_w, self._stats,
                            *self._grid(), self.h, self.mass, self.g, self.c0, dt, span, euler,
                            self._alpha, self._nu, self._delta, self._hydro_dg, self._kgc,
-                           kgc_update, self.wall_viscosity, *self.contact_args(), self._beta_coef)
+                           kgc_update, self.wall_viscosity, *self.contact_args(), self._beta_coef,
+                           self._renorm)
         if threaded:
             numba.set_parallel_chunksize(chunksize)
         self._sort(P.n_used)
@@ -887,9 +893,13 @@ class WCSPH2D:
         counts = [int(v) for v in state["counts"]]
         n, created, deleted, steps, since = counts[:5]
         dirty = bool(counts[5]) if len(counts) > 5 else True
-        if n > P.capacity or state["S"].shape[0] != K.NV_WORK:
+        rows = state["S"].shape[0]
+        if n > P.capacity or rows not in (K.NV_WORK, K.GRX):
             raise ValueError(f"checkpoint has {n} particles; this model holds {P.capacity}")
-        P.S[:K.NV_WORK, :n] = state["S"]
+        # a checkpoint from before the density-gradient rows (GRX, GRZ) loads with G = 0: the
+        # first step after it then diffuses as Molteni's term
+        P.S[:rows, :n] = state["S"]
+        P.S[rows:K.NV_WORK, :n] = 0.0
         P.kind[:n] = state["kind"]
         P.kind[n:] = K.FREE
         P.pid[:n] = state["pid"]

@@ -12,6 +12,7 @@ pair when present; ``benchmarks/sph_throughput.py`` measures it.
 | ``ViscosityLaminar(nu)`` | Morris et al. 1997 laminar stress, nu in m^2/s | Morris, Fox & Zhu 1997 | ~12 flops/pair, adds the limit dt <= 0.125 h^2/nu | physical viscosity, low Reynolds numbers |
 | ``DensityDiffusionMolteni(delta)`` | delta-SPH, 2 delta h c0 sum (rho_b - rho_a) F V_b | Molteni & Colagrossi 2009 | ~6 flops/pair | smooth pressure; biased at rest (diffuses the hydrostatic density gradient) |
 | ``DensityDiffusionFourtakas(delta)`` | the same minus the hydrostatic density difference of the pair | Fourtakas et al. 2019 | ~8 flops/pair | the default: unbiased in hydrostatics |
+| ``DensityDiffusionAntuono(delta)`` | the same minus the pair's renormalised density gradients (lagged a step) | Antuono et al. 2010 | ~14 flops/pair, 2 state rows | unbiased on any linear density field, at the free surface too: no packing with the kernel-gradient correction |
 | ``KernelGradientCorrection()`` | pressure gradient with grad W corrected by the lattice moment matrix, lagged one step | Bonet & Lok 1999 | ~15 flops/pair | removes the ~2.5 % hydrostatic bias of Wendland C2 at h = 1.3 dx |
 """
 import math
@@ -104,6 +105,33 @@ class DensityDiffusionFourtakas:
 
     def describe(self):
         return f"density diffusion (Fourtakas et al. 2019, hydrostatic-corrected), delta = {self.delta:g}"
+
+
+@dataclass(frozen=True)
+class DensityDiffusionAntuono:
+    """delta-SPH with renormalised density gradients (Antuono, Colagrossi, Marrone & Molteni 2010,
+    Comput. Phys. Commun. 181, doi:10.1016/j.cpc.2009.11.002).
+
+    d rho_a/dt += 2 delta h c0 sum_b (rho_b - rho_a + (G_a + G_b) . x_ab / 2) F_ab V_b,
+    G_a = sum_b (rho_b - rho_a) L_a grad_a W_ab V_b the density gradient renormalised
+    by the kernel-gradient correction's L_a (the identity without it), taken in
+    the previous step's pair loop. The term vanishes on every linear density
+    field, at the free surface as well, where Fourtakas' hydrostatic
+    difference does not match the equilibrium of the corrected pressure force:
+    with the kernel-gradient correction that mismatch drives a steady flux of
+    density from the interior into the surface layer, and the interior packs
+    (the particles move closer than their density says) at the rate the flux
+    takes density away. Costs two more state rows and ~6 flops per pair.
+    """
+
+    delta: float = 0.1
+    hydrostatic = False
+
+    def __post_init__(self):
+        _check("density_diffusion.delta", self.delta)
+
+    def describe(self):
+        return f"density diffusion (Antuono et al. 2010, renormalised gradients), delta = {self.delta:g}"
 
 
 @dataclass(frozen=True)
