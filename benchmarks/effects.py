@@ -145,6 +145,8 @@ NEAR_TERMS = {
                                       "DensityDiffusionFourtakas(0.1)"),
     "density diffusion (Molteni)": (["delta", "hydro_dg"], "density_diffusion",
                                     "DensityDiffusionMolteni(0.1)"),
+    "density diffusion (Antuono)": (["delta", "hydro_dg", "renorm"], "density_diffusion",
+                                    "DensityDiffusionAntuono(0.1)"),
     "kernel-gradient correction": (["kgc_det_min"], "kernel_gradient_correction",
                                    "KernelGradientCorrection()"),
 }
