@@ -337,11 +337,11 @@ class WCSPH2D:
                            if isinstance(viscosity, ViscosityArtificial) and viscosity.beta > 0.0 else None)
         self._nu = viscosity.nu if isinstance(viscosity, ViscosityLaminar) else None
         self._delta = density_diffusion.delta if density_diffusion is not None else None
-        self._hydro_dg = (self.rho0 * self.g / self.c0 ** 2
-                          if density_diffusion is not None and density_diffusion.hydrostatic else None)
-        # Antuono's renormalised gradients (rows GRX, GRZ); the value is the buffer's hydrostatic gradient
-        self._renorm = (self.rho0 * self.g / self.c0 ** 2
-                        if isinstance(density_diffusion, DensityDiffusionAntuono) else None)
+        # rho0 g / c0^2: Fourtakas' hydrostatic difference per metre, or, for Antuono's
+        # renormalised gradients (rows GRX, GRZ), the buffer's hydrostatic gradient
+        dg = self.rho0 * self.g / self.c0 ** 2
+        self._hydro_dg = dg if density_diffusion is not None and density_diffusion.hydrostatic else None
+        self._renorm = dg if density_diffusion is not None and density_diffusion.renormalised else None
         self._kgc = self.kgc.det_min if self.kgc is not None else None
         self.kgc_every = self.kgc.every if self.kgc is not None else 1
         if self.kgc is not None:

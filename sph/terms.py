@@ -71,7 +71,28 @@ class ViscosityLaminar:
 
 
 @dataclass(frozen=True)
-class DensityDiffusionMolteni:
+class _DensityDiffusion:
+    """What the three delta-SPH terms share: the coefficient delta (~0.1), its check, the label.
+
+    ``hydrostatic``: the pair's hydrostatic density difference is removed
+    (Fourtakas); ``renormalised``: the pair's renormalised density gradients
+    are (Antuono); neither: Molteni's plain term.
+    """
+
+    delta: float = 0.1
+    hydrostatic = False
+    renormalised = False
+    _source = ""
+
+    def __post_init__(self):
+        _check("density_diffusion.delta", self.delta)
+
+    def describe(self):
+        return f"density diffusion ({self._source}), delta = {self.delta:g}"
+
+
+@dataclass(frozen=True)
+class DensityDiffusionMolteni(_DensityDiffusion):
     """delta-SPH density diffusion of Molteni & Colagrossi (2009), doi:10.1016/j.cpc.2008.12.004.
 
     d rho_a/dt += 2 delta h c0 sum_b (rho_b - rho_a) F_ab V_b (fluid neighbours),
@@ -79,36 +100,23 @@ class DensityDiffusionMolteni:
     spurious flow near the surface); prefer ``DensityDiffusionFourtakas``.
     """
 
-    delta: float = 0.1
-    hydrostatic = False
-
-    def __post_init__(self):
-        _check("density_diffusion.delta", self.delta)
-
-    def describe(self):
-        return f"density diffusion (Molteni & Colagrossi 2009), delta = {self.delta:g}"
+    _source = "Molteni & Colagrossi 2009"
 
 
 @dataclass(frozen=True)
-class DensityDiffusionFourtakas:
+class DensityDiffusionFourtakas(_DensityDiffusion):
     """delta-SPH with the hydrostatic part removed (Fourtakas et al. 2019, doi:10.1016/j.compfluid.2019.06.009).
 
     d rho_a/dt += 2 delta h c0 sum_b (rho_b - rho_a - rho0 g (z_a - z_b)/c0^2) F_ab V_b:
     the term vanishes on the hydrostatic state, so a tank at rest stays at rest.
     """
 
-    delta: float = 0.1
     hydrostatic = True
-
-    def __post_init__(self):
-        _check("density_diffusion.delta", self.delta)
-
-    def describe(self):
-        return f"density diffusion (Fourtakas et al. 2019, hydrostatic-corrected), delta = {self.delta:g}"
+    _source = "Fourtakas et al. 2019, hydrostatic-corrected"
 
 
 @dataclass(frozen=True)
-class DensityDiffusionAntuono:
+class DensityDiffusionAntuono(_DensityDiffusion):
     """delta-SPH with renormalised density gradients (Antuono, Colagrossi, Marrone & Molteni 2010,
     Comput. Phys. Commun. 181, doi:10.1016/j.cpc.2009.11.002).
 
@@ -121,17 +129,12 @@ class DensityDiffusionAntuono:
     with the kernel-gradient correction that mismatch drives a steady flux of
     density from the interior into the surface layer, and the interior packs
     (the particles move closer than their density says) at the rate the flux
-    takes density away. Costs two more state rows and ~6 flops per pair.
+    takes density away. Costs two more state rows and ~6 flops per pair more
+    than Fourtakas' term.
     """
 
-    delta: float = 0.1
-    hydrostatic = False
-
-    def __post_init__(self):
-        _check("density_diffusion.delta", self.delta)
-
-    def describe(self):
-        return f"density diffusion (Antuono et al. 2010, renormalised gradients), delta = {self.delta:g}"
+    renormalised = True
+    _source = "Antuono et al. 2010, renormalised gradients"
 
 
 @dataclass(frozen=True)
