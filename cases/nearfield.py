@@ -61,7 +61,12 @@ pressure alone leaves the transmitted crest unchanged within 0.5 %; on
 ``coupled_regular_waves`` at a = 0.025 m with a 0.3 m taper the SPH crests are
 -12 to +2 % of the far field alone's (uniform: -8 to +8 %) but the troughs up
 to 36 % deeper (uniform: 11 %); on ``coupled_breaking_slope`` (taper 0.3 m) the
-surf zone's H is within 28 % of the data (uniform: 37 %): not the default); ``measure = "kernel"`` (default: the inside
+surf zone's H is within 28 % of the data (uniform: 37 %): not the default;
+session 16 (no taper): the uniform buffer (w = 0) holds the kernel-sum
+surface ~0.8 mm low within 0.05 m of it, which a line 5h inside reads and
+passes to the far field as its level, the SPH interior standing that much
+higher (a line 0.1 m inside leaves the dip in place); the profile fills the
+dip, and ``coupled_breaking_slope`` uses it with the line 0.1 m inside); ``measure = "kernel"`` (default: the inside
 state it sends to the far field read from the kernel-sum density, as the
 free-surface columns) or ``"volume"`` (from the particles' own water: a
 solitary wave reflects 2.2 % instead of 5.5 % of a, but under regular waves
