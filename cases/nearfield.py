@@ -75,7 +75,16 @@ the fluid piles up against the buffer; see ``sph.WCSPH2D.interface_state``);
 each reads them) or ``"rest"`` (referred to their difference in the still
 water at t = 0, ``coupling.Coupler``: on a slope the far field's boundary cell
 reads its depth half a cell from the interface, 0.29 mm deeper on Hansen &
-Svendsen's 1:34.25 slope at dx = 2 cm, which "reading" takes for a level step)).
+Svendsen's 1:34.25 slope at dx = 2 cm, which "reading" takes for a level step));
+``surface_offset = "follow"`` (default: the buffer's pressure surface stands
+below its depth by the kernel-sum surface less the pressure surface the
+fluid shows on the measuring line, relaxed with the measurement) or
+``"hold"`` (that offset as it stands at t = 0, after the settle, held: under
+waves the followed offset swings with the phase and nothing holds its mean,
+since the buffer's pressure it lowers is what the line's fluid reads next; on
+Hansen & Svendsen with the dispersive profile it drifted by +2.5 mm, the
+fluid's pressure within 0.4 m of the interface 2.5 mm below its depth; see
+``sph.OpenBoundary``).
 """
 import json
 import math
@@ -95,7 +104,7 @@ SIDE_KEYS = {"wall": {"type"}, "open": _OPEN_KEYS,
              "discharge": _OPEN_KEYS | {"q", "level"},
              "level": _OPEN_KEYS | {"level"},
              "wave": _OPEN_KEYS | {"wave"},
-             "farfield": _OPEN_KEYS | {"profile", "measure", "datum"}}
+             "farfield": _OPEN_KEYS | {"profile", "measure", "datum", "surface_offset"}}
 MAX_PARTICLES = 5_000_000
 # a coupled side's choices: the allowed values (the first is the default) and what each does
 _COUPLED_CHOICES = {
@@ -105,6 +114,8 @@ _COUPLED_CHOICES = {
               "rest": "referred to their difference in the still water at t = 0"},
     "profile": {"uniform": "depth-uniform velocity, hydrostatic pressure",
                 "dispersive": "the vertical profile of the far field's Serre-Green-Naghdi kinematics"},
+    "surface_offset": {"follow": "the buffer's pressure offset relaxed with the measurement",
+                       "hold": "the offset of t = 0 (after the settle) held"},
 }
 
 
@@ -465,7 +476,8 @@ def build_nearfield(scene):
                                   q=b["q"], level=b["level"], wave=b["wave"],
                                   method=b["method"], filter_time=b["filter_time"],
                                   mass_time=b["mass_time"], measure=b["measure"],
-                                  measure_distance=b["measure_distance"]))
+                                  measure_distance=b["measure_distance"],
+                                  surface_offset=b.get("surface_offset", "follow")))
     if spec["settle"] > 0.0:
         ini = scene.initial
         moving = ("solitary wave" if ini.solitary is not None and scene.farfield is None else

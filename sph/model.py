@@ -390,6 +390,8 @@ class WCSPH2D:
         self._prof = np.zeros((2, 3))
         self.measure_seconds = 0.0  # wall time of the boundary measurement (what a coupler samples)
         self.dsurf_time = 0.0  # > 0: relax the offset over this time instead (s); 0: the filter time
+        self._dsurf_hold = np.zeros(2, dtype=np.bool_)  # OpenBoundary.surface_offset = "hold"
+        self._settling = False  # inside WCSPH2D.settle: a held offset still follows
         self._regime = np.full(2, -1, dtype=np.int64)
         self._regime_counts = np.zeros((2, 4), dtype=np.int64)
         self._flux = np.zeros(2)      # int u_in h_b dt, the boundary-state inflow (m^2)
@@ -430,6 +432,7 @@ class WCSPH2D:
             self._ob_tau[s_] = (b.filter_time if b.filter_time is not None
                                 else 2.0 * self.h / math.sqrt(self.g * max(h0, self.dx)))
             self._mass_tau[s_] = getattr(b, "mass_time", None) or 0.0
+            self._dsurf_hold[s_] = getattr(b, "surface_offset", "follow") == "hold"
             self._hi[s_], self._ui[s_] = h0, u0
             hb, ub, reg = OB.boundary_state(self._ob_kind[s_], self._ob_method[s_], sgn, h0, u0, zb_b,
                                             p, 0.0, self.g)
@@ -587,6 +590,8 @@ class WCSPH2D:
             if math.isfinite(d_old[s_]) and wgt[s_] > 0.0 and self.dsurf_time > 0.0:
                 wd = 1.0 - math.exp(-dt / self.dsurf_time)
                 self._dsurf[s_] = d_old[s_] + (wd / wgt[s_]) * (self._dsurf[s_] - d_old[s_])
+            if self._dsurf_hold[s_] and math.isfinite(d_old[s_]) and not self._settling:
+                self._dsurf[s_] = d_old[s_]
         for s_ in sides:
             sgn = -1.0 if s_ == 0 else 1.0
             hb, ub, reg = OB.boundary_state(self._ob_kind[s_], self._ob_method[s_], sgn, self._h_inside(s_),
@@ -853,13 +858,17 @@ class WCSPH2D:
                              "with wall, open, discharge, level or external sides only")
         tau = 0.1 * duration if damping_time is None else float(damping_time)
         S = self.particles.S
-        while self.time < duration - 1e-12:
-            dt = min(self.max_dt(), duration - self.time)
-            self.step(dt)
-            f = self.fluid()
-            k = math.exp(-dt / tau)
-            for row in (K.U, K.W, K.U1, K.W1):
-                S[row, f] *= k
+        self._settling = True
+        try:
+            while self.time < duration - 1e-12:
+                dt = min(self.max_dt(), duration - self.time)
+                self.step(dt)
+                f = self.fluid()
+                k = math.exp(-dt / tau)
+                for row in (K.U, K.W, K.U1, K.W1):
+                    S[row, f] *= k
+        finally:
+            self._settling = False
         P = self.particles
         self.time = 0.0
         self.steps = 0

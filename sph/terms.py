@@ -209,12 +209,24 @@ class OpenBoundary:
     below (an antiphase reflection); at 5h, -7 to +5 % (0.05-0.5 m inside) and -1 to +2 %, the far
     side -3 %; at 10h the crests -12 to +2 %. Read by volume, the solitary
     wave of ``coupled_solitary`` reflects 2.2 % at 2h and 3.1 % at 5h.
+    ``surface_offset``: the buffer's pressure surface stands delta below its
+    depth, delta the kernel-sum surface less the pressure surface the fluid
+    shows on the measuring line (``WCSPH2D._set_buffers``): "follow" (default)
+    relaxes delta with the measurement, "hold" keeps the value it has at t = 0
+    (after ``WCSPH2D.settle``, through which it follows). Under waves the line's
+    delta swings with the phase (the crest's non-hydrostatic pressure), and
+    the buffer's pressure, lowered by it, lowers the pressure the line reads
+    next: nothing holds its mean. On Hansen & Svendsen's coupled side with the
+    dispersive profile it drifted from -0.15 to +2.4 mm (time mean over
+    t = 37-70 s), the fluid's pressure surface within 0.4 m of the interface
+    2.5 mm below its depth; the uniform buffer's stayed within 0.2 mm.
     """
 
     name = "open"
 
     def __init__(self, kind, q=math.nan, level=math.nan, wave=None, method="riemann",
-                 filter_time=None, mass_time=None, measure="kernel", measure_distance=None):
+                 filter_time=None, mass_time=None, measure="kernel", measure_distance=None,
+                 surface_offset="follow"):
         if kind not in ("open", "discharge", "level", "wave", "external"):
             raise ValueError(f"open boundary kind = {kind!r}: allowed 'open', 'discharge', 'level', "
                              f"'wave', 'external'")
@@ -223,6 +235,9 @@ class OpenBoundary:
         if measure not in ("kernel", "volume"):
             raise ValueError(f"measure = {measure!r}: allowed 'kernel', 'volume'")
         self.measure = measure
+        if surface_offset not in ("follow", "hold"):
+            raise ValueError(f"surface_offset = {surface_offset!r}: allowed 'follow', 'hold'")
+        self.surface_offset = surface_offset
         if kind == "discharge" and not math.isfinite(q):
             raise ValueError("a discharge side needs a finite q (m^2/s)")
         if kind == "level" and not math.isfinite(level):

@@ -139,6 +139,37 @@ def test_boundary_measurement_follows_the_column_rule_and_reads_the_surface_offs
         assert np.all(np.isfinite(ds)) and np.all(np.abs(ds) < 0.5 * m.dx)
 
 
+def test_a_held_surface_offset_follows_through_the_settle_and_then_stays():
+    # Given two channels, alike but for the left side's surface offset ("follow" / "hold"),
+    # water leaving through the left side (the right one discharging -0.05 m^2/s into it)
+    ms = {}
+    for mode in ("follow", "hold"):
+        m = channel(OpenBoundary("open", surface_offset=mode), OpenBoundary("discharge", q=-0.05), u=0.0)
+        # When each settles 0.2 s
+        m.settle(0.2)
+        ms[mode] = (m, m._dsurf.copy())
+    # Then through the settle the held offset followed the measurement as the other did, bit
+    # for bit (the first measurement, taken whole, is not what it ends at)
+    assert np.array_equal(ms["follow"][1], ms["hold"][1], equal_nan=True)
+    assert np.isfinite(ms["hold"][1][0])
+    # When both then run 0.6 s of flow
+    for m, _ in ms.values():
+        run_to(m, 0.6)
+    # Then the held offset is the settled one exactly and the buffer's pressure uses it, while
+    # the followed one moved with the flow
+    m, d_settled = ms["hold"]
+    assert m._dsurf[0] == d_settled[0]
+    assert ms["follow"][0]._dsurf[0] != ms["follow"][1][0]
+    P = m.particles
+    n = P.n_used
+    buf = np.flatnonzero((P.kind[:n] == K.BUFFER) & (P.S[K.X, :n] < 0))
+    p = np.maximum(m.rho0 * G * (m._hb[0] - d_settled[0] - P.S[K.Z, buf]), 0)
+    assert np.allclose(P.S[K.P, buf], p, rtol=1e-9, atol=1e-6)
+    # and a value that is neither is refused, naming what is allowed
+    with pytest.raises(ValueError, match="surface_offset = 'fixed': allowed 'follow', 'hold'"):
+        OpenBoundary("open", surface_offset="fixed")
+
+
 def test_checkpoint_of_an_open_channel_resumes_bit_for_bit():
     # Given two identical channels, one saved after 100 steps and loaded into a fresh model
     a = channel(OpenBoundary("discharge", q=0.1), OpenBoundary("open"))
