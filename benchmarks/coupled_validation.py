@@ -122,7 +122,7 @@ def regular(window=(9.0, 13.5), extra=()):
     wave = sc.farfield.left.wave
     omega = 2 * math.pi / wave["period"]
     h0 = 0.15
-    m, c, wall = _run(sc, window[1], lambda mm: (mm.time, *mm.eta_at(xs)))
+    m, c, wall = _run(sc, window[1], lambda mm: (mm.time, *mm.eta_at(xs), mm.near._dsurf[0]))
     ref_sc = load_scene("coupled_regular_waves", overrides=[
         ("farfield.x", [-8.0, 11.0]), ("farfield.right", {"type": "open"}), ("nearfield", UNSET),
         ("bed.points", [[-8.0, -h0], [11.0, -h0]])])
@@ -133,6 +133,10 @@ def regular(window=(9.0, 13.5), extra=()):
         amp.append([_harmonic(rec[sel, 0], rec[sel, 1 + k], omega) for k in range(xs.size)])
     print(f"coupled_regular_waves (kh = 0.5, a = {wave['amplitude']:g} m, SPH dx = {m.near.dx:g} m, "
           f"{wall:.0f} s):")
+    sel = (c[:, 0] >= window[0]) & (c[:, 0] <= window[1])
+    print(f"  the coupled side's surface offset (sph.OpenBoundary.surface_offset "
+          f"{sc.nearfield['left'].get('surface_offset', 'follow')!r}): {1e3 * c[0, -1]:+.2f} mm at the "
+          f"first step, mean {1e3 * np.mean(c[sel, -1]):+.2f} mm over t = {window[0]:g}-{window[1]:g} s")
     for k, x in enumerate(xs):
         print(f"  x = {x:+.2f} m: amplitude coupled {abs(amp[0][k]):.5f} m, far field alone "
               f"{abs(amp[1][k]):.5f} m: {abs(amp[0][k]) / abs(amp[1][k]) - 1:+.3f}")
@@ -314,6 +318,8 @@ def main(argv=None):
     p.add_argument("--dx", type=float, default=None)
     p.add_argument("--profile", choices=("uniform", "dispersive"), default=None,
                    help="buffer kinematics at the coupled side (default: the scene's)")
+    p.add_argument("--surface-offset", choices=("follow", "hold"), default=None,
+                   help="solitary, regular: the coupled side's surface_offset (default: the scene's)")
     p.add_argument("--settle", type=float, default=None, help="solitary: nearfield.settle, s")
     p.add_argument("--save", default=None, help="solitary: write the gauge series to this .npz")
     p.add_argument("--filter-time", type=float, default=None,
@@ -328,10 +334,14 @@ def main(argv=None):
             extra.append(("nearfield.left.filter_time", a.filter_time))
         if a.settle is not None:
             extra.append(("nearfield.settle", a.settle))
+        if a.surface_offset is not None:
+            extra.append(("nearfield.left.surface_offset", a.surface_offset))
         solitary(a.dx, extra=extra, save=a.save)
     elif a.case == "regular":
-        regular(extra=[] if a.filter_time is None else
-                [("nearfield.left.filter_time", a.filter_time)])
+        extra = [] if a.filter_time is None else [("nearfield.left.filter_time", a.filter_time)]
+        if a.surface_offset is not None:
+            extra.append(("nearfield.left.surface_offset", a.surface_offset))
+        regular(extra=extra)
     elif a.case == "breaking_slope":
         if not a.dirs:
             sys.exit("breaking_slope: give the run folder of coupled_breaking_slope")

@@ -76,15 +76,16 @@ each reads them) or ``"rest"`` (referred to their difference in the still
 water at t = 0, ``coupling.Coupler``: on a slope the far field's boundary cell
 reads its depth half a cell from the interface, 0.29 mm deeper on Hansen &
 Svendsen's 1:34.25 slope at dx = 2 cm, which "reading" takes for a level step));
-``surface_offset = "follow"`` (default: the buffer's pressure surface stands
-below its depth by the kernel-sum surface less the pressure surface the
-fluid shows on the measuring line, relaxed with the measurement) or
-``"hold"`` (that offset as it stands at t = 0, after the settle, held: under
-waves the followed offset swings with the phase and nothing holds its mean,
-since the buffer's pressure it lowers is what the line's fluid reads next; on
-Hansen & Svendsen with the dispersive profile it drifted by +2.5 mm, the
-fluid's pressure within 0.4 m of the interface 2.5 mm below its depth; see
-``sph.OpenBoundary``).
+``surface_offset``: the buffer's pressure surface stands below its depth by
+the kernel-sum surface less the pressure surface the fluid shows on the
+measuring line, ``"follow"`` relaxed with the measurement (under a crest
+that takes the fluid's non-hydrostatic deficit off the uniform buffer's
+hydrostatic pressure), ``"hold"`` as it stands at t = 0, after the settle;
+``"auto"`` (default) holds it with the dispersive profile, which carries that
+pressure itself (followed, it counted twice, and its mean drifted by +2.5 mm
+on Hansen & Svendsen), and follows it with the uniform one (the flagship's
+runup R/d 0.512 followed, 0.588 held, the full SPH 0.508); see
+``sph.OpenBoundary``.
 """
 import json
 import math
@@ -114,8 +115,9 @@ _COUPLED_CHOICES = {
               "rest": "referred to their difference in the still water at t = 0"},
     "profile": {"uniform": "depth-uniform velocity, hydrostatic pressure",
                 "dispersive": "the vertical profile of the far field's Serre-Green-Naghdi kinematics"},
-    "surface_offset": {"follow": "the buffer's pressure offset relaxed with the measurement",
-                       "hold": "the offset of t = 0 (after the settle) held"},
+    "surface_offset": {"auto": "held with the dispersive profile, followed with the uniform one",
+                       "hold": "the buffer's pressure offset of t = 0 (after the settle) held",
+                       "follow": "the offset relaxed with the measurement"},
 }
 
 
@@ -477,7 +479,8 @@ def build_nearfield(scene):
                                   method=b["method"], filter_time=b["filter_time"],
                                   mass_time=b["mass_time"], measure=b["measure"],
                                   measure_distance=b["measure_distance"],
-                                  surface_offset=b.get("surface_offset", "follow")))
+                                  surface_offset=(None if b.get("surface_offset", "auto") == "auto"
+                                                  else b["surface_offset"])))
     if spec["settle"] > 0.0:
         ini = scene.initial
         moving = ("solitary wave" if ini.solitary is not None and scene.farfield is None else

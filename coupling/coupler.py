@@ -28,7 +28,9 @@ Exchange, per far-field step [t, t + Dt] (the order is part of the method):
    equation, u_t = -u u_x - g eta_x (the far field's dispersive source is
    tapered to zero at the interface), so Gamma = 2 u_x^2 + g eta_xx: spatial
    derivatives only, each from a least-squares quadratic over about a depth
-   of cells (``interface_kinematics``).
+   of cells (``interface_kinematics``). The buffer's surface offset is then
+   held (``sph.OpenBoundary.surface_offset``, unless set): followed, it
+   takes the fluid's non-hydrostatic deficit off the pressure a second time.
    For each, the invariant that travels from the far field into the near field
    is interpolated linearly in time between its values at t and at t + Dt
    (the far field already knows both); the near field steps.
@@ -95,6 +97,12 @@ class Coupler:
         if profile not in ("uniform", "dispersive"):
             raise ValueError(f"profile = {profile!r}: allowed 'uniform', 'dispersive'")
         self.profile = profile
+        # the dispersive profile carries the non-hydrostatic pressure itself: the near field's
+        # surface offset (sph.OpenBoundary.surface_offset), unless set, is held, not followed
+        bnd = getattr(near, ("left", "right")[near_side], None)
+        if (profile == "dispersive" and hasattr(near, "_dsurf_hold")
+                and getattr(bnd, "surface_offset", "") is None):
+            near._dsurf_hold[near_side] = True
         if datum not in ("reading", "rest"):
             raise ValueError(f"datum = {datum!r}: allowed 'reading', 'rest'")
         self.datum = datum

@@ -432,7 +432,7 @@ class WCSPH2D:
             self._ob_tau[s_] = (b.filter_time if b.filter_time is not None
                                 else 2.0 * self.h / math.sqrt(self.g * max(h0, self.dx)))
             self._mass_tau[s_] = getattr(b, "mass_time", None) or 0.0
-            self._dsurf_hold[s_] = getattr(b, "surface_offset", "follow") == "hold"
+            self._dsurf_hold[s_] = getattr(b, "surface_offset", None) == "hold"
             self._hi[s_], self._ui[s_] = h0, u0
             hb, ub, reg = OB.boundary_state(self._ob_kind[s_], self._ob_method[s_], sgn, h0, u0, zb_b,
                                             p, 0.0, self.g)

@@ -211,22 +211,33 @@ class OpenBoundary:
     wave of ``coupled_solitary`` reflects 2.2 % at 2h and 3.1 % at 5h.
     ``surface_offset``: the buffer's pressure surface stands delta below its
     depth, delta the kernel-sum surface less the pressure surface the fluid
-    shows on the measuring line (``WCSPH2D._set_buffers``): "follow" (default)
-    relaxes delta with the measurement, "hold" keeps the value it has at t = 0
-    (after ``WCSPH2D.settle``, through which it follows). Under waves the line's
-    delta swings with the phase (the crest's non-hydrostatic pressure), and
-    the buffer's pressure, lowered by it, lowers the pressure the line reads
-    next: nothing holds its mean. On Hansen & Svendsen's coupled side with the
-    dispersive profile it drifted from -0.15 to +2.4 mm (time mean over
-    t = 37-70 s), the fluid's pressure surface within 0.4 m of the interface
-    2.5 mm below its depth; the uniform buffer's stayed within 0.2 mm.
+    shows on the measuring line (``WCSPH2D._set_buffers``): "follow" relaxes
+    delta with the measurement, "hold" keeps the value it has at t = 0 (after
+    ``WCSPH2D.settle``, through which it follows); None (default): "follow",
+    unless a ``coupling.Coupler`` with ``profile = "dispersive"`` drives the
+    side, which then holds. Followed under waves, delta swings with the phase:
+    under a crest the line's fluid shows its non-hydrostatic pressure deficit,
+    which, taken off the depth-uniform buffer's hydrostatic pressure, stands
+    in for the deficit that buffer lacks (the flagship's runup R/d 0.512
+    followed, 0.588 held, the full SPH 0.508); the dispersive profile carries
+    that pressure itself, so following it counts it twice, and its mean
+    drifts: nothing holds it, since the buffer's pressure it lowers is what
+    the line's fluid reads next (Hansen & Svendsen's coupled side, dispersive:
+    from -0.15 to +2.4 mm, time mean over t = 37-70 s; the flagship
+    dispersive and held: R/d 0.524). Under the depth-uniform buffer the mean
+    drifted on ``coupled_regular_waves`` (-0.01 to +2.4 mm over t = 9-13.5 s;
+    held: reflection 2.5 % instead of 2.9 %, the SPH amplitude -7 / -11 % of
+    the far field alone's at 0.5 / 1.5 m instead of -8 / -15 %) and not on
+    Hansen & Svendsen (within 0.2 mm); the solitary wave of
+    ``coupled_solitary`` reflects 1.7 % held, 2.5 % followed (still-water
+    noise subtracted; ``benchmarks/coupled_validation.py --surface-offset``).
     """
 
     name = "open"
 
     def __init__(self, kind, q=math.nan, level=math.nan, wave=None, method="riemann",
                  filter_time=None, mass_time=None, measure="kernel", measure_distance=None,
-                 surface_offset="follow"):
+                 surface_offset=None):
         if kind not in ("open", "discharge", "level", "wave", "external"):
             raise ValueError(f"open boundary kind = {kind!r}: allowed 'open', 'discharge', 'level', "
                              f"'wave', 'external'")
@@ -235,7 +246,7 @@ class OpenBoundary:
         if measure not in ("kernel", "volume"):
             raise ValueError(f"measure = {measure!r}: allowed 'kernel', 'volume'")
         self.measure = measure
-        if surface_offset not in ("follow", "hold"):
+        if surface_offset not in (None, "follow", "hold"):
             raise ValueError(f"surface_offset = {surface_offset!r}: allowed 'follow', 'hold'")
         self.surface_offset = surface_offset
         if kind == "discharge" and not math.isfinite(q):

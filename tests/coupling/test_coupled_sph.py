@@ -35,6 +35,21 @@ def test_coupled_scene_builds_a_coupler_with_the_sph_near_field():
     assert float(np.max(m.far.eta)) == pytest.approx(0.015, rel=1e-3)
 
 
+def test_the_coupled_sides_surface_offset_is_held_with_the_dispersive_profile_unless_set():
+    # Given the coupled scene with each profile, the offset unset ("auto") or set
+    held = {}
+    for profile in ("uniform", "dispersive"):
+        for mode in ("auto", "follow", "hold"):
+            m = build(small([("nearfield.left.profile", profile),
+                             ("nearfield.left.surface_offset", mode)]))
+            held[profile, mode] = bool(m.near._dsurf_hold[0])
+    # Then "auto" holds it under the profile that carries the non-hydrostatic pressure and
+    # follows it under the depth-uniform, hydrostatic buffer; a set value is kept either way
+    assert held == {("uniform", "auto"): False, ("uniform", "follow"): False, ("uniform", "hold"): True,
+                    ("dispersive", "auto"): True, ("dispersive", "follow"): False,
+                    ("dispersive", "hold"): True}
+
+
 def test_a_settled_coupled_near_field_starts_at_the_far_fields_time_from_still_water():
     # Given the coupled scene with a quarter second of settling
     sc = small([("nearfield.settle", 0.25)])

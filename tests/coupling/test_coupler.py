@@ -233,11 +233,11 @@ def test_datum_is_checked():
         "datum"] == "rest"
     with pytest.raises(SceneError, match=r"nearfield\.left\.datum = 'still': allowed 'reading'"):
         validate_nearfield({**base, "left": {"type": "farfield", "datum": "still"}})
-    # the coupled side's surface offset likewise ("follow" by default, "hold")
-    assert validate_nearfield({**base, "left": {"type": "farfield"}})["left"]["surface_offset"] == "follow"
-    assert validate_nearfield({**base, "left": {"type": "farfield", "surface_offset": "hold"}})["left"][
-        "surface_offset"] == "hold"
-    with pytest.raises(SceneError, match=r"nearfield\.left\.surface_offset = 'fixed': allowed 'follow'"):
+    # the coupled side's surface offset likewise ("auto" by default, "hold", "follow")
+    assert validate_nearfield({**base, "left": {"type": "farfield"}})["left"]["surface_offset"] == "auto"
+    assert validate_nearfield({**base, "left": {"type": "farfield", "surface_offset": "follow"}})[
+        "left"]["surface_offset"] == "follow"
+    with pytest.raises(SceneError, match=r"nearfield\.left\.surface_offset = 'fixed': allowed 'auto'"):
         validate_nearfield({**base, "left": {"type": "farfield", "surface_offset": "fixed"}})
 
 
