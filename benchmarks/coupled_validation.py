@@ -134,9 +134,10 @@ def regular(window=(9.0, 13.5), extra=()):
     print(f"coupled_regular_waves (kh = 0.5, a = {wave['amplitude']:g} m, SPH dx = {m.near.dx:g} m, "
           f"{wall:.0f} s):")
     sel = (c[:, 0] >= window[0]) & (c[:, 0] <= window[1])
-    print(f"  the coupled side's surface offset (sph.OpenBoundary.surface_offset "
-          f"{sc.nearfield['left'].get('surface_offset', 'follow')!r}): {1e3 * c[0, -1]:+.2f} mm at the "
-          f"first step, mean {1e3 * np.mean(c[sel, -1]):+.2f} mm over t = {window[0]:g}-{window[1]:g} s")
+    held = "held" if m.near._dsurf_hold[0] else "followed"
+    print(f"  the coupled side's surface offset (surface_offset "
+          f"{sc.nearfield['left'].get('surface_offset', 'auto')!r}: {held}): {1e3 * c[0, -1]:+.2f} mm at "
+          f"the first step, mean {1e3 * np.mean(c[sel, -1]):+.2f} mm over t = {window[0]:g}-{window[1]:g} s")
     for k, x in enumerate(xs):
         print(f"  x = {x:+.2f} m: amplitude coupled {abs(amp[0][k]):.5f} m, far field alone "
               f"{abs(amp[1][k]):.5f} m: {abs(amp[0][k]) / abs(amp[1][k]) - 1:+.3f}")
