@@ -294,7 +294,7 @@ def _side(b, path, kind):
     if kind == "farfield":
         for key, allowed in _COUPLED_CHOICES.items():
             out[key] = b.get(key, next(iter(allowed)))
-            if out[key] not in allowed:
+            if not isinstance(out[key], str) or out[key] not in allowed:
                 raise SceneError(f"{path}.{key} = {out[key]!r}: allowed " + " or ".join(
                     f"'{v}' ({what})" for v, what in allowed.items()))
     if out["method"] not in ("riemann", "imposed"):

@@ -93,7 +93,8 @@ CONTRACT_KEYS = (
        for k in BOUNDARY_KEYS]
     # what an open side of the near field adds (cases/nearfield.py)
     + [f"nearfield.{s}.{k}" for s in ("left", "right") for k in ("method", "filter_time", "mass_time",
-                                                                  "profile", "measure")]
+                                                                  "profile", "measure", "datum",
+                                                                  "measure_distance", "surface_offset")]
     + [f"nearfield.{k}" for k in NEARFIELD_KEYS]
     # what a far-field wave side adds (the mean-flux control, the start-up ramp)
     + [f"farfield.{s}.{k}" for s in ("left", "right") for k in ("zero_mean_flux", "ramp")]

@@ -237,6 +237,10 @@ def test_datum_is_checked():
     assert validate_nearfield({**base, "left": {"type": "farfield"}})["left"]["surface_offset"] == "auto"
     assert validate_nearfield({**base, "left": {"type": "farfield", "surface_offset": "follow"}})[
         "left"]["surface_offset"] == "follow"
+    # a value that is not a string is refused the same way (a list raised a TypeError before)
+    for key in ("profile", "datum", "measure", "surface_offset"):
+        with pytest.raises(SceneError, match=rf"nearfield\.left\.{key} = \[\]: allowed '"):
+            validate_nearfield({**base, "left": {"type": "farfield", key: []}})
     with pytest.raises(SceneError, match=r"nearfield\.left\.surface_offset = 'fixed': allowed 'auto'"):
         validate_nearfield({**base, "left": {"type": "farfield", "surface_offset": "fixed"}})
 
