@@ -99,10 +99,8 @@ class Coupler:
         self.profile = profile
         # the dispersive profile carries the non-hydrostatic pressure itself: the near field's
         # surface offset (sph.OpenBoundary.surface_offset), unless set, is held, not followed
-        bnd = getattr(near, ("left", "right")[near_side], None)
-        if (profile == "dispersive" and hasattr(near, "_dsurf_hold")
-                and getattr(bnd, "surface_offset", "") is None):
-            near._dsurf_hold[near_side] = True
+        if profile == "dispersive" and hasattr(near, "hold_surface_offset_unless_set"):
+            near.hold_surface_offset_unless_set(near_side)
         if datum not in ("reading", "rest"):
             raise ValueError(f"datum = {datum!r}: allowed 'reading', 'rest'")
         self.datum = datum

@@ -587,11 +587,13 @@ class WCSPH2D:
         # interface's reflection (no change) and it moved the shock bump's jump by -0.15 m:
         # off by default
         for s_ in sides:
-            if math.isfinite(d_old[s_]) and wgt[s_] > 0.0 and self.dsurf_time > 0.0:
+            if not math.isfinite(d_old[s_]):
+                continue
+            if self._dsurf_hold[s_] and not self._settling:
+                self._dsurf[s_] = d_old[s_]
+            elif wgt[s_] > 0.0 and self.dsurf_time > 0.0:
                 wd = 1.0 - math.exp(-dt / self.dsurf_time)
                 self._dsurf[s_] = d_old[s_] + (wd / wgt[s_]) * (self._dsurf[s_] - d_old[s_])
-            if self._dsurf_hold[s_] and math.isfinite(d_old[s_]) and not self._settling:
-                self._dsurf[s_] = d_old[s_]
         for s_ in sides:
             sgn = -1.0 if s_ == 0 else 1.0
             hb, ub, reg = OB.boundary_state(self._ob_kind[s_], self._ob_method[s_], sgn, self._h_inside(s_),
@@ -707,6 +709,15 @@ class WCSPH2D:
         if h <= 0.0:
             return 0.0
         return max(h + float(self._ob_zbm[side] - self._ob_zb[side]), 0.0)
+
+    def hold_surface_offset_unless_set(self, side):
+        """Hold ``side``'s surface offset (``OpenBoundary.surface_offset``) if the scene left it unset.
+
+        What a ``coupling.Coupler`` with the dispersive profile asks of its near side.
+        """
+        b = (self.left, self.right)[side]
+        if self._open[side] and getattr(b, "surface_offset", None) is None:
+            self._dsurf_hold[side] = True
 
     def set_external(self, side, w_in, h_ext, u_ext, profile=None):
         """Data of an ``external`` side (0 left, 1 right), set by a coupler before each step.
