@@ -318,10 +318,12 @@ def main(argv=None):
     p.add_argument("dirs", nargs="*")
     p.add_argument("--dx", type=float, default=None)
     p.add_argument("--profile", choices=("uniform", "dispersive"), default=None,
-                   help="buffer kinematics at the coupled side (default: the scene's)")
+                   help="solitary, regular: buffer kinematics at the coupled side (default: the scene's)")
     p.add_argument("--surface-offset", choices=("follow", "hold"), default=None,
                    help="solitary, regular: the coupled side's surface_offset (default: the scene's)")
     p.add_argument("--settle", type=float, default=None, help="solitary: nearfield.settle, s")
+    p.add_argument("--buffer-layers", type=int, default=None,
+                   help="solitary, regular: nearfield.buffer_layers (default: the scene's)")
     p.add_argument("--save", default=None, help="solitary: write the gauge series to this .npz")
     p.add_argument("--filter-time", type=float, default=None,
                    help="the SPH side's measurement filter time, s (default: the scene's)")
@@ -337,11 +339,17 @@ def main(argv=None):
             extra.append(("nearfield.settle", a.settle))
         if a.surface_offset is not None:
             extra.append(("nearfield.left.surface_offset", a.surface_offset))
+        if a.buffer_layers is not None:
+            extra.append(("nearfield.buffer_layers", a.buffer_layers))
         solitary(a.dx, extra=extra, save=a.save)
     elif a.case == "regular":
         extra = [] if a.filter_time is None else [("nearfield.left.filter_time", a.filter_time)]
+        if a.profile is not None:
+            extra.append(("nearfield.left.profile", a.profile))
         if a.surface_offset is not None:
             extra.append(("nearfield.left.surface_offset", a.surface_offset))
+        if a.buffer_layers is not None:
+            extra.append(("nearfield.buffer_layers", a.buffer_layers))
         regular(extra=extra)
     elif a.case == "breaking_slope":
         if not a.dirs:

@@ -34,6 +34,7 @@ Keys this project adds (all optional):
 | ``sound_speed`` | c0 (m/s); default 10 sqrt(2 g H_max), H_max the largest initial depth |
 | ``cfl`` | Courant number of dt <= cfl h / (c0 + max abs v), default 0.2, allowed (0, 0.3] (the leapfrog's acoustic limit is about 0.25) |
 | ``layers`` | rows of boundary particles behind walls and under the bed, default ceil(2h/dx) |
+| ``buffer_layers`` | columns (of dx) of an open or coupled side's buffer zone, allowed 1-20; default ``layers``, or ceil(8h/dx) (11 at h = 1.3 dx) where a side is coupled (``farfield``): under waves the buffer's particles swing with the flow, and a buffer one kernel support wide let the fluid lag its velocity by 7 % (``sph.WCSPH2D``) |
 | ``slip`` | ``"no-slip"`` (default: walls at rest in the viscous term) or ``"free-slip"`` |
 | ``column_spacing`` | spacing of the surface-sampling columns ``xs`` in ``nearfield.nc`` (m), default dx |
 | ``settle`` | seconds of settling before t = 0 (``WCSPH2D.settle``: velocities damped, open and coupled sides held at the still state; the clock, counters and ledger then restart), default 0; the released lattice otherwise sloshes by a fraction of a millimetre, which an open or coupled side sends out as waves; still water only (no dam, no initial velocity, no SPH solitary wave, no ``wave`` side) |
@@ -97,7 +98,7 @@ from .scene import SceneError
 
 ALLOWED = {"x", "dx", "top", "density", "viscosity", "density_diffusion", "left", "right",
            "smoothing_ratio", "kernel_gradient_correction", "sound_speed", "cfl", "layers",
-           "slip", "column_spacing", "settle"}
+           "slip", "column_spacing", "settle", "buffer_layers"}
 OPEN_TYPES = ("open", "discharge", "level", "wave")
 COUPLED_TYPES = ("farfield", "nearfield")
 _OPEN_KEYS = {"type", "method", "filter_time", "mass_time", "measure_distance"}
@@ -207,6 +208,7 @@ def validate_nearfield(d):
         "sound_speed": _num(d, "sound_speed", positive=True),
         "cfl": _num(d, "cfl", 0.2, positive=True, hi=0.3),
         "layers": _num(d, "layers", integer=True, lo=1, hi=10),
+        "buffer_layers": _num(d, "buffer_layers", integer=True, lo=1, hi=20),
         "column_spacing": _num(d, "column_spacing", positive=True),
         "settle": _num(d, "settle", 0.0, lo=0.0, hi=60.0),
         "viscosity": None,
@@ -498,4 +500,5 @@ def build_nearfield(scene):
                    smoothing_ratio=spec["smoothing_ratio"], cfl=spec["cfl"], viscosity=visc,
                    density_diffusion=diff, kernel_gradient_correction=kgc, top=spec["top"],
                    layers=spec["layers"], wall_viscosity=spec["slip"] == "no-slip",
-                   column_spacing=spec["column_spacing"], kinematics=kinematics)
+                   column_spacing=spec["column_spacing"], kinematics=kinematics,
+                   buffer_layers=spec["buffer_layers"])

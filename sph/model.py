@@ -106,6 +106,18 @@ class WCSPH2D:
         default twice the largest initial depth plus the wall layers.
     layers : int or None
         Rows of boundary particles; default ceil(2 h / dx).
+    buffer_layers : int or None
+        Columns of dx in an open side's buffer zone. Default: ``layers`` (one
+        kernel support), or ceil(8 h / dx) (four supports) when a side is
+        ``external`` (coupled). Under waves the buffer's particles swing by the
+        flow's excursion (on ``coupled_regular_waves`` 2.7 dx each way) and
+        its outer columns are seeded from the account as they come in: a
+        buffer one support wide let the fluid next to it lag the buffer's
+        velocity by 7 % (first harmonic, dx = 1 cm), its particles delivered
+        3.6 % less than u_b h0 and the SPH wave stood 8 % / 15 % below the far
+        field alone's at 0.5 / 1.5 m; 6 / 11 columns: lag 1.5 / 0.8 %, 11:
+        -2.2 / -7.9 % and reflection 2.0 % instead of 2.9 %
+        (``benchmarks/coupled_validation.py regular --buffer-layers``).
     wall_viscosity : bool
         True: walls are at rest in the viscous terms (no slip); False: free slip.
     density_range : (float, float)
@@ -131,7 +143,7 @@ class WCSPH2D:
                  viscosity=None, density_diffusion=None, kernel_gradient_correction=None,
                  left=None, right=None, top=None, layers=None, wall_viscosity=True,
                  density_range=(0.8, 1.25), euler_every=40, spare_capacity=0,
-                 column_spacing=None, cell_reach=2, kinematics=None):
+                 column_spacing=None, cell_reach=2, kinematics=None, buffer_layers=None):
         x_start, x_end, dx = float(x_start), float(x_end), float(particle_spacing)
         if not x_end > x_start:
             raise ValueError(f"x = [{x_start}, {x_end}]: x_end must exceed x_start")
@@ -174,6 +186,13 @@ class WCSPH2D:
         self.density_range = (float(density_range[0]), float(density_range[1]))
         self.euler_every = int(euler_every)
         self.layers = int(layers) if layers is not None else int(math.ceil(2.0 * self.h / dx - 1e-9))
+        # the open sides' buffer zone, columns of dx: see the class docstring (buffer_layers)
+        if buffer_layers is None:
+            coupled = any(isinstance(b, OpenBoundary) and b.kind == "external" for b in (self.left, self.right))
+            buffer_layers = max(self.layers, int(math.ceil(8.0 * self.h / dx - 1e-9))) if coupled else self.layers
+        if int(buffer_layers) < 1:
+            raise ValueError(f"buffer_layers = {buffer_layers}: must be >= 1")
+        self.buffer_layers = int(buffer_layers)
         # the wall contact safeguard (kernels.force_and_update): pushes a fluid particle off the
         # bed line or a side wall when closer than dx / 5; a settled flow never comes that
         # close (the lattice on the flagship's 1:19.85 beach starts 0.25 dx above the bed),
@@ -258,7 +277,7 @@ class WCSPH2D:
             zb_b = float(bed_fn(np.array([xb]))[0])
             e_b = float(eta0[0] if s_ == 0 else eta0[-1]) if ncol else -np.inf
             nr = int(np.floor((e_b - zb_b) / dx + 0.25 + 1e-9)) if np.isfinite(e_b) else 0
-            for k in range(L):
+            for k in range(self.buffer_layers):
                 for j in range(max(nr, 0)):
                     bux.append(xb + sgn * (k + 0.5) * dx)
                     buz.append(e_b - (j + 0.5) * dx)
@@ -266,7 +285,7 @@ class WCSPH2D:
         bux, buz, bueta = np.array(bux), np.array(buz), np.array(bueta)
         if any(self._open):
             nz_all = int(math.ceil((self.z_ceiling - float(np.min(zb_c))) / dx)) + 2
-            spare_capacity = max(int(spare_capacity), (ncol + 2 * L + 4) * nz_all)
+            spare_capacity = max(int(spare_capacity), (ncol + 2 * max(L, self.buffer_layers) + 4) * nz_all)
         self.particles = Particles(n_f + n_w + bux.size + int(spare_capacity))
         P = self.particles
         p_h = self.rho0 * self.g * (feta - fz)
@@ -471,7 +490,7 @@ class WCSPH2D:
         # seeded columns (at most ceil(h_b / dx) + 1 each) of both sides, for depths up
         # to the ceiling
         n_col = int(math.ceil((self.z_ceiling - min(self._ob_zb)) / self.dx)) + 2
-        n_add = 2 * self.layers * (n_col + 1)
+        n_add = 2 * self.buffer_layers * (n_col + 1)
         self._add_x = np.zeros(n_add)
         self._add_z = np.zeros(n_add)
         self._add_side = np.zeros(n_add, dtype=np.int64)
@@ -566,7 +585,7 @@ class WCSPH2D:
         P = self.particles
         S = P.S
         dx = self.dx
-        wb = self.layers * dx
+        wb = self.buffer_layers * dx
         for s_ in range(2):
             if self._open[s_]:
                 sgn = -1.0 if s_ == 0 else 1.0
@@ -606,7 +625,7 @@ class WCSPH2D:
         clip0 = self._acc_clip.copy()
         n_free, n_rm, n_add = K.open_convert(
             S, P.kind, P.pid, P.n_used, P.free_ids, P.n_free_ids, self._open_flags, self._ob_xb,
-            self._x_mid, wb, dx, self.layers, self._ob_zb, self._hb, self._acc, self._n_in,
+            self._x_mid, wb, dx, self.buffer_layers, self._ob_zb, self._hb, self._acc, self._n_in,
             self._n_out, self._add_x, self._add_z, self._add_side, self._band[0], self._band[1],
             self._acc_clip, K.ROOM_MIN, self._ub)
         for s_ in sides:
@@ -1233,7 +1252,7 @@ class WCSPH2D:
             "cfl": self.cfl,
             "integrator": f"Verlet leapfrog, dissipative terms lagged, Euler step every {self.euler_every}",
             "particles": {"fluid": self.n_fluid0, "wall": self.n_wall, "capacity": self.particles.capacity},
-            "buffer_columns": self.layers if any(self._open) else 0,
+            "buffer_columns": self.buffer_layers if any(self._open) else 0,
             "layers": self.layers,
             "terms": terms,
             "left": self.left.describe(),

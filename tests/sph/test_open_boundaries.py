@@ -337,3 +337,56 @@ def test_the_buffer_creates_a_particle_only_where_there_is_room():
     # and with the next column a lattice dx away the bin's top rule adds its particle dx above
     _, added1, acc1 = _buffer_update([low, (1.5 * dx, 10), (2.5 * dx, 10)], h_b, dx, K.ROOM_MIN)
     assert added1 == [(pytest.approx(-0.5 * dx), pytest.approx(5.5 * dx))] and acc1 == pytest.approx(-dx * dx)
+
+
+def test_a_coupled_sides_buffer_is_wide_enough_that_the_fluid_keeps_its_velocity():
+    # Given an SPH channel 0.15 m deep (dx = 1.5 cm) whose left side is coupled (external):
+    # a coupler's incoming invariant of a linear wave, a = 0.02 m, T = 1.6 s (kh = 0.5),
+    # ramped in over a period; the right side open
+    h0, a, period, dx = 0.15, 0.02, 1.6, 0.015
+    omega, c0 = 2.0 * math.pi / period, math.sqrt(G * h0)
+
+    def run(buffer_layers=None):
+        m = WCSPH2D(0.0, 1.8, dx, bed=-h0, surface=0.0, left=OpenBoundary("external"),
+                    right=OpenBoundary("open"), viscosity=ViscosityArtificial(0.02),
+                    density_diffusion=DensityDiffusionFourtakas(0.1),
+                    kernel_gradient_correction=KernelGradientCorrection(), wall_viscosity=False,
+                    buffer_layers=buffer_layers)
+        P, rec = m.particles, []
+        while m.time < 5.0 - 1e-12:
+            h = h0 + min(1.0, m.time / period) * a * math.sin(omega * m.time)
+            u = 2.0 * (math.sqrt(G * h) - c0)  # the right-going wave's state
+            m.set_external(0, -(u + 2.0 * math.sqrt(G * h)), h, u)  # outward frame: -R+
+            m.step(min(m.max_dt(), 5.0 - m.time))
+            m.check()
+            n = P.n_used
+            first = (P.kind[:n] == K.FLUID) & (P.S[K.X, :n] < 2.0 * dx)
+            rec.append((m.time, m._ub[0], float(np.mean(P.S[K.U, :n][first])),
+                        float(m.eta_at(np.array([0.3]))[0])))
+        r = np.array(rec)
+        last = r[:, 0] >= 5.0 - 2.0 * period
+        basis = np.column_stack([np.cos(omega * r[last, 0]), np.sin(omega * r[last, 0]),
+                                 np.ones(int(last.sum()))])
+        amp = [float(np.hypot(*np.linalg.lstsq(basis, r[last, k], rcond=None)[0][:2])) for k in (1, 2, 3)]
+        return m, amp
+    # When it runs 5 s with the default buffer: four kernel supports (11 columns) at a
+    # coupled side
+    m, (u_b, u_fluid, eta) = run()
+    assert m.buffer_layers == math.ceil(8.0 * m.h / dx - 1e-9) == 11
+    # Then the fluid in the first 2 dx moves with the buffer: its velocity's first harmonic
+    # within 3 % of u_b's (measured 0.992; a buffer one support wide, 3 columns, 0.911: its
+    # fluid lagged the buffer and the wave entered 6 % low; dx = 1 cm on coupled_regular_waves:
+    # 0.926 with 3 columns, 0.992 with 12)
+    assert u_fluid / u_b >= 0.97, (u_fluid, u_b)
+    # and the wave 0.3 m inside carries the discharge the buffer imposes: amplitude within
+    # 6 % of linear theory's u_b h0 / c (c = omega / k, kh = 0.51; measured +3.8 %; one
+    # support wide: -6.0 %; the 6 % allows the second harmonic a / h = 0.13 brings)
+    k = omega / c0
+    for _ in range(40):  # omega^2 = g k tanh(k h0), damped fixed point
+        k = 0.5 * (k + omega ** 2 / (G * math.tanh(k * h0)))
+    assert eta == pytest.approx(u_b * h0 / (omega / k), rel=0.06), (eta, u_b)
+    # and an explicit width is taken as given
+    assert WCSPH2D(0.0, 0.6, 0.03, bed=-h0, surface=0.0, left=OpenBoundary("external"),
+                   buffer_layers=4).buffer_layers == 4
+    with pytest.raises(ValueError, match="buffer_layers = 0"):
+        WCSPH2D(0.0, 0.6, 0.03, bed=-h0, surface=0.0, left=OpenBoundary("open"), buffer_layers=0)
