@@ -34,7 +34,7 @@ Keys this project adds (all optional):
 | ``sound_speed`` | c0 (m/s); default 10 sqrt(2 g H_max), H_max the largest initial depth |
 | ``cfl`` | Courant number of dt <= cfl h / (c0 + max abs v), default 0.2, allowed (0, 0.3] (the leapfrog's acoustic limit is about 0.25) |
 | ``layers`` | rows of boundary particles behind walls and under the bed, default ceil(2h/dx) |
-| ``buffer_layers`` | columns (of dx) of an open or coupled side's buffer zone, allowed 1-20; default ``layers``, or ceil(8h/dx) (11 at h = 1.3 dx) where a side is coupled (``farfield``): under waves the buffer's particles swing with the flow, and a buffer one kernel support wide let the fluid lag its velocity by 7 % (``sph.WCSPH2D``) |
+| ``buffer_layers`` | columns (of dx) of an open or coupled side's buffer zone, allowed 1-40; default ``layers``, or ceil(8h/dx) (11 at h = 1.3 dx) where a side is coupled (``farfield``): under waves the buffer's particles swing with the flow, and a buffer one kernel support wide let the fluid lag its velocity by 7 % (``sph.WCSPH2D``) |
 | ``slip`` | ``"no-slip"`` (default: walls at rest in the viscous term) or ``"free-slip"`` |
 | ``column_spacing`` | spacing of the surface-sampling columns ``xs`` in ``nearfield.nc`` (m), default dx |
 | ``settle`` | seconds of settling before t = 0 (``WCSPH2D.settle``: velocities damped, open and coupled sides held at the still state; the clock, counters and ledger then restart), default 0; the released lattice otherwise sloshes by a fraction of a millimetre, which an open or coupled side sends out as waves; still water only (no dam, no initial velocity, no SPH solitary wave, no ``wave`` side) |
@@ -67,7 +67,12 @@ session 16 (no taper): the uniform buffer (w = 0) holds the kernel-sum
 surface ~0.8 mm low within 0.05 m of it, which a line 5h inside reads and
 passes to the far field as its level, the SPH interior standing that much
 higher (a line 0.1 m inside leaves the dip in place); the profile fills the
-dip, and ``coupled_breaking_slope`` uses it with the line 0.1 m inside); ``measure = "kernel"`` (default: the inside
+dip, and ``coupled_breaking_slope`` uses it with the line 0.1 m inside;
+session 18, with the buffer four kernel supports wide (``buffer_layers``):
+the flagship's runup R/d 0.529 with the profile against 0.629 uniform (the
+laboratory 0.535, the full SPH 0.508), so it uses it too; the solitary wave
+reflects 5.4 % with it, 2.2 % uniform, and the regular waves 4.2 / 2.0 %);
+``measure = "kernel"`` (default: the inside
 state it sends to the far field read from the kernel-sum density, as the
 free-surface columns) or ``"volume"`` (from the particles' own water: a
 solitary wave reflects 2.2 % instead of 5.5 % of a, but under regular waves
@@ -208,7 +213,7 @@ def validate_nearfield(d):
         "sound_speed": _num(d, "sound_speed", positive=True),
         "cfl": _num(d, "cfl", 0.2, positive=True, hi=0.3),
         "layers": _num(d, "layers", integer=True, lo=1, hi=10),
-        "buffer_layers": _num(d, "buffer_layers", integer=True, lo=1, hi=20),
+        "buffer_layers": _num(d, "buffer_layers", integer=True, lo=1, hi=40),
         "column_spacing": _num(d, "column_spacing", positive=True),
         "settle": _num(d, "settle", 0.0, lo=0.0, hi=60.0),
         "viscosity": None,
