@@ -115,7 +115,7 @@ class WCSPH2D:
         buffer one support wide let the fluid next to it lag the buffer's
         velocity by 7 % (first harmonic, dx = 1 cm), its particles delivered
         3.6 % less than u_b h0 and the SPH wave stood 8 % / 15 % below the far
-        field alone's at 0.5 / 1.5 m; 6 / 11 columns: lag 1.5 / 0.8 %, 11:
+        field alone's at 0.5 / 1.5 m; 6 / 12 columns: lag 1.5 / 0.8 %; 11:
         -2.2 / -7.9 % and reflection 2.0 % instead of 2.9 %
         (``benchmarks/coupled_validation.py regular --buffer-layers``).
     wall_viscosity : bool
