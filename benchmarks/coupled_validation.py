@@ -312,6 +312,17 @@ def water_budget(near_nc, dx, t_from, still=3.0, width=0.5):
             "surface_rise": d_eta.tolist()}
 
 
+# the scene key each optional command-line setting overrides
+_OVERRIDE_KEYS = {"profile": "nearfield.left.profile", "filter_time": "nearfield.left.filter_time",
+                  "settle": "nearfield.settle", "surface_offset": "nearfield.left.surface_offset",
+                  "buffer_layers": "nearfield.buffer_layers"}
+
+
+def _overrides(args, names):
+    """Scene overrides (key, value) for the settings ``names`` given on the command line."""
+    return [(_OVERRIDE_KEYS[n], getattr(args, n)) for n in names if getattr(args, n) is not None]
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("case", choices=("solitary", "regular", "flagship", "breaking_slope"))
@@ -332,25 +343,10 @@ def main(argv=None):
                         "one ~33 s seiche period of the flume)")
     a = p.parse_args(argv)
     if a.case == "solitary":
-        extra = [] if a.profile is None else [("nearfield.left.profile", a.profile)]
-        if a.filter_time is not None:
-            extra.append(("nearfield.left.filter_time", a.filter_time))
-        if a.settle is not None:
-            extra.append(("nearfield.settle", a.settle))
-        if a.surface_offset is not None:
-            extra.append(("nearfield.left.surface_offset", a.surface_offset))
-        if a.buffer_layers is not None:
-            extra.append(("nearfield.buffer_layers", a.buffer_layers))
-        solitary(a.dx, extra=extra, save=a.save)
+        solitary(a.dx, extra=_overrides(a, ("profile", "filter_time", "settle", "surface_offset",
+                                            "buffer_layers")), save=a.save)
     elif a.case == "regular":
-        extra = [] if a.filter_time is None else [("nearfield.left.filter_time", a.filter_time)]
-        if a.profile is not None:
-            extra.append(("nearfield.left.profile", a.profile))
-        if a.surface_offset is not None:
-            extra.append(("nearfield.left.surface_offset", a.surface_offset))
-        if a.buffer_layers is not None:
-            extra.append(("nearfield.buffer_layers", a.buffer_layers))
-        regular(extra=extra)
+        regular(extra=_overrides(a, ("filter_time", "profile", "surface_offset", "buffer_layers")))
     elif a.case == "breaking_slope":
         if not a.dirs:
             sys.exit("breaking_slope: give the run folder of coupled_breaking_slope")
