@@ -264,7 +264,57 @@ def breaking_slope(run_dir, periods=10, period=3.33, surf_from=9.3, still=0.2):
     if near.exists():
         dx = json.loads((Path(run_dir) / "scene.json").read_text())["raw"]["nearfield"]["dx"]
         out["water_budget"] = water_budget(near, float(dx), t1 - periods * period, still)
+        out["flume"] = flume_budget(run_dir, out, t1 - periods * period, surf_from)
     return out
+
+
+def flume_budget(run_dir, out, t_from, surf_from=9.3):
+    """The coupled flume's water against a closed flume's, and the setup referred to one.
+
+    Hansen & Svendsen's flume is closed: it holds its still water's volume, and
+    the water its surf zone's setup stores comes from the rest of the flume. The
+    coupled scene's wave side absorbs, a reservoir at its ``level``: the water
+    stored comes in through it. The time-mean excess dV (far field: farfield.nc
+    snapshots after ``t_from`` against t = 0; SPH: ``water_budget``'s particle
+    count) over the wet length at rest L stands the whole flume dV / L higher
+    than a closed flume of this length would (to first order: the waves see
+    0.2 % more depth). Prints dV, dV / L and the surf zone's setup error with
+    the levels lowered by it: what a run with the wave side's ``level`` lowered
+    by dV / L should read (zero where the scene already does).
+    """
+    import xarray as xr
+    from cases.scene import validate
+    run_dir = Path(run_dir)
+    scene = validate(json.loads((run_dir / "scene.json").read_text())["raw"])
+    with xr.open_dataset(run_dir / "farfield.nc") as ds:
+        t, h, x = ds.time.values, ds.h.values, ds.x.values
+    late = t >= t_from
+    if not np.any(late) or "water_budget" not in out or "gain" not in out["water_budget"]:
+        return {}
+    dxf = float(x[1] - x[0])
+    d_far = float((np.mean(h[late], axis=0) - h[0]).sum() * dxf)
+    d_near = float(out["water_budget"]["gain"])
+    lo = min(scene.farfield.x[0], scene.nearfield["x"][0])
+    hi = max(scene.farfield.x[1], scene.nearfield["x"][1])
+    xs = np.linspace(lo, hi, 200001)
+    level = np.array([scene.initial.level_at(v) for v in xs[::1000]])
+    level = np.interp(xs, xs[::1000], level)
+    wet = float(np.sum(level > scene.bed(xs)) * (xs[1] - xs[0]))
+    shift = (d_far + d_near) / wet
+    res = {"far_gain": d_far, "near_gain": d_near, "wet_length": wet, "level_above_closed": shift}
+    print(f"flume's water after t = {t_from:.1f} s against rest: far field {d_far:+.4f} m^2, SPH "
+          f"{d_near:+.4f} m^2, total {d_far + d_near:+.4f} m^2 over the wet length {wet:.2f} m: "
+          f"{1000 * shift:+.2f} mm above a closed flume of this length")
+    surf = [g for g in out["gauges"] if g["x"] >= surf_from]
+    for tag, name in (("_volume", "particle volume"), ("", "kernel-sum surface")):
+        if surf and f"setup{tag}" in surf[0]:
+            err = np.array([g[f"setup{tag}"] - shift - g["setup_data"] for g in surf])
+            rms = float(np.sqrt(np.mean(err ** 2)))
+            res[f"surf_setup{tag}_rms_error_closed"] = rms
+            print(f"  referred to the closed flume (levels {1000 * -shift:+.2f} mm), {name}: setup "
+                  f"RMS error {1000 * rms:.2f} mm = {100 * rms / out['surf_setup_range_data']:.0f} % "
+                  f"of the data's range, max {1000 * np.max(np.abs(err)):.2f} mm")
+    return res
 
 
 def water_budget(near_nc, dx, t_from, still=3.0, width=0.5):

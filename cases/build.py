@@ -50,7 +50,7 @@ def _boundary(spec):
         w = spec.wave
         return Wave(w["kind"], w["amplitude"], crest=w.get("crest", float("nan")),
                     period=w.get("period", float("nan")), zero_mean_flux=w.get("zero_mean_flux", False),
-                    ramp=w.get("ramp", 0.0))
+                    ramp=w.get("ramp", 0.0), level=w.get("level", float("nan")))
     raise SceneError(f"boundary type {spec.type!r}: not available for the far field in this version")
 
 

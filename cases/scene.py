@@ -331,7 +331,7 @@ def _boundary(d, path, model):
     kind = _choice(d, "type", path, BOUNDARY_TYPES)
     allowed = {"wall": {"type"}, "open": {"type"}, "discharge": {"type", "q", "level"},
                "level": {"type", "level"},
-               "wave": ({"type", "wave", "zero_mean_flux", "ramp"} if model == "farfield"
+               "wave": ({"type", "wave", "zero_mean_flux", "ramp", "level"} if model == "farfield"
                         else {"type", "wave"}),
                "farfield": {"type"}, "nearfield": {"type"}}[kind]
     _table(d, path, allowed, path.rstrip("."))
@@ -373,6 +373,8 @@ def _boundary(d, path, model):
                 raise SceneError(f"{path}ramp = {r!r}: only for a periodic wave (sine or cnoidal); "
                                  f"a solitary wave enters whole")
             spec.wave["ramp"] = r
+        if "level" in d:
+            spec.wave["level"] = _number(d, "level", path)
     elif kind in ("farfield", "nearfield"):
         expected = "nearfield" if model == "farfield" else "farfield"
         if kind != expected:
@@ -539,6 +541,12 @@ def _check_boundary_data(far, bed, initial, near=None, gravity=9.81):
             raise SceneError(f"{path}level = {spec.level:g}: at or below the bed ({zb:g} m) at x = {xb:g}")
         if spec.type == "wave":
             h0 = initial.level_at(xb) - zb
+            if "level" in spec.wave:
+                if spec.wave["level"] <= zb:
+                    raise SceneError(f"{path}level = {spec.wave['level']:g}: at or below the bed "
+                                     f"({zb:g} m) at x = {xb:g}; the wave side's still level must "
+                                     f"leave water there")
+                h0 = spec.wave["level"] - zb
             if h0 <= 0:
                 raise SceneError(f"{path}wave: the boundary at x = {xb:g} is dry at t = 0 "
                                  f"(bed {zb:g} m, level {initial.level_at(xb)}); a wave needs water")

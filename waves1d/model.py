@@ -203,7 +203,7 @@ class ShallowWater1D:
             self._params[s] = bnd.parameters(side, x_b, self.bed[i], self.h[i], self.u[i], self.g)
             if bnd.kind == K.WAVE and int(self._params[s, 0]) == K.SINE and self.dispersion is not None:
                 omega = 2.0 * math.pi / self._params[s, 2]
-                k = model_wavenumber(omega, self.h[i], self.g, self.dispersion.alpha)
+                k = model_wavenumber(omega, self._params[s, 3], self.g, self.dispersion.alpha)
                 self._params[s, 6] = omega / k
 
     def _fill_ghosts(self):

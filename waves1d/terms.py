@@ -208,6 +208,16 @@ class Wave(Boundary):
     (1 - cos(pi t / ramp)) / 2 until t = ramp. A cnoidal wave switched on at
     full height sends its first crest in without the trough before it, a
     mass pulse that leaves a long wave sloshing in a closed flume.
+
+    ``level`` (m, a surface elevation; NaN: the level at the side at t = 0)
+    is the still level the side generates about and absorbs towards: the
+    reservoir behind it. Set below the initial level, the side draws the
+    domain down to it as the long wave of the change runs in and back out.
+    An absorbing side is a reservoir where a laboratory flume is closed: the
+    water a surf zone's setup stores comes in through it instead of from the
+    flume, and the flume's mean level stands higher by that volume over its
+    wet length; a closed flume of the same length is emulated by lowering
+    ``level`` by it (coupled_breaking_slope).
     """
 
     wave_kind: str
@@ -216,6 +226,7 @@ class Wave(Boundary):
     period: float = float("nan")
     zero_mean_flux: bool = False
     ramp: float = 0.0
+    level: float = float("nan")
     kind = WAVE
     name = "wave"
 
@@ -228,9 +239,17 @@ class Wave(Boundary):
         if self.ramp > 0.0 and self.wave_kind == "solitary":
             raise ValueError("ramp: only for a periodic wave (sine or cnoidal); a solitary wave "
                              "enters whole")
+        if math.isinf(self.level):
+            raise ValueError(f"level = {self.level!r}: must be a finite surface elevation (m), or NaN "
+                             f"for the level at the side at t = 0")
 
     def parameters(self, side, x_b, zb_b, h_b, u_b, g):
         p = np.zeros(N_PARAMS)
+        if not math.isnan(self.level):
+            if not self.level > zb_b:
+                raise ValueError(f"level = {self.level!r}: below the bed at the wave side "
+                                 f"(z_b = {zb_b:g} m); the side needs water to generate in")
+            h_b = self.level - zb_b
         if self.wave_kind == "solitary":
             p[0] = SOLITARY
             p[2] = self.crest
@@ -257,8 +276,11 @@ class Wave(Boundary):
         held = "; mean inflow held at zero" if self.zero_mean_flux else ""
         if self.ramp > 0.0:
             held += f"; ramped up over {self.ramp:g} s"
+        if not math.isnan(self.level):
+            held += f"; still level {self.level:g} m"
         if self.wave_kind == "solitary":
-            return f"wave: solitary, amplitude {self.amplitude:g} m, crest at x = {self.crest:g} m at t = 0"
+            return (f"wave: solitary, amplitude {self.amplitude:g} m, crest at x = {self.crest:g} m "
+                    f"at t = 0" + held)
         if self.wave_kind == "cnoidal":
             return (f"wave: cnoidal, height {2 * self.amplitude:g} m (amplitude {self.amplitude:g} m), "
                     f"period {self.period:g} s" + held)

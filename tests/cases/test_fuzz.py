@@ -96,8 +96,8 @@ CONTRACT_KEYS = (
                                                                   "profile", "measure", "datum",
                                                                   "measure_distance", "surface_offset")]
     + [f"nearfield.{k}" for k in NEARFIELD_KEYS]
-    # what a far-field wave side adds (the mean-flux control, the start-up ramp)
-    + [f"farfield.{s}.{k}" for s in ("left", "right") for k in ("zero_mean_flux", "ramp")]
+    # what a far-field wave side adds (the mean-flux control, the start-up ramp, its still level)
+    + [f"farfield.{s}.{k}" for s in ("left", "right") for k in ("zero_mean_flux", "ramp", "level")]
 )
 KNOWN = set(CONTRACT_KEYS)
 KEY_NAMES = sorted({k.split(".")[-1] for k in CONTRACT_KEYS})

@@ -124,6 +124,17 @@ def test_every_documented_order_is_accepted(order):
     assert validate(setkey(base(), "farfield.order", order)).farfield.order == order
 
 
+def test_a_wave_sides_still_level_reaches_the_model():
+    # Given a wave side with a still level 1 mm below the initial level 1.0 m (bed at 0)
+    raw = setkey(base(), "farfield.left", {"type": "wave", "level": 0.999,
+                                           "wave": {"kind": "sine", "amplitude": 0.01, "period": 2.0}})
+    # When built, Then the side generates about, and absorbs towards, that level's depth
+    model = build(validate(raw))
+    assert model.left.level == 0.999
+    assert model._params[0, 3] == pytest.approx(0.999)
+    assert "still level 0.999 m" in model.left.describe()
+
+
 def test_cfl_of_one_is_accepted():
     # Given the upper end of (0, 1], When validated, Then it is kept
     assert validate(setkey(base(), "farfield.cfl", 1.0)).farfield.cfl == 1.0
@@ -261,6 +272,16 @@ INVALID = [
                                                        "wave": {"kind": "solitary", "amplitude": 0.1,
                                                                 "crest": -5.0}}),
      ["farfield.left.ramp", "periodic wave"]),
+    ("wave side's still level below the bed", _set("farfield.left", {"type": "wave", "level": -50.0,
+                                                                   "wave": {"kind": "sine",
+                                                                            "amplitude": 0.1,
+                                                                            "period": 2.0}}),
+     ["farfield.left.level", "below the bed"]),
+    ("wave side's still level a string", _set("farfield.left", {"type": "wave", "level": "low",
+                                                              "wave": {"kind": "sine",
+                                                                       "amplitude": 0.1,
+                                                                       "period": 2.0}}),
+     ["farfield.left.level", "number"]),
     ("breaking without dispersion", _set("farfield.breaking", {}),
      ["farfield.breaking", "farfield.dispersion"]),
     ("cfl above one", _set("farfield.cfl", 1.5), ["farfield.cfl", "(0, 1]"]),

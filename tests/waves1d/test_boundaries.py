@@ -355,6 +355,46 @@ def test_zero_mean_flux_wave_side_stops_carrying_water_in():
     assert abs(heights[True] / heights[False] - 1.0) < 0.02, heights
 
 
+def test_a_wave_sides_still_level_draws_a_closed_flume_down_to_it():
+    # Given a flume 0.36 m deep and 12 m long (dx = 4 cm) closed by a wall on the right, the
+    # SGN far field and Hansen & Svendsen's cnoidal wave (H = 0.041 m, T = 3.33 s) generated on
+    # the left about the initial level, or about a still level 0.7 mm below it (``level``: the
+    # reservoir behind the absorbing side)
+    from waves1d import DispersionSGN
+    h0, H, T, dz = 0.36, 0.041, 3.33, -7e-4
+    volume, height = {}, {}
+    for level in (float("nan"), dz):
+        model = ShallowWater1D(0.0, 12.0, 300, bed=-h0, right=Wall(),
+                               left=Wave("cnoidal", H / 2, period=T, level=level),
+                               dispersion=DispersionSGN(1.153))
+        model.set_state(h0, 0.0)
+        vs, es, ts = [], [], []
+        # When it runs 12 periods (the change's long wave crosses the flume and back in 13 s
+        # and leaves through the absorbing side), the volume read over the last four
+        while model.time < 12 * T - 1e-9:
+            model.step(min(model.max_dt(), 12 * T - model.time))
+            if model.time > 8 * T:
+                vs.append(model.volume())
+                es.append(model.eta_at(np.array([6.0]))[0])
+                ts.append(model.time)
+        volume[level == dz] = np.mean(vs)
+        height[level == dz] = np.ptp(es)
+    # Then the flume holds the level's change over its length less (dz L = -8.4e-3 m^2), within
+    # 3 % (the wave's mean state shifts by dz / h0 = 0.2 %; the standing wave the wall makes
+    # leaves the same phase at each sample in both runs), and the wave is the same within 1 %
+    assert (volume[True] - volume[False]) / (dz * 12.0) == pytest.approx(1.0, abs=0.03), volume
+    assert height[True] / height[False] == pytest.approx(1.0, abs=0.01), height
+
+
+def test_a_wave_sides_level_must_leave_water_and_be_finite():
+    with pytest.raises(ValueError, match="level"):
+        Wave("sine", 0.01, period=2.0, level=float("inf"))
+    model = ShallowWater1D(0.0, 10.0, 50, bed=-0.3, right=Wall(),
+                           left=Wave("sine", 0.01, period=2.0, level=-0.4))
+    with pytest.raises(ValueError, match="below the bed"):
+        model.set_state(0.3, 0.0)
+
+
 def test_wave_ramp_starts_the_train_without_a_mass_pulse():
     # Given still water 0.36 m deep, 12 m long (dx = 4 cm), the SGN far field and Hansen &
     # Svendsen's cnoidal wave (H = 0.041 m, T = 3.33 s) on the left, an open right end, the
