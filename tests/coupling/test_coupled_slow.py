@@ -56,18 +56,18 @@ def test_flagship_runup_against_the_laboratory(tmp_path):
 
 
 def test_nonbreaking_runup_against_the_analytic_value(tmp_path):
-    # Given the same beach at H/d = 0.0185 (d = 1 m), the wave carried by the SGN far field
-    # and handed to SPH (dx = 3 mm) at a still depth of 0.05 m (about 20 minutes on one core)
+    # Given the same beach at H/d = 0.0185 (d = 1 m), the wave carried by the shallow-water far
+    # field (the analytic value's equations) and handed to SPH (dx = 3 mm) at a still depth of
+    # 0.05 m (about 20 minutes on one core)
     s = run_scene(load_scene("coupled_runup_nonbreaking"), tmp_path, progress=False)
     assert s["status"] == "completed", s["reason"]
     # Then the maximum runup is within 5 % of 2.831 sqrt(cot beta) (H/d)^(5/4) d (issue 6;
-    # measured -4.2 % (session 12, the buffer creating only where there is room; session 8:
-    # -4.5 %; session 7: -3.5 %, before the measuring line moved to 5h, the line's
-    # depth was referred to the boundary's bed and the contact safeguard took the
-    # acceleration's into-bed part too); dx = 5 mm from x = -2.0 m: -6.2 %, the SPH film's
-    # tip converges with dx)
+    # measured -3.1 % (session 19; with the SGN far field of sessions 7-18, whose dispersion
+    # the analytic value leaves out: -5.7 % with the four-support buffer of session 18,
+    # -4.2 % in session 12, -4.5 % in session 8, -3.5 % in session 7); SGN with dx = 5 mm
+    # from x = -2.0 m: -6.2 %, the SPH film's tip converges with dx)
     err = s["error"]
     assert abs(err["runup_relative_error"]) <= 0.05, err
-    # and the particles' film (five within 3 dx) reaches as high within the same 5 % (-4.6 %;
-    # session 8: -4.9 %; session 7: -3.8 %)
+    # and the particles' film (five within 3 dx) reaches as high within the same 5 % (-3.5 %;
+    # SGN: session 18 -6.2 %, session 8 -4.9 %, session 7 -3.8 %)
     assert abs(s["runup_max_film"] / err["runup_exact"] - 1.0) <= 0.05, s
