@@ -534,19 +534,13 @@ def _check_boundary_data(far, bed, initial, near=None, gravity=9.81):
         xb = far.x[0] if side == "left" else far.x[1]
         zb = float(bed(xb))
         path = f"farfield.{side}."
-        if spec.type == "level" and spec.level <= zb:
-            raise SceneError(f"{path}level = {spec.level:g}: at or below the bed ({zb:g} m) at "
-                             f"x = {xb:g}; an imposed level must leave water at the boundary")
-        if spec.type == "discharge" and spec.level is not None and spec.level <= zb:
-            raise SceneError(f"{path}level = {spec.level:g}: at or below the bed ({zb:g} m) at x = {xb:g}")
+        level = spec.wave.get("level") if spec.type == "wave" else spec.level
+        if level is not None and level <= zb:
+            raise SceneError(f"{path}level = {level:g}: at or below the bed ({zb:g} m) at "
+                             f"x = {xb:g}; a {spec.type} side's level must leave water at the "
+                             f"boundary")
         if spec.type == "wave":
-            h0 = initial.level_at(xb) - zb
-            if "level" in spec.wave:
-                if spec.wave["level"] <= zb:
-                    raise SceneError(f"{path}level = {spec.wave['level']:g}: at or below the bed "
-                                     f"({zb:g} m) at x = {xb:g}; the wave side's still level must "
-                                     f"leave water there")
-                h0 = spec.wave["level"] - zb
+            h0 = (initial.level_at(xb) if level is None else level) - zb
             if h0 <= 0:
                 raise SceneError(f"{path}wave: the boundary at x = {xb:g} is dry at t = 0 "
                                  f"(bed {zb:g} m, level {initial.level_at(xb)}); a wave needs water")
