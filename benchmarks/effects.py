@@ -16,7 +16,7 @@ plain shallow-water scene (the breaking switch against plain SGN).
 
 Near field (SPH): the optional arguments of the one pair loop
 ``sph.kernels.force_and_update`` (``alpha`` artificial viscosity, ``nu``
-laminar viscosity, ``delta`` / ``hydro_dg`` density diffusion,
+laminar viscosity, ``eddy`` the mixing-length viscosity, ``delta`` / ``hydro_dg`` density diffusion,
 ``kgc_det_min`` kernel-gradient correction) are None when absent, and numba
 compiles one specialisation per None pattern. The copy strips the term's
 blocks from ``sph/kernels.py`` only; the model passes the same arguments to
@@ -141,6 +141,7 @@ NEAR_ALL = {"viscosity": "ViscosityArtificial(0.05)",
 NEAR_TERMS = {
     "viscosity (artificial)": (["alpha"], "viscosity", "ViscosityArtificial(0.05)"),
     "viscosity (laminar)": (["nu"], "viscosity", "ViscosityLaminar(1e-6)"),
+    "viscosity (mixing length)": (["eddy"], "viscosity", "ViscosityMixingLength(0.01, alpha=0.01)"),
     "density diffusion (Fourtakas)": (["delta", "hydro_dg"], "density_diffusion",
                                       "DensityDiffusionFourtakas(0.1)"),
     "density diffusion (Molteni)": (["delta", "hydro_dg"], "density_diffusion",

@@ -284,6 +284,16 @@ def report_nearfield(scene, model):
         elif visc.get("model") == "laminar":
             nu = float(visc.get("nu", NU_WATER))
             lines.append(f"  laminar viscosity nu = {nu:.3g} m^2/s ({nu / NU_WATER:.3g} nu_water)")
+        elif visc.get("model") == "mixing_length":
+            ell = float(visc["length"])
+            shear = u_max / max(depth, 1e-9)
+            lines.append(f"  mixing-length viscosity nu + ({ell:.3g} m)^2 |S|: {ell ** 2 * shear:.3g} m^2/s "
+                         f"at the flow's shear u_max / depth = {shear:.3g} 1/s, "
+                         f"{ell ** 2 * 10 * shear:.3g} m^2/s where it shears ten times faster "
+                         f"(a roller, a bore's front)")
+            nu_art = float(visc.get("alpha", 0.0)) * c0 * d["h"] / 8.0
+            if nu_art > 0:
+                lines.append(f"  with artificial viscosity alpha c0 h / 8 = {nu_art:.3g} m^2/s")
     terms = " ".join(d["terms"])
     lines.append("terms:")
     lines.append("  viscosity: " + ("present" if "viscosity" in terms else

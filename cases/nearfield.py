@@ -8,7 +8,7 @@ Keys of the contract (../shared/CASE_FORMAT.md):
 | ``dx`` | particle spacing (m, > 0, dividing the length into whole columns) |
 | ``top`` | optional ceiling above the highest bed point (m): the height of the side walls; default twice the largest initial depth plus the wall layers |
 | ``density`` | optional reference density rho0, default 1000 kg/m^3 |
-| ``viscosity`` | optional ``{model = "artificial", alpha = 0.01}`` (Monaghan 1992; the default model; ``beta``, default 0: its quadratic term beta mu^2, which acts where neighbours approach fast, as at a breaker's jet and bore front, and hardly in smooth flow) or ``{model = "laminar", nu = 1e-6}`` (Morris et al. 1997, m^2/s); absent: no viscous term |
+| ``viscosity`` | optional ``{model = "artificial", alpha = 0.01}`` (Monaghan 1992; the default model; ``beta``, default 0: its quadratic term beta mu^2, which acts where neighbours approach fast, as at a breaker's jet and bore front, and hardly in smooth flow) or ``{model = "laminar", nu = 1e-6}`` (Morris et al. 1997, m^2/s) or ``{model = "mixing_length", length, alpha = 0, nu = 1e-6}`` (an eddy viscosity nu + length^2 abs(S) from each particle's strain rate, Prandtl's mixing length / Smagorinsky 1963 with length in m, plus the artificial term at alpha: ``sph.ViscosityMixingLength``); absent: no viscous term |
 | ``density_diffusion`` | optional ``{model = "fourtakas", delta = 0.1}`` (delta-SPH without its hydrostatic part, Fourtakas et al. 2019; the default model), ``{model = "antuono", delta = 0.1}`` (without the pair's renormalised density gradients, Antuono et al. 2010: no packing under the kernel-gradient correction) or ``{model = "molteni", delta = 0.1}`` (Molteni & Colagrossi 2009); absent: none |
 | ``left``, ``right`` | ``{type = "wall"}``, ``{type = "open"}``, ``{type = "discharge", q, level}``, ``{type = "level", level}``, ``{type = "wave", wave = {kind = "solitary", amplitude, crest} or {kind = "sine", amplitude, period}}``: the far field's tables; an open side has a buffer zone of particles outside the region (issue 5) |
 
@@ -226,8 +226,11 @@ def validate_nearfield(d):
             raise SceneError(f"nearfield.slip = {d['slip']!r}: allowed 'no-slip', 'free-slip'")
         spec["slip"] = d["slip"]
     if "viscosity" in d:
-        t = _subtable(d, "viscosity", {"model", "alpha", "beta", "nu"})
+        t = _subtable(d, "viscosity", {"model", "alpha", "beta", "nu", "length"})
         model = t.get("model", "artificial")
+        if "length" in t and model != "mixing_length":
+            raise SceneError(f"nearfield.viscosity.length: belongs to model = \"mixing_length\"; "
+                             f"model = {model!r} does not take it")
         if model == "artificial":
             if "nu" in t:
                 raise SceneError("nearfield.viscosity.nu: belongs to model = \"laminar\"; "
@@ -243,8 +246,21 @@ def validate_nearfield(d):
                                      "the laminar viscosity takes nu (m^2/s)")
             spec["viscosity"] = {"model": "laminar",
                                  "nu": _term_number(t, "nearfield.viscosity", "nu", 1e-6)}
+        elif model == "mixing_length":
+            if "beta" in t:
+                raise SceneError("nearfield.viscosity.beta: belongs to model = \"artificial\"; "
+                                 "the mixing-length viscosity takes length (m), alpha and nu")
+            if "length" not in t:
+                raise SceneError("nearfield.viscosity.length: required by model = \"mixing_length\" "
+                                 "(the mixing length in m, e.g. 0.1 of the breaking depth)")
+            spec["viscosity"] = {"model": "mixing_length",
+                                 "length": _term_number(t, "nearfield.viscosity", "length", None,
+                                                        positive=True),
+                                 "alpha": _term_number(t, "nearfield.viscosity", "alpha", 0.0),
+                                 "nu": _term_number(t, "nearfield.viscosity", "nu", 1e-6)}
         else:
-            raise SceneError(f"nearfield.viscosity.model = {model!r}: allowed 'artificial', 'laminar'")
+            raise SceneError(f"nearfield.viscosity.model = {model!r}: allowed 'artificial', 'laminar', "
+                             f"'mixing_length'")
     if "density_diffusion" in d:
         t = _subtable(d, "density_diffusion", {"model", "delta"})
         model = t.get("model", "fourtakas")
@@ -422,7 +438,8 @@ def build_nearfield(scene):
     """The SPH near field of a validated scene, in its initial state."""
     from sph import (DensityDiffusionAntuono, DensityDiffusionFourtakas, DensityDiffusionMolteni,
                      KernelGradientCorrection,
-                     OpenBoundary, ViscosityArtificial, ViscosityLaminar, WCSPH2D)
+                     OpenBoundary, ViscosityArtificial, ViscosityLaminar, ViscosityMixingLength,
+                     WCSPH2D)
 
     spec = validate_nearfield(scene.nearfield)
     x0, x1 = spec["x"]
@@ -453,8 +470,12 @@ def build_nearfield(scene):
     visc = None
     v = spec["viscosity"]
     if v is not None:
-        visc = (ViscosityArtificial(v["alpha"], v.get("beta", 0.0)) if v["model"] == "artificial"
-                else ViscosityLaminar(v["nu"]))
+        if v["model"] == "artificial":
+            visc = ViscosityArtificial(v["alpha"], v.get("beta", 0.0))
+        elif v["model"] == "mixing_length":
+            visc = ViscosityMixingLength(v["length"], v["alpha"], v["nu"])
+        else:
+            visc = ViscosityLaminar(v["nu"])
     diff = None
     dd = spec["density_diffusion"]
     if dd is not None:

@@ -16,9 +16,9 @@ from .model import BlowUp, Columns, WCSPH2D, column_state
 from .particles import CapacityError, Particles
 from .terms import (DensityDiffusionAntuono, DensityDiffusionFourtakas, DensityDiffusionMolteni,
                     KernelGradientCorrection,
-                    OpenBoundary, ViscosityArtificial, ViscosityLaminar, Wall)
+                    OpenBoundary, ViscosityArtificial, ViscosityLaminar, ViscosityMixingLength, Wall)
 
 __all__ = ["BlowUp", "Columns", "WCSPH2D", "column_state", "CapacityError", "Particles",
            "DensityDiffusionAntuono", "DensityDiffusionFourtakas", "DensityDiffusionMolteni",
            "KernelGradientCorrection",
-           "OpenBoundary", "ViscosityArtificial", "ViscosityLaminar", "Wall"]
+           "OpenBoundary", "ViscosityArtificial", "ViscosityLaminar", "ViscosityMixingLength", "Wall"]

@@ -36,6 +36,15 @@ v_ab = v_a - v_b, r = |x_ab|, every particle has the same mass m = rho0 dx^2):
   mu_ab = v_ab.x_ab / (r^2 + 0.01 h^2) where v_ab.x_ab < 0; adds m Pi_ab F_ab x_ab.
 - Laminar viscosity (optional; Morris, Fox & Zhu 1997, J. Comput. Phys. 136,
   doi:10.1006/jcph.1997.5776): adds -m nu (1/rho_a + 1/rho_b) r^2 F_ab / (r^2 + 0.01 h^2) v_ab.
+- Mixing-length eddy viscosity (optional; Prandtl's mixing length, the form of
+  Smagorinsky 1963 with the length set by the user, as the SPS closure of
+  Dalrymple & Rogers 2006, Coastal Eng. 53, doi:10.1016/j.coastaleng.2005.10.004,
+  with l = C_s dx): each particle's nu_a = nu0 + l^2 |S_a|, |S| = sqrt(2 S_ij S_ij)
+  of the velocity gradient sum_b V_b (v_b - v_a) grad_a W_ab (corrected by L_a
+  when the kernel-gradient correction is on), taken in the pair loop and used
+  in the next step's (row NUT); the Morris operator with mu_a + mu_b =
+  rho_a nu_a + rho_b nu_b adds -m (nu_a / rho_b + nu_b / rho_a) r^2 F_ab / (r^2 + 0.01 h^2) v_ab
+  (a wall or buffer neighbour counts with nu_a).
 - Walls and bed: boundary particles with the pressure extrapolated from the fluid
   (Adami, Hu & Adams 2012, J. Comput. Phys. 231, doi:10.1016/j.jcp.2012.05.005),
   p_w = (sum_f p_f W_wf + sum_f rho_f (g . x_wf) W_wf) / sum_f W_wf, g = (0, -g),
@@ -84,10 +93,11 @@ KIND_NAMES = ("fluid", "wall", "buffer", "free")
 
 # state rows; the first NV_WORK are carried from step to step
 # (GRX, GRZ: the renormalised density gradient of the last step, Antuono's diffusion only)
-X, Z, U, W, RHO, U1, W1, RHO1, ADX, ADZ, DD, LXX, LXZ, LZZ, GRX, GRZ = range(16)
-NV_WORK = 16
-P, PR, IRHO = 16, 17, 18  # pressure, p/rho^2 and 1/rho, derived each step
-NV_STATE = 19
+# (NUT: the particle's kinematic viscosity of the last step, the mixing-length model only)
+X, Z, U, W, RHO, U1, W1, RHO1, ADX, ADZ, DD, LXX, LXZ, LZZ, GRX, GRZ, NUT = range(17)
+NV_WORK = 17
+P, PR, IRHO = 17, 18, 19  # pressure, p/rho^2 and 1/rho, derived each step
+NV_STATE = 20
 
 # check() codes
 OK, NOT_FINITE, LEFT_WALL, RIGHT_WALL, BED, DENSITY = 0, 1, 2, 3, 4, 5
@@ -296,10 +306,12 @@ def wall_pressure(S, kind, pid, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx,
 @njit(cache=True, error_model="numpy")
 def _pair_sums(xa, za, ua, wa, rhoa, irhoa, pra, ix, iz, x, z, u, w, rho, pr, irho, lxx, lxz, lzz,
                kind, cell_start, ncx, ncz, reach, supp2, q2c, eta2, visc_coef, alpha, nu, delta,
-               hydro_dg, kgc_det_min, moment, wall_visc, beta_coef, renorm, grx, grz, gxa, gza):
+               hydro_dg, kgc_det_min, moment, wall_visc, beta_coef, renorm, grx, grz, gxa, gza,
+               eddy, nut, nua):
     """The gather sums of one fluid particle over its neighbours (``force_and_update``).
 
-    Returns (acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz, gsx, gsz), every sum
+    Returns (acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz, gsx, gsz,
+    vxx, vxz, vzx, vzz), every sum
     without the kernel constant 35/(4 pi h^4) (the caller multiplies): the
     pressure sum, the continuity sum, the lagged viscous and diffusive sums,
     the moment matrix of the correction (only when ``moment``) and the
@@ -307,7 +319,10 @@ def _pair_sums(xa, za, ua, wa, rhoa, irhoa, pra, ix, iz, x, z, u, w, rho, pr, ir
     F x_ab / rho_b (only when ``renorm``: Antuono's diffusion, whose neighbour
     gradients are ``grx``, ``grz`` and own ``gxa``, ``gza``; the moment only when ``moment`` is
     not None; walls see the viscous terms only when ``wall_visc`` is not
-    None): None or not at each call site, so every combination compiles to
+    None; ``eddy`` not None: the mixing-length viscosity, with the neighbours'
+    viscosities ``nut`` and the particle's ``nua``, and the velocity gradient's
+    sums vxx = sum_b (u_a - u_b) F dx / rho_b, vxz (u, dz), vzx (w, dx), vzz (w, dz)
+    over the neighbours the viscous terms see): None or not at each call site, so every combination compiles to
     its own loop without those branches. Candidates are the contiguous index
     ranges of 2 reach + 1 cells of each cell row; the index runs unsigned
     (numba then skips the negative-index wraparound of every array access).
@@ -325,6 +340,10 @@ def _pair_sums(xa, za, ua, wa, rhoa, irhoa, pra, ix, iz, x, z, u, w, rho, pr, ir
     scz = 0.0
     gsx = 0.0
     gsz = 0.0
+    vxx = 0.0
+    vxz = 0.0
+    vzx = 0.0
+    vzz = 0.0
     c0_ = max(ix - reach, 0)
     c1_ = min(ix + reach, ncx - 1) + 1
     for jz in range(max(iz - reach, 0), min(iz + reach + 1, ncz)):
@@ -370,6 +389,17 @@ def _pair_sums(xa, za, ua, wa, rhoa, irhoa, pra, ix, iz, x, z, u, w, rho, pr, ir
                     lam = -nu * (irhoa + irho[b]) * r2 * f / (r2 + eta2)
                     adx += lam * dvx
                     adz += lam * dvz
+            if eddy is not None:
+                if wall_visc is not None or kind[b] != WALL:
+                    nub = nut[b] if kind[b] == FLUID else nua
+                    lam = -(nua * irho[b] + nub * irhoa) * r2 * f / (r2 + eta2)
+                    adx += lam * dvx
+                    adz += lam * dvz
+                    fi = f * irho[b]
+                    vxx += fi * dvx * dx
+                    vxz += fi * dvx * dz
+                    vzx += fi * dvz * dx
+                    vzz += fi * dvz * dz
             if delta is not None:
                 dr = rho[b] - rhoa
                 if renorm is not None:
@@ -382,7 +412,7 @@ def _pair_sums(xa, za, ua, wa, rhoa, irhoa, pra, ix, iz, x, z, u, w, rho, pr, ir
                     elif hydro_dg is not None:
                         dr -= hydro_dg * dz
                     dd += dr * f * irho[b]
-    return acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz, gsx, gsz
+    return acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz, gsx, gsz, vxx, vxz, vzx, vzz
 
 
 @njit(cache=True)
@@ -423,7 +453,7 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
                      stats, gx0, gz0, inv_cs, ncx, ncz, reach, h, m, g, c0, dt, dt_span, euler,
                      alpha, nu, delta, hydro_dg, kgc_det_min, kgc_update, wall_viscosity,
                      contact, contact_top, bed_x0, bed_dx, bed_z, x_left, x_right, beta_coef=None,
-                     renorm=None):
+                     renorm=None, eddy=None):
     """One pair loop over the fluid (gather form) and the Verlet update, written to the work arrays.
 
     Wall contact safeguard (``contact`` > 0, m; the model passes dx/5): a fluid
@@ -453,7 +483,9 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
     ``delta`` density diffusion, ``hydro_dg`` = rho0 g / c0^2 for the
     hydrostatic correction of the diffusion (Fourtakas), ``renorm`` = rho0 g / c0^2
     for Antuono's renormalised-gradient correction instead (the buffer's
-    hydrostatic gradient; rows GRX, GRZ), ``kgc_det_min`` the kernel-gradient
+    hydrostatic gradient; rows GRX, GRZ), ``eddy`` = (l^2, nu0) the mixing-length
+    viscosity nu_a = nu0 + l^2 |S_a| (row NUT: the last step's, used in this
+    step's viscous sums; this step's |S| written for the next), ``kgc_det_min`` the kernel-gradient
     correction (its determinant threshold). ``euler`` selects the Euler step,
     ``dt_span`` = dt_{n-1} + dt_n the leapfrog span. Wall particles are copied
     unchanged. ``stats[0, t]``, ``stats[1, t]`` receive |v|^2 and |dv/dt|^2 of
@@ -484,6 +516,7 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
     lzz = S[LZZ]
     grx = S[GRX]
     grz = S[GRZ]
+    nut = S[NUT]
     diff_coef = 0.0
     if delta is not None:
         diff_coef = 2.0 * delta * h * c0 * m
@@ -525,27 +558,27 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
                                       irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
                                       q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
                                       1, 1, beta_coef, renorm, grx, grz,
-                                      S[GRX, a], S[GRZ, a])
+                                      S[GRX, a], S[GRZ, a], eddy, nut, nut[a])
                 else:
                     sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
                                       irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
                                       q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
                                       1, None, beta_coef, renorm, grx, grz,
-                                      S[GRX, a], S[GRZ, a])
+                                      S[GRX, a], S[GRZ, a], eddy, nut, nut[a])
             else:
                 if wall_viscosity:
                     sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
                                       irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
                                       q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
                                       None, 1, beta_coef, renorm, grx, grz,
-                                      S[GRX, a], S[GRZ, a])
+                                      S[GRX, a], S[GRZ, a], eddy, nut, nut[a])
                 else:
                     sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
                                       irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
                                       q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
                                       None, None, beta_coef, renorm, grx, grz,
-                                      S[GRX, a], S[GRZ, a])
-            acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz, gsx, gsz = sums
+                                      S[GRX, a], S[GRZ, a], eddy, nut, nut[a])
+            acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz, gsx, gsz, vxx, vxz, vzx, vzz = sums
             axx = lxx[a]
             axz = lxz[a]
             azz = lzz[a]
@@ -599,6 +632,18 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
             else:
                 SW[GRX, a] = 0.0
                 SW[GRZ, a] = 0.0
+            if eddy is not None:
+                # the velocity gradient grad v_a (corrected by L_a) and the strain rate's
+                # norm |S| = sqrt(2 S_ij S_ij), into this particle's viscosity for the next step
+                gxx = fcm * (vxx * axx + vxz * axz)
+                gxz = fcm * (vxx * axz + vxz * azz)
+                gzx = fcm * (vzx * axx + vzz * axz)
+                gzz = fcm * (vzx * axz + vzz * azz)
+                sxz = 0.5 * (gxz + gzx)
+                s_norm = math.sqrt(2.0 * (gxx * gxx + gzz * gzz + 2.0 * sxz * sxz))
+                SW[NUT, a] = eddy[1] + eddy[0] * s_norm
+            else:
+                SW[NUT, a] = S[NUT, a]
             if kgc_det_min is not None:
                 if moment:
                     fm = fc * m

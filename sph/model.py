@@ -31,7 +31,7 @@ from .particles import Particles
 from . import openbc as OB
 from .terms import (DensityDiffusionAntuono, DensityDiffusionFourtakas, DensityDiffusionMolteni,
                     KernelGradientCorrection,
-                    OpenBoundary, ViscosityArtificial, ViscosityLaminar, Wall)
+                    OpenBoundary, ViscosityArtificial, ViscosityLaminar, ViscosityMixingLength, Wall)
 
 Columns = namedtuple("Columns", "x eta depth u")
 
@@ -94,8 +94,9 @@ class WCSPH2D:
     cfl : float
         dt <= cfl h / (c0 + max|v|); default 0.2. Also dt <= 0.25 sqrt(h / max|a|)
         and, with laminar viscosity, dt <= 0.125 h^2 / nu (Monaghan 1992;
-        Morris et al. 1997).
-    viscosity : ViscosityArtificial, ViscosityLaminar or None
+        Morris et al. 1997; the mixing-length model: its largest nu of the
+        last step).
+    viscosity : ViscosityArtificial, ViscosityLaminar, ViscosityMixingLength or None
     density_diffusion : DensityDiffusionFourtakas, DensityDiffusionAntuono, DensityDiffusionMolteni or None
     kernel_gradient_correction : KernelGradientCorrection or None
     left, right : Wall or OpenBoundary
@@ -153,8 +154,10 @@ class WCSPH2D:
         if ncol < 1 or abs(ncol * dx - (x_end - x_start)) > 1e-6 * dx:
             raise ValueError(f"particle_spacing = {dx:g} does not divide the length "
                              f"{x_end - x_start:g} m into whole columns")
-        if viscosity is not None and not isinstance(viscosity, (ViscosityArtificial, ViscosityLaminar)):
-            raise TypeError("viscosity must be ViscosityArtificial, ViscosityLaminar or None")
+        if viscosity is not None and not isinstance(viscosity, (ViscosityArtificial, ViscosityLaminar,
+                                                                ViscosityMixingLength)):
+            raise TypeError("viscosity must be ViscosityArtificial, ViscosityLaminar, "
+                            "ViscosityMixingLength or None")
         if density_diffusion is not None and not isinstance(
                 density_diffusion, (DensityDiffusionMolteni, DensityDiffusionFourtakas,
                                     DensityDiffusionAntuono)):
@@ -350,7 +353,13 @@ class WCSPH2D:
         self.n_wall = 0
 
         # ---------------------------------------------------------- term arguments (None = absent)
-        self._alpha = viscosity.alpha if isinstance(viscosity, ViscosityArtificial) else None
+        self._alpha = (viscosity.alpha if isinstance(viscosity, ViscosityArtificial)
+                       or (isinstance(viscosity, ViscosityMixingLength) and viscosity.alpha > 0.0)
+                       else None)
+        # the mixing-length viscosity's (l^2, nu0); its per-particle nu in row NUT
+        self._eddy = ((viscosity.length ** 2, viscosity.nu)
+                      if isinstance(viscosity, ViscosityMixingLength) else None)
+        self._numax = viscosity.nu if self._eddy is not None else 0.0
         # the quadratic term's coefficient 2 beta h^2 (kernels.force_and_update); None: not compiled
         self._beta_coef = (2.0 * viscosity.beta * self.h ** 2
                            if isinstance(viscosity, ViscosityArtificial) and viscosity.beta > 0.0 else None)
@@ -826,6 +835,8 @@ class WCSPH2D:
             dt = min(dt, 0.25 * math.sqrt(self.h / self._amax))
         if self._nu is not None and self._nu > 0.0:
             dt = min(dt, 0.125 * self.h * self.h / self._nu)
+        if self._numax > 0.0:
+            dt = min(dt, 0.125 * self.h * self.h / self._numax)
         return dt
 
     def step(self, dt):
@@ -849,10 +860,12 @@ class WCSPH2D:
                            *self._grid(), self.h, self.mass, self.g, self.c0, dt, span, euler,
                            self._alpha, self._nu, self._delta, self._hydro_dg, self._kgc,
                            kgc_update, self.wall_viscosity, *self.contact_args(), self._beta_coef,
-                           self._renorm)
+                           self._renorm, self._eddy)
         if threaded:
             numba.set_parallel_chunksize(chunksize)
         self._sort(P.n_used)
+        if self._eddy is not None:
+            self._numax = float(np.max(P.S[K.NUT, :P.n_used], initial=self._eddy[1]))
         self._vmax, self._amax = K.max_stats(self._stats, self.n_fluid)
         self._since_euler = 0 if euler else self._since_euler + 1
         self._dt_prev = dt
@@ -933,10 +946,11 @@ class WCSPH2D:
         n, created, deleted, steps, since = counts[:5]
         dirty = bool(counts[5]) if len(counts) > 5 else True
         rows = state["S"].shape[0]
-        if n > P.capacity or rows not in (K.NV_WORK, K.GRX):
+        if n > P.capacity or rows not in (K.NV_WORK, K.NUT, K.GRX):
             raise ValueError(f"checkpoint has {n} particles; this model holds {P.capacity}")
         # a checkpoint from before the density-gradient rows (GRX, GRZ) loads with G = 0: the
-        # first step after it then diffuses as Molteni's term
+        # first step after it then diffuses as Molteni's term; one from before the viscosity
+        # row (NUT) with nu = 0 for a step
         P.S[:rows, :n] = state["S"]
         P.S[rows:K.NV_WORK, :n] = 0.0
         P.kind[:n] = state["kind"]
@@ -950,6 +964,8 @@ class WCSPH2D:
         self.steps, self._since_euler = steps, since
         t, dtp, vmax, amax = (float(v) for v in state["scalars"])
         self.time, self._vmax, self._amax = t, vmax, amax
+        if self._eddy is not None:
+            self._numax = float(np.max(P.S[K.NUT, :n], initial=self._eddy[1]))
         self._dt_prev = None if math.isnan(dtp) else dtp
         if "open" in state:
             o = np.asarray(state["open"], float).reshape(-1, 2)
@@ -1215,6 +1231,9 @@ class WCSPH2D:
                 "pkind": ("particle", kind, {"units": "1", "long_name": "particle kind",
                                              "flag_values": "0 1 2", "flag_meanings": "fluid wall buffer"}),
                 **self._boundary_vars(),
+                **({"pnu": ("particle", per_particle(K.NUT), {
+                    "units": "m2 s-1", "long_name": "particle kinematic viscosity (mixing-length model)"})}
+                   if self._eddy is not None else {}),
             },
             coords={"xs": xs, "particle": part, "time": self.time},
         )

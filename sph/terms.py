@@ -10,6 +10,7 @@ pair when present; ``benchmarks/sph_throughput.py`` measures it.
 | --- | --- | --- | --- | --- |
 | ``ViscosityArtificial(alpha, beta)`` | Pi_ab = (-alpha c0 mu_ab + beta mu_ab^2) / rho_bar on approaching pairs | Monaghan 1992 | ~10 flops/pair (+3 with beta) | violent flows (dam break): stabilises, alpha 0.01-0.1; beta: breakers |
 | ``ViscosityLaminar(nu)`` | Morris et al. 1997 laminar stress, nu in m^2/s | Morris, Fox & Zhu 1997 | ~12 flops/pair, adds the limit dt <= 0.125 h^2/nu | physical viscosity, low Reynolds numbers |
+| ``ViscosityMixingLength(length, alpha, nu)`` | nu_a = nu + length^2 abs(S_a) per particle (the strain rate's norm, lagged a step) in the Morris operator, plus the artificial term at alpha | Prandtl 1925; Smagorinsky 1963; Dalrymple & Rogers 2006 | ~25 flops/pair, 1 state row, adds dt <= 0.125 h^2 / max nu | breaking waves: the viscosity where the flow shears (a roller, a bore), little in a shoaling wave |
 | ``DensityDiffusionMolteni(delta)`` | delta-SPH, 2 delta h c0 sum (rho_b - rho_a) F V_b | Molteni & Colagrossi 2009 | ~6 flops/pair | smooth pressure; biased at rest (diffuses the hydrostatic density gradient) |
 | ``DensityDiffusionFourtakas(delta)`` | the same minus the hydrostatic density difference of the pair | Fourtakas et al. 2019 | ~8 flops/pair | the default: unbiased in hydrostatics |
 | ``DensityDiffusionAntuono(delta)`` | the same minus the pair's renormalised density gradients (lagged a step) | Antuono et al. 2010 | ~14 flops/pair, 2 state rows | unbiased on any linear density field, at the free surface too: no packing with the kernel-gradient correction |
@@ -68,6 +69,40 @@ class ViscosityLaminar:
 
     def describe(self):
         return f"laminar viscosity (Morris et al. 1997), nu = {self.nu:g} m^2/s"
+
+
+@dataclass(frozen=True)
+class ViscosityMixingLength:
+    """An eddy viscosity from the strain rate: nu_a = nu + length^2 |S_a| (m^2/s).
+
+    |S| = sqrt(2 S_ij S_ij) of the particle's velocity gradient (the SPH
+    gradient, corrected when the kernel-gradient correction is on), taken in a
+    step's pair loop and used in the next one's, through the laminar operator
+    of Morris, Fox & Zhu (1997) with mu_a + mu_b = rho_a nu_a + rho_b nu_b.
+    Prandtl's mixing length; with length = C_s dx (C_s ~ 0.1-0.2) it is the
+    Smagorinsky (1963) closure that Dalrymple & Rogers (2006, Coastal Eng.
+    53, doi:10.1016/j.coastaleng.2005.10.004) use for breaking waves in SPH.
+    A surf zone's eddy viscosity, ~0.01 h sqrt(g h) (Svendsen 1987), is
+    ~1e-3 m^2/s at h = 0.1 m; a roller's shear (~30 1/s) reaches it at
+    length ~ 0.1 h (6 mm), while a shoaling wave's strain (~1 1/s) then gets
+    30 times less: where artificial viscosity damps the wave everywhere, this
+    damps it where it shears. ``alpha`` (default 0: not compiled) adds
+    Monaghan's artificial term, ``nu`` (default water's 1e-6) the molecular
+    viscosity. The explicit step then keeps dt <= 0.125 h^2 / max nu_a.
+    """
+
+    length: float
+    alpha: float = 0.0
+    nu: float = 1e-6
+
+    def __post_init__(self):
+        _check("viscosity.length", self.length, strict=True)
+        _check("viscosity.alpha", self.alpha)
+        _check("viscosity.nu", self.nu)
+
+    def describe(self):
+        return (f"mixing-length viscosity, nu = {self.nu:g} + ({self.length:g} m)^2 |S| m^2/s"
+                + (f", artificial alpha = {self.alpha:g}" if self.alpha > 0.0 else ""))
 
 
 @dataclass(frozen=True)

@@ -68,7 +68,8 @@ from cases.scene import SCENES_DIR, SceneError, load_scene, validate
 BOUNDARY_KEYS = ["type", "q", "level", "wave", "wave.kind", "wave.amplitude", "wave.crest",
                  "wave.period"]
 NEARFIELD_KEYS = ["x", "dx", "top", "density", "viscosity", "viscosity.model",
-                  "viscosity.alpha", "viscosity.nu", "density_diffusion",
+                  "viscosity.alpha", "viscosity.beta", "viscosity.nu", "viscosity.length",
+                  "density_diffusion",
                   "density_diffusion.model", "density_diffusion.delta", "smoothing_ratio",
                   "kernel_gradient_correction", "kernel_gradient_correction.det_min",
                   "sound_speed", "cfl", "layers", "buffer_layers", "slip", "column_spacing", "settle"]

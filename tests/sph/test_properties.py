@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from sph import (BlowUp, DensityDiffusionFourtakas, DensityDiffusionMolteni,
-                 KernelGradientCorrection, ViscosityArtificial, ViscosityLaminar, WCSPH2D,
-                 column_state)
+                 DensityDiffusionAntuono, KernelGradientCorrection, ViscosityArtificial,
+                 ViscosityLaminar, ViscosityMixingLength, WCSPH2D, column_state)
 from sph import kernels as K
 
 G = 9.81
@@ -94,6 +94,9 @@ TERMS = {
     "laminar+molteni+kgc": dict(viscosity=ViscosityLaminar(1e-3),
                                 density_diffusion=DensityDiffusionMolteni(0.1),
                                 kernel_gradient_correction=KernelGradientCorrection()),
+    "mixing_length+antuono+kgc": dict(viscosity=ViscosityMixingLength(0.02, alpha=0.02),
+                                      density_diffusion=DensityDiffusionAntuono(0.1),
+                                      kernel_gradient_correction=KernelGradientCorrection()),
 }
 
 
