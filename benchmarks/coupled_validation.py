@@ -44,6 +44,7 @@ import argparse
 import json
 import math
 import sys
+import tomllib
 import time
 from pathlib import Path
 
@@ -387,15 +388,24 @@ def main(argv=None):
     p.add_argument("--save", default=None, help="solitary: write the gauge series to this .npz")
     p.add_argument("--filter-time", type=float, default=None,
                    help="the SPH side's measurement filter time, s (default: the scene's)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="solitary, regular: any other scene override, the value in TOML "
+                        "(e.g. --set 'nearfield.viscosity={model=\"mixing_length\", length=0.01}')")
     p.add_argument("--periods", type=int, default=10,
                    help="breaking_slope: the last N wave periods the statistics cover (default 10: "
                         "one ~33 s seiche period of the flume)")
     a = p.parse_args(argv)
+    sets = []
+    for item in a.set:
+        key, sep, val = item.partition("=")
+        if not sep:
+            sys.exit(f"--set {item!r}: expected KEY=VALUE")
+        sets.append((key.strip(), tomllib.loads(f"v = {val}")["v"]))
     if a.case == "solitary":
         solitary(a.dx, extra=_overrides(a, ("profile", "filter_time", "settle", "surface_offset",
-                                            "buffer_layers")), save=a.save)
+                                            "buffer_layers")) + sets, save=a.save)
     elif a.case == "regular":
-        regular(extra=_overrides(a, ("filter_time", "profile", "surface_offset", "buffer_layers")))
+        regular(extra=_overrides(a, ("filter_time", "profile", "surface_offset", "buffer_layers")) + sets)
     elif a.case == "breaking_slope":
         if not a.dirs:
             sys.exit("breaking_slope: give the run folder of coupled_breaking_slope")
