@@ -164,6 +164,17 @@ def _subtable(d, key, allowed):
     return t
 
 
+REQUIRED = object()
+# each viscosity model's keys with their defaults (REQUIRED: no default; None: optional, kept
+# only where given), and what its error messages say it takes
+VISCOSITY_MODELS = {
+    "artificial": ({"alpha": 0.01, "beta": None}, "alpha (and beta)"),
+    "laminar": ({"nu": 1e-6}, "nu (m^2/s)"),
+    "mixing_length": ({"length": REQUIRED, "alpha": 0.0, "nu": 1e-6},
+                      "length (m), alpha and nu"),
+}
+
+
 def _term_number(t, path, key, default, positive=False):
     if key not in t:
         return default
@@ -228,39 +239,28 @@ def validate_nearfield(d):
     if "viscosity" in d:
         t = _subtable(d, "viscosity", {"model", "alpha", "beta", "nu", "length"})
         model = t.get("model", "artificial")
-        if "length" in t and model != "mixing_length":
-            raise SceneError(f"nearfield.viscosity.length: belongs to model = \"mixing_length\"; "
-                             f"model = {model!r} does not take it")
-        if model == "artificial":
-            if "nu" in t:
-                raise SceneError("nearfield.viscosity.nu: belongs to model = \"laminar\"; "
-                                 "the artificial viscosity takes alpha")
-            spec["viscosity"] = {"model": "artificial",
-                                 "alpha": _term_number(t, "nearfield.viscosity", "alpha", 0.01)}
-            if "beta" in t:
-                spec["viscosity"]["beta"] = _term_number(t, "nearfield.viscosity", "beta", 0.0)
-        elif model == "laminar":
-            for key in ("alpha", "beta"):
-                if key in t:
-                    raise SceneError(f"nearfield.viscosity.{key}: belongs to model = \"artificial\"; "
-                                     "the laminar viscosity takes nu (m^2/s)")
-            spec["viscosity"] = {"model": "laminar",
-                                 "nu": _term_number(t, "nearfield.viscosity", "nu", 1e-6)}
-        elif model == "mixing_length":
-            if "beta" in t:
-                raise SceneError("nearfield.viscosity.beta: belongs to model = \"artificial\"; "
-                                 "the mixing-length viscosity takes length (m), alpha and nu")
-            if "length" not in t:
-                raise SceneError("nearfield.viscosity.length: required by model = \"mixing_length\" "
-                                 "(the mixing length in m, e.g. 0.1 of the breaking depth)")
-            spec["viscosity"] = {"model": "mixing_length",
-                                 "length": _term_number(t, "nearfield.viscosity", "length", None,
-                                                        positive=True),
-                                 "alpha": _term_number(t, "nearfield.viscosity", "alpha", 0.0),
-                                 "nu": _term_number(t, "nearfield.viscosity", "nu", 1e-6)}
-        else:
-            raise SceneError(f"nearfield.viscosity.model = {model!r}: allowed 'artificial', 'laminar', "
-                             f"'mixing_length'")
+        if not isinstance(model, str) or model not in VISCOSITY_MODELS:
+            raise SceneError(f"nearfield.viscosity.model = {model!r}: allowed "
+                             + ", ".join(repr(m) for m in VISCOSITY_MODELS))
+        keys, takes = VISCOSITY_MODELS[model]
+        for key in ("alpha", "beta", "nu", "length"):
+            if key in t and key not in keys:
+                owner = next(m for m, (k, _) in VISCOSITY_MODELS.items() if key in k)
+                raise SceneError(f"nearfield.viscosity.{key}: belongs to model = \"{owner}\"; "
+                                 f"model = {model!r} takes {takes}")
+        spec["viscosity"] = {"model": model}
+        for key, default in keys.items():
+            if default is REQUIRED:
+                if key not in t:
+                    raise SceneError(f"nearfield.viscosity.{key}: required by model = "
+                                     f"\"{model}\" (the mixing length in m, e.g. 0.1 of the "
+                                     f"breaking depth)")
+                spec["viscosity"][key] = _term_number(t, "nearfield.viscosity", key, None,
+                                                      positive=True)
+            elif default is not None or key in t:
+                # beta (default None) is kept only where given: its term is compiled out at 0
+                spec["viscosity"][key] = _term_number(t, "nearfield.viscosity", key,
+                                                      0.0 if default is None else default)
     if "density_diffusion" in d:
         t = _subtable(d, "density_diffusion", {"model", "delta"})
         model = t.get("model", "fourtakas")

@@ -864,8 +864,7 @@ class WCSPH2D:
         if threaded:
             numba.set_parallel_chunksize(chunksize)
         self._sort(P.n_used)
-        if self._eddy is not None:
-            self._numax = float(np.max(P.S[K.NUT, :P.n_used], initial=self._eddy[1]))
+        self._update_numax()
         self._vmax, self._amax = K.max_stats(self._stats, self.n_fluid)
         self._since_euler = 0 if euler else self._since_euler + 1
         self._dt_prev = dt
@@ -940,6 +939,12 @@ class WCSPH2D:
                 "scalars": np.array([self.time, np.nan if self._dt_prev is None else self._dt_prev,
                                      self._vmax, self._amax])}
 
+    def _update_numax(self):
+        """The largest particle viscosity of the mixing-length model (its step limit)."""
+        if self._eddy is not None:
+            P = self.particles
+            self._numax = float(np.max(P.S[K.NUT, :P.n_used], initial=self._eddy[1]))
+
     def load_state(self, state):
         P = self.particles
         counts = [int(v) for v in state["counts"]]
@@ -964,8 +969,7 @@ class WCSPH2D:
         self.steps, self._since_euler = steps, since
         t, dtp, vmax, amax = (float(v) for v in state["scalars"])
         self.time, self._vmax, self._amax = t, vmax, amax
-        if self._eddy is not None:
-            self._numax = float(np.max(P.S[K.NUT, :n], initial=self._eddy[1]))
+        self._update_numax()
         self._dt_prev = None if math.isnan(dtp) else dtp
         if "open" in state:
             o = np.asarray(state["open"], float).reshape(-1, 2)
