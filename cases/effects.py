@@ -287,10 +287,14 @@ def report_nearfield(scene, model):
         elif visc.get("model") == "mixing_length":
             ell = float(visc["length"])
             shear = u_max / max(depth, 1e-9)
-            lines.append(f"  mixing-length viscosity nu + ({ell:.3g} m)^2 |S|: {ell ** 2 * shear:.3g} m^2/s "
+            rate = "|omega|" if visc.get("rate") == "vorticity" else "|S|"
+            lines.append(f"  mixing-length viscosity nu + ({ell:.3g} m)^2 {rate}: {ell ** 2 * shear:.3g} m^2/s "
                          f"at the flow's shear u_max / depth = {shear:.3g} 1/s, "
                          f"{ell ** 2 * 10 * shear:.3g} m^2/s where it shears ten times faster "
                          f"(a roller, a bore's front)")
+            if rate == "|omega|":
+                lines.append("  from the vorticity: irrotational wave motion gets the molecular "
+                             "nu only")
             nu_art = float(visc.get("alpha", 0.0)) * c0 * d["h"] / 8.0
             if nu_art > 0:
                 lines.append(f"  with artificial viscosity alpha c0 h / 8 = {nu_art:.3g} m^2/s")

@@ -8,7 +8,7 @@ Keys of the contract (../shared/CASE_FORMAT.md):
 | ``dx`` | particle spacing (m, > 0, dividing the length into whole columns) |
 | ``top`` | optional ceiling above the highest bed point (m): the height of the side walls; default twice the largest initial depth plus the wall layers |
 | ``density`` | optional reference density rho0, default 1000 kg/m^3 |
-| ``viscosity`` | optional ``{model = "artificial", alpha = 0.01}`` (Monaghan 1992; the default model; ``beta``, default 0: its quadratic term beta mu^2, which acts where neighbours approach fast, as at a breaker's jet and bore front, and hardly in smooth flow) or ``{model = "laminar", nu = 1e-6}`` (Morris et al. 1997, m^2/s) or ``{model = "mixing_length", length, alpha = 0, nu = 1e-6}`` (an eddy viscosity nu + length^2 abs(S) from each particle's strain rate, Prandtl's mixing length / Smagorinsky 1963 with length in m, plus the artificial term at alpha: ``sph.ViscosityMixingLength``); absent: no viscous term |
+| ``viscosity`` | optional ``{model = "artificial", alpha = 0.01}`` (Monaghan 1992; the default model; ``beta``, default 0: its quadratic term beta mu^2, which acts where neighbours approach fast, as at a breaker's jet and bore front, and hardly in smooth flow) or ``{model = "laminar", nu = 1e-6}`` (Morris et al. 1997, m^2/s) or ``{model = "mixing_length", length, alpha = 0, nu = 1e-6, rate = "strain"}`` (an eddy viscosity nu + length^2 abs(S) from each particle's strain rate, Prandtl's mixing length / Smagorinsky 1963 with length in m, or with ``rate = "vorticity"`` nu + length^2 abs(omega) from its vorticity (Baldwin & Lomax 1978: none in irrotational wave motion), plus the artificial term at alpha: ``sph.ViscosityMixingLength``); absent: no viscous term |
 | ``density_diffusion`` | optional ``{model = "fourtakas", delta = 0.1}`` (delta-SPH without its hydrostatic part, Fourtakas et al. 2019; the default model), ``{model = "antuono", delta = 0.1}`` (without the pair's renormalised density gradients, Antuono et al. 2010: no packing under the kernel-gradient correction) or ``{model = "molteni", delta = 0.1}`` (Molteni & Colagrossi 2009); absent: none |
 | ``left``, ``right`` | ``{type = "wall"}``, ``{type = "open"}``, ``{type = "discharge", q, level}``, ``{type = "level", level}``, ``{type = "wave", wave = {kind = "solitary", amplitude, crest} or {kind = "sine", amplitude, period}}``: the far field's tables; an open side has a buffer zone of particles outside the region (issue 5) |
 
@@ -166,12 +166,14 @@ def _subtable(d, key, allowed):
 
 REQUIRED = object()
 # each viscosity model's keys with their defaults (REQUIRED: no default; None: optional, kept
-# only where given), and what its error messages say it takes
+# only where given; a tuple: the words allowed, the first the default), and what its error
+# messages say it takes
 VISCOSITY_MODELS = {
     "artificial": ({"alpha": 0.01, "beta": None}, "alpha (and beta)"),
     "laminar": ({"nu": 1e-6}, "nu (m^2/s)"),
-    "mixing_length": ({"length": REQUIRED, "alpha": 0.0, "nu": 1e-6},
-                      "length (m), alpha and nu"),
+    "mixing_length": ({"length": REQUIRED, "alpha": 0.0, "nu": 1e-6,
+                       "rate": ("strain", "vorticity")},
+                      "length (m), alpha, nu and rate"),
 }
 
 
@@ -237,13 +239,13 @@ def validate_nearfield(d):
             raise SceneError(f"nearfield.slip = {d['slip']!r}: allowed 'no-slip', 'free-slip'")
         spec["slip"] = d["slip"]
     if "viscosity" in d:
-        t = _subtable(d, "viscosity", {"model", "alpha", "beta", "nu", "length"})
+        t = _subtable(d, "viscosity", {"model", "alpha", "beta", "nu", "length", "rate"})
         model = t.get("model", "artificial")
         if not isinstance(model, str) or model not in VISCOSITY_MODELS:
             raise SceneError(f"nearfield.viscosity.model = {model!r}: allowed "
                              + ", ".join(repr(m) for m in VISCOSITY_MODELS))
         keys, takes = VISCOSITY_MODELS[model]
-        for key in ("alpha", "beta", "nu", "length"):
+        for key in ("alpha", "beta", "nu", "length", "rate"):
             if key in t and key not in keys:
                 owner = next(m for m, (k, _) in VISCOSITY_MODELS.items() if key in k)
                 raise SceneError(f"nearfield.viscosity.{key}: belongs to model = \"{owner}\"; "
@@ -257,6 +259,13 @@ def validate_nearfield(d):
                                      f"breaking depth)")
                 spec["viscosity"][key] = _term_number(t, "nearfield.viscosity", key, None,
                                                       positive=True)
+            elif isinstance(default, tuple):
+                # a choice among words, the first the default
+                v = t.get(key, default[0])
+                if v not in default:
+                    raise SceneError(f"nearfield.viscosity.{key} = {v!r}: allowed "
+                                     + ", ".join(repr(c) for c in default))
+                spec["viscosity"][key] = v
             elif default is not None or key in t:
                 # beta (default None) is kept only where given: its term is compiled out at 0
                 spec["viscosity"][key] = _term_number(t, "nearfield.viscosity", key,
@@ -473,7 +482,7 @@ def build_nearfield(scene):
         if v["model"] == "artificial":
             visc = ViscosityArtificial(v["alpha"], v.get("beta", 0.0))
         elif v["model"] == "mixing_length":
-            visc = ViscosityMixingLength(v["length"], v["alpha"], v["nu"])
+            visc = ViscosityMixingLength(v["length"], v["alpha"], v["nu"], v["rate"])
         else:
             visc = ViscosityLaminar(v["nu"])
     diff = None

@@ -483,9 +483,10 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
     ``delta`` density diffusion, ``hydro_dg`` = rho0 g / c0^2 for the
     hydrostatic correction of the diffusion (Fourtakas), ``renorm`` = rho0 g / c0^2
     for Antuono's renormalised-gradient correction instead (the buffer's
-    hydrostatic gradient; rows GRX, GRZ), ``eddy`` = (l^2, nu0) the mixing-length
-    viscosity nu_a = nu0 + l^2 |S_a| (row NUT: the last step's, used in this
-    step's viscous sums; this step's |S| written for the next), ``kgc_det_min`` the kernel-gradient
+    hydrostatic gradient; rows GRX, GRZ), ``eddy`` = (l^2, nu0, w) the mixing-length
+    viscosity nu_a = nu0 + l^2 |S_a| (w = 0) or nu0 + l^2 |omega_a| (w = 1; row
+    NUT: the last step's, used in this step's viscous sums; this step's rate
+    written for the next), ``kgc_det_min`` the kernel-gradient
     correction (its determinant threshold). ``euler`` selects the Euler step,
     ``dt_span`` = dt_{n-1} + dt_n the leapfrog span. Wall particles are copied
     unchanged. ``stats[0, t]``, ``stats[1, t]`` receive |v|^2 and |dv/dt|^2 of
@@ -639,8 +640,12 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
                 gxz = fcm * (vxx * axz + vxz * azz)
                 gzx = fcm * (vzx * axx + vzz * axz)
                 gzz = fcm * (vzx * axz + vzz * azz)
-                sxz = 0.5 * (gxz + gzx)
-                s_norm = math.sqrt(2.0 * (gxx * gxx + gzz * gzz + 2.0 * sxz * sxz))
+                if eddy[2] > 0.0:
+                    # the vorticity's magnitude |dw/dx - du/dz| instead
+                    s_norm = abs(gzx - gxz)
+                else:
+                    sxz = 0.5 * (gxz + gzx)
+                    s_norm = math.sqrt(2.0 * (gxx * gxx + gzz * gzz + 2.0 * sxz * sxz))
                 SW[NUT, a] = eddy[1] + eddy[0] * s_norm
             else:
                 SW[NUT, a] = S[NUT, a]

@@ -356,8 +356,10 @@ class WCSPH2D:
         self._alpha = (viscosity.alpha if isinstance(viscosity, ViscosityArtificial)
                        or (isinstance(viscosity, ViscosityMixingLength) and viscosity.alpha > 0.0)
                        else None)
-        # the mixing-length viscosity's (l^2, nu0); its per-particle nu in row NUT
-        self._eddy = ((viscosity.length ** 2, viscosity.nu)
+        # the mixing-length viscosity's (l^2, nu0, 1 from the vorticity / 0 from the strain
+        # rate); its per-particle nu in row NUT
+        self._eddy = ((viscosity.length ** 2, viscosity.nu,
+                       1.0 if viscosity.rate == "vorticity" else 0.0)
                       if isinstance(viscosity, ViscosityMixingLength) else None)
         self._numax = viscosity.nu if self._eddy is not None else 0.0
         # the quadratic term's coefficient 2 beta h^2 (kernels.force_and_update); None: not compiled

@@ -89,19 +89,29 @@ class ViscosityMixingLength:
     damps it where it shears. ``alpha`` (default 0: not compiled) adds
     Monaghan's artificial term, ``nu`` (default water's 1e-6) the molecular
     viscosity. The explicit step then keeps dt <= 0.125 h^2 / max nu_a.
+
+    ``rate = "vorticity"``: nu_a = nu + length^2 |omega_a| instead, omega =
+    dw/dx - du/dz (the mixing-length form of Baldwin & Lomax 1978, AIAA
+    78-257): a wave's irrotational orbital motion, which strains but does not
+    rotate, then gets only the molecular nu, and the viscosity acts where the
+    flow turns, in a breaker's roller and the bore behind it.
     """
 
     length: float
     alpha: float = 0.0
     nu: float = 1e-6
+    rate: str = "strain"
 
     def __post_init__(self):
         _check("viscosity.length", self.length, strict=True)
         _check("viscosity.alpha", self.alpha)
         _check("viscosity.nu", self.nu)
+        if self.rate not in ("strain", "vorticity"):
+            raise ValueError(f"viscosity.rate = {self.rate!r}: allowed 'strain', 'vorticity'")
 
     def describe(self):
-        return (f"mixing-length viscosity, nu = {self.nu:g} + ({self.length:g} m)^2 |S| m^2/s"
+        rate = "|S|" if self.rate == "strain" else "|omega|"
+        return (f"mixing-length viscosity, nu = {self.nu:g} + ({self.length:g} m)^2 {rate} m^2/s"
                 + (f", artificial alpha = {self.alpha:g}" if self.alpha > 0.0 else ""))
 
 

@@ -68,7 +68,7 @@ from cases.scene import SCENES_DIR, SceneError, load_scene, validate
 BOUNDARY_KEYS = ["type", "q", "level", "wave", "wave.kind", "wave.amplitude", "wave.crest",
                  "wave.period"]
 NEARFIELD_KEYS = ["x", "dx", "top", "density", "viscosity", "viscosity.model",
-                  "viscosity.alpha", "viscosity.beta", "viscosity.nu", "viscosity.length",
+                  "viscosity.alpha", "viscosity.beta", "viscosity.nu", "viscosity.length", "viscosity.rate",
                   "density_diffusion",
                   "density_diffusion.model", "density_diffusion.delta", "smoothing_ratio",
                   "kernel_gradient_correction", "kernel_gradient_correction.det_min",

@@ -9,10 +9,10 @@ from sph import KernelGradientCorrection, ViscosityMixingLength, WCSPH2D
 from sph import kernels as K
 
 
-def blob(field, length=0.01, nu=1e-6, kgc=True, dx=0.01):
+def blob(field, length=0.01, nu=1e-6, kgc=True, dx=0.01, rate="strain"):
     """A square lattice of fluid far from every wall, without gravity, moving as ``field(x, z)``."""
     m = WCSPH2D(0.0, 2.0, dx, surface=None, sound_speed=20.0, gravity=0.0, spare_capacity=2000,
-                top=2.0, viscosity=ViscosityMixingLength(length, nu=nu),
+                top=2.0, viscosity=ViscosityMixingLength(length, nu=nu, rate=rate),
                 kernel_gradient_correction=KernelGradientCorrection() if kgc else None)
     g = np.arange(-20, 21) * dx
     x, z = np.meshgrid(1.0 + g, 1.0 + g)
@@ -58,6 +58,27 @@ def test_the_viscosity_follows_the_strain_rate_of_a_linear_flow(name, field, s_n
     np.testing.assert_allclose(nu, expect, rtol=0, atol=tol)
 
 
+@pytest.mark.parametrize("name, field, omega", [
+    # simple shear u = g z: omega = dw/dx - du/dz = -g
+    ("shear", lambda x, z: (0.5 * z, 0.0 * z), 0.5),
+    # pure strain (irrotational, as a wave's orbital motion): no vorticity, nu0 only
+    ("strain", lambda x, z: (0.3 * x, -0.3 * z), 0.0),
+    # solid rotation u = -o z, w = o x: omega = 2 o
+    ("rotation", lambda x, z: (-0.4 * z, 0.4 * x), 0.8),
+])
+def test_the_vorticity_rate_follows_the_vorticity_of_a_linear_flow(name, field, omega):
+    # Given the same lattices with rate = "vorticity", When two pair loops have run
+    m = blob(field, kgc=True, rate="vorticity")
+    m.step(1e-7)
+    m.step(1e-7)
+    # Then the interior holds nu0 + l^2 |omega| of the analytic vorticity, to round-off (the
+    # corrected SPH gradient of a linear field is exact): the pure strain, which the strain
+    # rate gives 0.6 1/s, gets the molecular viscosity alone
+    nu = interior_nu(m, 0.2 - 3 * m.h)
+    assert nu.size > 100
+    np.testing.assert_allclose(nu, 1e-6 + 1e-4 * omega, rtol=0, atol=max(1e-10, 1e-10 * omega))
+
+
 def test_the_step_keeps_within_the_largest_viscositys_diffusion_limit():
     # Given a strongly sheared blob (|S| = 200 1/s) and a long mixing length (5 cm)
     m = blob(lambda x, z: (200.0 * z, 0.0 * z), length=0.05)
@@ -95,6 +116,9 @@ BASE = {"x": [0.0, 1.0], "dx": 0.01, "left": {"type": "wall"}, "right": {"type":
     ({"model": "mixing_length", "length": 0.01, "beta": 1.0}, "nearfield.viscosity.beta: belongs to"),
     ({"model": "artificial", "length": 0.01}, "nearfield.viscosity.length: belongs to"),
     ({"model": "mixing_length", "length": "1 cm"}, "nearfield.viscosity.length = '1 cm'"),
+    ({"model": "mixing_length", "length": 0.01, "rate": "shear"},
+     "nearfield.viscosity.rate = 'shear': allowed 'strain', 'vorticity'"),
+    ({"model": "artificial", "rate": "vorticity"}, "nearfield.viscosity.rate: belongs to"),
 ])
 def test_the_mixing_length_keys_are_checked(visc, message):
     with pytest.raises(SceneError, match=message.replace("(", r"\(").replace(".", r"\.")):
@@ -104,6 +128,12 @@ def test_the_mixing_length_keys_are_checked(visc, message):
 def test_the_mixing_length_keys_reach_the_model():
     spec = validate_nearfield(dict(BASE, viscosity={"model": "mixing_length", "length": 0.008,
                                                     "alpha": 0.02}))
-    assert spec["viscosity"] == {"model": "mixing_length", "length": 0.008, "alpha": 0.02, "nu": 1e-6}
+    assert spec["viscosity"] == {"model": "mixing_length", "length": 0.008, "alpha": 0.02,
+                                 "nu": 1e-6, "rate": "strain"}
+    spec = validate_nearfield(dict(BASE, viscosity={"model": "mixing_length", "length": 0.02,
+                                                    "rate": "vorticity"}))
+    assert spec["viscosity"]["rate"] == "vorticity"
     with pytest.raises(ValueError, match="viscosity.length"):
         ViscosityMixingLength(-1.0)
+    with pytest.raises(ValueError, match="viscosity.rate"):
+        ViscosityMixingLength(0.01, rate="omega")
