@@ -251,3 +251,41 @@ def test_nearfield_effects_report_checks_sound_speed_and_viscosity():
     scene = load_scene("sph_dam_break", [("nearfield.dx", 0.1), ("nearfield.sound_speed", 30.0)])
     text = "\n".join(report(scene, build(scene)))
     assert "TOO LOW" in text and "sound_speed >= 62.6" in text
+
+
+def test_hansen_svendsen_far_field_brings_the_laboratory_wave_to_the_interface():
+    # Given the shipped Hansen & Svendsen scene's far field on its own, its landward end cut
+    # open at the interface (x = 7.0 m: no beach, nothing reflected), run 45 s (the wave train
+    # is steady at the interface from ~20 s), H over the last 10 periods at the laboratory's
+    # gauges seaward of the interface
+    from cases.build import build_farfield
+    from cases.scene import UNSET
+    data = np.loadtxt(ref.data_file("breaking_slope_hansen_svendsen_1979/ht_setup_031041.txt"))
+    xs, H_lab = data[data[:, 0] < 7.0, 0], data[data[:, 0] < 7.0, 1]
+    scene = load_scene("coupled_breaking_slope", [("nearfield", UNSET),
+                                                  ("farfield.right", {"type": "open"}),
+                                                  ("output.gauges", [])])
+    model = build_farfield(scene)
+    T, t_end = 3.33, 45.0
+    ts, es = [], []
+    while model.time < t_end - 1e-9:
+        model.step(min(model.max_dt(), t_end - model.time))
+        if model.time > t_end - 10 * T - 0.1:
+            ts.append(model.time)
+            es.append(model.eta_at(xs))
+    t, e = np.array(ts), np.array(es)
+    H = np.mean([np.ptp(e[(t > t_end - (p + 1) * T) & (t <= t_end - p * T)], axis=0)
+                 for p in range(10)], axis=0)
+    err = H / H_lab - 1.0
+    first = xs < 2.0
+    # Then over the first 2 m of the slope (8 gauges, still depth 0.36-0.30 m) the generated
+    # wave's mean H is the laboratory's within 1.5 % (the scene's amplitude is set to it: the
+    # laboratory's H swings by +-2.5 % from gauge to gauge there, its toe gauge 0.0411 m the
+    # highest; measured +0.1 %, and +3.7 % with the toe's H = 0.041 m generated instead)
+    assert abs(err[first].mean()) < 0.015, err[first]
+    # and the SGN far field shoals it as the laboratory measured up to the interface: mean H
+    # over the 16 gauges at 2.2-6.8 m (still depth 0.30-0.16 m, H / h up to 0.34) within 3 %
+    # (measured +1.4 %; single gauges -3 ... +7 %, the wave's free harmonics beating against
+    # the bound ones as along the laboratory's gauges), every gauge within 10 %
+    assert abs(err[~first].mean()) < 0.03, err[~first]
+    assert np.all(np.abs(err) < 0.10), err
