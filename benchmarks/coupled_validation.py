@@ -44,7 +44,6 @@ import argparse
 import json
 import math
 import sys
-import tomllib
 import time
 from pathlib import Path
 
@@ -395,12 +394,11 @@ def main(argv=None):
                    help="breaking_slope: the last N wave periods the statistics cover (default 10: "
                         "one ~33 s seiche period of the flume)")
     a = p.parse_args(argv)
-    sets = []
-    for item in a.set:
-        key, sep, val = item.partition("=")
-        if not sep:
-            sys.exit(f"--set {item!r}: expected KEY=VALUE")
-        sets.append((key.strip(), tomllib.loads(f"v = {val}")["v"]))
+    from cases.scene import SceneError, parse_override  # the CLI's own --set parser
+    try:
+        sets = [parse_override(item) for item in a.set]
+    except SceneError as e:
+        sys.exit(str(e))
     if a.case == "solitary":
         solitary(a.dx, extra=_overrides(a, ("profile", "filter_time", "settle", "surface_offset",
                                             "buffer_layers")) + sets, save=a.save)

@@ -172,6 +172,8 @@ VISCOSITY_MODELS = {
     "artificial": ({"alpha": 0.01, "beta": None}, "alpha (and beta)"),
     "laminar": ({"nu": 1e-6}, "nu (m^2/s)"),
     "mixing_length": ({"length": REQUIRED, "alpha": 0.0, "nu": 1e-6,
+                       # sph.ViscosityMixingLength.RATES (not imported here: the scene
+                       # loader stays free of numba)
                        "rate": ("strain", "vorticity")},
                       "length (m), alpha, nu and rate"),
 }

@@ -101,13 +101,15 @@ class ViscosityMixingLength:
     alpha: float = 0.0
     nu: float = 1e-6
     rate: str = "strain"
+    RATES = ("strain", "vorticity")  # the rates nu can follow, the first the default
 
     def __post_init__(self):
         _check("viscosity.length", self.length, strict=True)
         _check("viscosity.alpha", self.alpha)
         _check("viscosity.nu", self.nu)
-        if self.rate not in ("strain", "vorticity"):
-            raise ValueError(f"viscosity.rate = {self.rate!r}: allowed 'strain', 'vorticity'")
+        if self.rate not in self.RATES:
+            raise ValueError(f"viscosity.rate = {self.rate!r}: allowed "
+                             + ", ".join(repr(r) for r in self.RATES))
 
     def describe(self):
         rate = "|S|" if self.rate == "strain" else "|omega|"
