@@ -281,6 +281,13 @@ def report_nearfield(scene, model):
                     lines.append("  no-slip walls: this viscosity acts as bed friction on thin "
                                  "swash (runup falls as alpha grows); slip = \"free-slip\" "
                                  "for frictionless comparisons")
+        elif visc.get("model") == "breaking":
+            a0, a1 = float(visc.get("alpha", 0.02)), float(visc.get("alpha_broken", 0.0))
+            onset, memory = float(visc.get("onset", 1.0)), float(visc.get("memory", 1.0))
+            lines.append(f"  artificial viscosity with a breaking switch: alpha c0 h / 8 = "
+                         f"{a0 * c0 * d['h'] / 8.0:.3g} m^2/s, {a1 * c0 * d['h'] / 8.0:.3g} m^2/s "
+                         f"(alpha {a1:g}) on water that has broken (|u| >= {onset:g} sqrt(g d), the "
+                         f"still depth d under it), for an e-folding {memory:g} s after")
         elif visc.get("model") == "laminar":
             nu = float(visc.get("nu", NU_WATER))
             lines.append(f"  laminar viscosity nu = {nu:.3g} m^2/s ({nu / NU_WATER:.3g} nu_water)")

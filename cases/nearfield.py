@@ -8,7 +8,7 @@ Keys of the contract (../shared/CASE_FORMAT.md):
 | ``dx`` | particle spacing (m, > 0, dividing the length into whole columns) |
 | ``top`` | optional ceiling above the highest bed point (m): the height of the side walls; default twice the largest initial depth plus the wall layers |
 | ``density`` | optional reference density rho0, default 1000 kg/m^3 |
-| ``viscosity`` | optional ``{model = "artificial", alpha = 0.01}`` (Monaghan 1992; the default model; ``beta``, default 0: its quadratic term beta mu^2, which acts where neighbours approach fast, as at a breaker's jet and bore front, and hardly in smooth flow) or ``{model = "laminar", nu = 1e-6}`` (Morris et al. 1997, m^2/s) or ``{model = "mixing_length", length, alpha = 0, nu = 1e-6, rate = "strain"}`` (an eddy viscosity nu + length^2 abs(S) from each particle's strain rate, Prandtl's mixing length / Smagorinsky 1963 with length in m, or with ``rate = "vorticity"`` nu + length^2 abs(omega) from its vorticity (Baldwin & Lomax 1978: none in irrotational wave motion), plus the artificial term at alpha: ``sph.ViscosityMixingLength``); absent: no viscous term |
+| ``viscosity`` | optional ``{model = "artificial", alpha = 0.01}`` (Monaghan 1992; the default model; ``beta``, default 0: its quadratic term beta mu^2, which acts where neighbours approach fast, as at a breaker's jet and bore front, and hardly in smooth flow) or ``{model = "laminar", nu = 1e-6}`` (Morris et al. 1997, m^2/s) or ``{model = "mixing_length", length, alpha = 0, nu = 1e-6, rate = "strain"}`` (an eddy viscosity nu + length^2 abs(S) from each particle's strain rate, Prandtl's mixing length / Smagorinsky 1963 with length in m, or with ``rate = "vorticity"`` nu + length^2 abs(omega) from its vorticity (Baldwin & Lomax 1978: none in irrotational wave motion), plus the artificial term at alpha: ``sph.ViscosityMixingLength``) or ``{model = "breaking", alpha = 0.02, alpha_broken, onset = 1.0, memory = 1.0}`` (the artificial term at alpha, at alpha_broken on water that has broken: a particle whose speed reaches onset sqrt(g d), d the still depth under it, carries a breaker marker that fades over ``memory`` seconds: ``sph.ViscosityBreaking``); absent: no viscous term |
 | ``density_diffusion`` | optional ``{model = "fourtakas", delta = 0.1}`` (delta-SPH without its hydrostatic part, Fourtakas et al. 2019; the default model), ``{model = "antuono", delta = 0.1}`` (without the pair's renormalised density gradients, Antuono et al. 2010: no packing under the kernel-gradient correction) or ``{model = "molteni", delta = 0.1}`` (Molteni & Colagrossi 2009); absent: none |
 | ``left``, ``right`` | ``{type = "wall"}``, ``{type = "open"}``, ``{type = "discharge", q, level}``, ``{type = "level", level}``, ``{type = "wave", wave = {kind = "solitary", amplitude, crest} or {kind = "sine", amplitude, period}}``: the far field's tables; an open side has a buffer zone of particles outside the region (issue 5) |
 
@@ -176,7 +176,16 @@ VISCOSITY_MODELS = {
                        # loader stays free of numba)
                        "rate": ("strain", "vorticity")},
                       "length (m), alpha, nu and rate"),
+    "breaking": ({"alpha": 0.02, "alpha_broken": REQUIRED, "onset": 1.0, "memory": 1.0},
+                 "alpha, alpha_broken, onset and memory (s)"),
 }
+
+
+# the viscosity keys that must be > 0 (the others >= 0): the breaking switch's base alpha
+# (alpha_broken is read as its multiple), the criterion's speed ratio and the marker's memory (s)
+POSITIVE_TERMS = {("breaking", "alpha"), ("breaking", "onset"), ("breaking", "memory")}
+REQUIRED_HINTS = {"length": "the mixing length in m, e.g. 0.1 of the breaking depth",
+                  "alpha_broken": "the artificial viscosity's alpha on broken water, e.g. 0.1"}
 
 
 def _term_number(t, path, key, default, positive=False):
@@ -241,14 +250,15 @@ def validate_nearfield(d):
             raise SceneError(f"nearfield.slip = {d['slip']!r}: allowed 'no-slip', 'free-slip'")
         spec["slip"] = d["slip"]
     if "viscosity" in d:
-        t = _subtable(d, "viscosity", {"model", "alpha", "beta", "nu", "length", "rate"})
+        t = _subtable(d, "viscosity", {"model", *(k for keys, _ in VISCOSITY_MODELS.values()
+                                                   for k in keys)})
         model = t.get("model", "artificial")
         if not isinstance(model, str) or model not in VISCOSITY_MODELS:
             raise SceneError(f"nearfield.viscosity.model = {model!r}: allowed "
                              + ", ".join(repr(m) for m in VISCOSITY_MODELS))
         keys, takes = VISCOSITY_MODELS[model]
-        for key in ("alpha", "beta", "nu", "length", "rate"):
-            if key in t and key not in keys:
+        for key in t:
+            if key != "model" and key not in keys:
                 owner = next(m for m, (k, _) in VISCOSITY_MODELS.items() if key in k)
                 raise SceneError(f"nearfield.viscosity.{key}: belongs to model = \"{owner}\"; "
                                  f"model = {model!r} takes {takes}")
@@ -257,8 +267,7 @@ def validate_nearfield(d):
             if default is REQUIRED:
                 if key not in t:
                     raise SceneError(f"nearfield.viscosity.{key}: required by model = "
-                                     f"\"{model}\" (the mixing length in m, e.g. 0.1 of the "
-                                     f"breaking depth)")
+                                     f"\"{model}\" ({REQUIRED_HINTS[key]})")
                 spec["viscosity"][key] = _term_number(t, "nearfield.viscosity", key, None,
                                                       positive=True)
             elif isinstance(default, tuple):
@@ -271,7 +280,8 @@ def validate_nearfield(d):
             elif default is not None or key in t:
                 # beta (default None) is kept only where given: its term is compiled out at 0
                 spec["viscosity"][key] = _term_number(t, "nearfield.viscosity", key,
-                                                      0.0 if default is None else default)
+                                                      0.0 if default is None else default,
+                                                      positive=(model, key) in POSITIVE_TERMS)
     if "density_diffusion" in d:
         t = _subtable(d, "density_diffusion", {"model", "delta"})
         model = t.get("model", "fourtakas")
@@ -449,8 +459,8 @@ def build_nearfield(scene):
     """The SPH near field of a validated scene, in its initial state."""
     from sph import (DensityDiffusionAntuono, DensityDiffusionFourtakas, DensityDiffusionMolteni,
                      KernelGradientCorrection,
-                     OpenBoundary, ViscosityArtificial, ViscosityLaminar, ViscosityMixingLength,
-                     WCSPH2D)
+                     OpenBoundary, ViscosityArtificial, ViscosityBreaking, ViscosityLaminar,
+                     ViscosityMixingLength, WCSPH2D)
 
     spec = validate_nearfield(scene.nearfield)
     x0, x1 = spec["x"]
@@ -485,6 +495,11 @@ def build_nearfield(scene):
             visc = ViscosityArtificial(v["alpha"], v.get("beta", 0.0))
         elif v["model"] == "mixing_length":
             visc = ViscosityMixingLength(v["length"], v["alpha"], v["nu"], v["rate"])
+        elif v["model"] == "breaking":
+            # the criterion's still depth from the initial surface's highest point in the region
+            visc = ViscosityBreaking(v["alpha"], v["alpha_broken"], v["onset"], v["memory"],
+                                     level=float(np.max(np.where(depth > 0, surface(xc), -np.inf)))
+                                     if np.any(depth > 0) else None)
         else:
             visc = ViscosityLaminar(v["nu"])
     diff = None

@@ -16,9 +16,9 @@ from .model import BlowUp, Columns, WCSPH2D, column_state
 from .particles import CapacityError, Particles
 from .terms import (DensityDiffusionAntuono, DensityDiffusionFourtakas, DensityDiffusionMolteni,
                     KernelGradientCorrection,
-                    OpenBoundary, ViscosityArtificial, ViscosityLaminar, ViscosityMixingLength, Wall)
+                    OpenBoundary, ViscosityArtificial, ViscosityBreaking, ViscosityLaminar, ViscosityMixingLength, Wall)
 
 __all__ = ["BlowUp", "Columns", "WCSPH2D", "column_state", "CapacityError", "Particles",
            "DensityDiffusionAntuono", "DensityDiffusionFourtakas", "DensityDiffusionMolteni",
            "KernelGradientCorrection",
-           "OpenBoundary", "ViscosityArtificial", "ViscosityLaminar", "ViscosityMixingLength", "Wall"]
+           "OpenBoundary", "ViscosityArtificial", "ViscosityBreaking", "ViscosityLaminar", "ViscosityMixingLength", "Wall"]

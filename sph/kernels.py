@@ -93,7 +93,8 @@ KIND_NAMES = ("fluid", "wall", "buffer", "free")
 
 # state rows; the first NV_WORK are carried from step to step
 # (GRX, GRZ: the renormalised density gradient of the last step, Antuono's diffusion only)
-# (NUT: the particle's kinematic viscosity of the last step, the mixing-length model only)
+# (NUT: the particle's kinematic viscosity of the last step, the mixing-length model only, or
+#  its breaker marker B in [0, 1], the breaking switch's; 0 on a new particle)
 X, Z, U, W, RHO, U1, W1, RHO1, ADX, ADZ, DD, LXX, LXZ, LZZ, GRX, GRZ, NUT = range(17)
 NV_WORK = 17
 P, PR, IRHO = 17, 18, 19  # pressure, p/rho^2 and 1/rho, derived each step
@@ -307,7 +308,7 @@ def wall_pressure(S, kind, pid, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx,
 def _pair_sums(xa, za, ua, wa, rhoa, irhoa, pra, ix, iz, x, z, u, w, rho, pr, irho, lxx, lxz, lzz,
                kind, cell_start, ncx, ncz, reach, supp2, q2c, eta2, visc_coef, alpha, nu, delta,
                hydro_dg, kgc_det_min, moment, wall_visc, beta_coef, renorm, grx, grz, gxa, gza,
-               eddy, nut, nua):
+               eddy, nut, nua, brk):
     """The gather sums of one fluid particle over its neighbours (``force_and_update``).
 
     Returns (acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz, gsx, gsz,
@@ -322,7 +323,9 @@ def _pair_sums(xa, za, ua, wa, rhoa, irhoa, pra, ix, iz, x, z, u, w, rho, pr, ir
     None; ``eddy`` not None: the mixing-length viscosity, with the neighbours'
     viscosities ``nut`` and the particle's ``nua``, and the velocity gradient's
     sums vxx = sum_b (u_a - u_b) F dx / rho_b, vxz (u, dz), vzx (w, dx), vzz (w, dz)
-    over the neighbours the viscous terms see): None or not at each call site, so every combination compiles to
+    over the neighbours the viscous terms see; ``brk`` not None: the breaking
+    switch, the artificial term scaled by 1 + brk[0] (B_a + B_b), the neighbours'
+    breaker markers B in ``nut`` and the particle's in ``nua``): None or not at each call site, so every combination compiles to
     its own loop without those branches. Candidates are the contiguous index
     ranges of 2 reach + 1 cells of each cell row; the index runs unsigned
     (numba then skips the negative-index wraparound of every array access).
@@ -381,6 +384,9 @@ def _pair_sums(xa, za, ua, wa, rhoa, irhoa, pra, ix, iz, x, z, u, w, rho, pr, ir
                     pi_ab = visc_coef * mu
                     if beta_coef is not None:
                         pi_ab += beta_coef * mu * mu
+                    if brk is not None:
+                        # the breaking switch: alpha + (alpha_broken - alpha) (B_a + B_b) / 2
+                        pi_ab *= 1.0 + brk[0] * (nua + (nut[b] if kind[b] == FLUID else nua))
                     pi_ab *= f / (rhoa + rho[b])
                     adx += pi_ab * dx
                     adz += pi_ab * dz
@@ -453,7 +459,7 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
                      stats, gx0, gz0, inv_cs, ncx, ncz, reach, h, m, g, c0, dt, dt_span, euler,
                      alpha, nu, delta, hydro_dg, kgc_det_min, kgc_update, wall_viscosity,
                      contact, contact_top, bed_x0, bed_dx, bed_z, x_left, x_right, beta_coef=None,
-                     renorm=None, eddy=None):
+                     renorm=None, eddy=None, brk=None):
     """One pair loop over the fluid (gather form) and the Verlet update, written to the work arrays.
 
     Wall contact safeguard (``contact`` > 0, m; the model passes dx/5): a fluid
@@ -486,7 +492,11 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
     hydrostatic gradient; rows GRX, GRZ), ``eddy`` = (l^2, nu0, w) the mixing-length
     viscosity nu_a = nu0 + l^2 |S_a| (w = 0) or nu0 + l^2 |omega_a| (w = 1; row
     NUT: the last step's, used in this step's viscous sums; this step's rate
-    written for the next), ``kgc_det_min`` the kernel-gradient
+    written for the next), ``brk`` = (r, kappa^2 g, level, d_min, memory) the
+    breaking switch of the artificial viscosity (row NUT holds each particle's
+    breaker marker B: 1 where |u_a| >= kappa sqrt(g max(level - z_b(x_a), d_min)),
+    else the last step's B times exp(-dt / memory); the pair's alpha scaled by
+    1 + r (B_a + B_b), r = (alpha_broken / alpha - 1) / 2), ``kgc_det_min`` the kernel-gradient
     correction (its determinant threshold). ``euler`` selects the Euler step,
     ``dt_span`` = dt_{n-1} + dt_n the leapfrog span. Wall particles are copied
     unchanged. ``stats[0, t]``, ``stats[1, t]`` receive |v|^2 and |dv/dt|^2 of
@@ -526,6 +536,9 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
         visc_coef = -alpha * c0 * h * 2.0
     moment = kgc_det_min is not None and kgc_update
     fcm = fc * m
+    decay = 1.0
+    if brk is not None:
+        decay = math.exp(-dt / brk[4])
     chunk = 64
     n_chunks = (nf + chunk - 1) // chunk
     for ch in prange(n_chunks):
@@ -559,26 +572,26 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
                                       irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
                                       q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
                                       1, 1, beta_coef, renorm, grx, grz,
-                                      S[GRX, a], S[GRZ, a], eddy, nut, nut[a])
+                                      S[GRX, a], S[GRZ, a], eddy, nut, nut[a], brk)
                 else:
                     sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
                                       irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
                                       q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
                                       1, None, beta_coef, renorm, grx, grz,
-                                      S[GRX, a], S[GRZ, a], eddy, nut, nut[a])
+                                      S[GRX, a], S[GRZ, a], eddy, nut, nut[a], brk)
             else:
                 if wall_viscosity:
                     sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
                                       irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
                                       q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
                                       None, 1, beta_coef, renorm, grx, grz,
-                                      S[GRX, a], S[GRZ, a], eddy, nut, nut[a])
+                                      S[GRX, a], S[GRZ, a], eddy, nut, nut[a], brk)
                 else:
                     sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
                                       irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
                                       q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
                                       None, None, beta_coef, renorm, grx, grz,
-                                      S[GRX, a], S[GRZ, a], eddy, nut, nut[a])
+                                      S[GRX, a], S[GRZ, a], eddy, nut, nut[a], brk)
             acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz, gsx, gsz, vxx, vxz, vzx, vzz = sums
             axx = lxx[a]
             axz = lxz[a]
@@ -647,6 +660,14 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
                     sxz = 0.5 * (gxz + gzx)
                     s_norm = math.sqrt(2.0 * (gxx * gxx + gzz * gzz + 2.0 * sxz * sxz))
                 SW[NUT, a] = eddy[1] + eddy[0] * s_norm
+            elif brk is not None:
+                # the kinematic breaking criterion (the particle outruns the long-wave
+                # speed of the still depth under it), remembered along the particle's path
+                d_loc = max(brk[2] - bed_and_slope(xa, bed_x0, bed_dx, bed_z)[0], brk[3])
+                if un * un >= brk[1] * d_loc:
+                    SW[NUT, a] = 1.0
+                else:
+                    SW[NUT, a] = S[NUT, a] * decay
             else:
                 SW[NUT, a] = S[NUT, a]
             if kgc_det_min is not None:

@@ -31,7 +31,8 @@ from .particles import Particles
 from . import openbc as OB
 from .terms import (DensityDiffusionAntuono, DensityDiffusionFourtakas, DensityDiffusionMolteni,
                     KernelGradientCorrection,
-                    OpenBoundary, ViscosityArtificial, ViscosityLaminar, ViscosityMixingLength, Wall)
+                    OpenBoundary, ViscosityArtificial, ViscosityBreaking, ViscosityLaminar,
+                    ViscosityMixingLength, Wall)
 
 Columns = namedtuple("Columns", "x eta depth u")
 
@@ -96,7 +97,7 @@ class WCSPH2D:
         and, with laminar viscosity, dt <= 0.125 h^2 / nu (Monaghan 1992;
         Morris et al. 1997; the mixing-length model: its largest nu of the
         last step).
-    viscosity : ViscosityArtificial, ViscosityLaminar, ViscosityMixingLength or None
+    viscosity : ViscosityArtificial, ViscosityBreaking, ViscosityLaminar, ViscosityMixingLength or None
     density_diffusion : DensityDiffusionFourtakas, DensityDiffusionAntuono, DensityDiffusionMolteni or None
     kernel_gradient_correction : KernelGradientCorrection or None
     left, right : Wall or OpenBoundary
@@ -154,9 +155,9 @@ class WCSPH2D:
         if ncol < 1 or abs(ncol * dx - (x_end - x_start)) > 1e-6 * dx:
             raise ValueError(f"particle_spacing = {dx:g} does not divide the length "
                              f"{x_end - x_start:g} m into whole columns")
-        if viscosity is not None and not isinstance(viscosity, (ViscosityArtificial, ViscosityLaminar,
-                                                                ViscosityMixingLength)):
-            raise TypeError("viscosity must be ViscosityArtificial, ViscosityLaminar, "
+        if viscosity is not None and not isinstance(viscosity, (ViscosityArtificial, ViscosityBreaking,
+                                                                ViscosityLaminar, ViscosityMixingLength)):
+            raise TypeError("viscosity must be ViscosityArtificial, ViscosityBreaking, ViscosityLaminar, "
                             "ViscosityMixingLength or None")
         if density_diffusion is not None and not isinstance(
                 density_diffusion, (DensityDiffusionMolteni, DensityDiffusionFourtakas,
@@ -353,7 +354,7 @@ class WCSPH2D:
         self.n_wall = 0
 
         # ---------------------------------------------------------- term arguments (None = absent)
-        self._alpha = (viscosity.alpha if isinstance(viscosity, ViscosityArtificial)
+        self._alpha = (viscosity.alpha if isinstance(viscosity, (ViscosityArtificial, ViscosityBreaking))
                        or (isinstance(viscosity, ViscosityMixingLength) and viscosity.alpha > 0.0)
                        else None)
         # the mixing-length viscosity's (l^2, nu0, 1 from the vorticity / 0 from the strain
@@ -362,6 +363,16 @@ class WCSPH2D:
                        1.0 if viscosity.rate == "vorticity" else 0.0)
                       if isinstance(viscosity, ViscosityMixingLength) else None)
         self._numax = viscosity.nu if self._eddy is not None else 0.0
+        # the breaking switch's (r, onset^2 g, still level, least depth dx, memory); each
+        # particle's breaker marker in row NUT (0: unbroken, as every new particle starts)
+        self._brk = None
+        if isinstance(viscosity, ViscosityBreaking):
+            level = viscosity.level
+            if level is None:
+                wet0 = eta0 > zb_c
+                level = float(np.max(eta0[wet0])) if np.any(wet0) else 0.0
+            self._brk = (0.5 * (viscosity.alpha_broken / viscosity.alpha - 1.0),
+                         viscosity.onset ** 2 * self.g, float(level), dx, viscosity.memory)
         # the quadratic term's coefficient 2 beta h^2 (kernels.force_and_update); None: not compiled
         self._beta_coef = (2.0 * viscosity.beta * self.h ** 2
                            if isinstance(viscosity, ViscosityArtificial) and viscosity.beta > 0.0 else None)
@@ -862,7 +873,7 @@ class WCSPH2D:
                            *self._grid(), self.h, self.mass, self.g, self.c0, dt, span, euler,
                            self._alpha, self._nu, self._delta, self._hydro_dg, self._kgc,
                            kgc_update, self.wall_viscosity, *self.contact_args(), self._beta_coef,
-                           self._renorm, self._eddy)
+                           self._renorm, self._eddy, self._brk)
         if threaded:
             numba.set_parallel_chunksize(chunksize)
         self._sort(P.n_used)
@@ -1240,6 +1251,9 @@ class WCSPH2D:
                 **({"pnu": ("particle", per_particle(K.NUT), {
                     "units": "m2 s-1", "long_name": "particle kinematic viscosity (mixing-length model)"})}
                    if self._eddy is not None else {}),
+                **({"pbroken": ("particle", per_particle(K.NUT), {
+                    "units": "1", "long_name": "particle breaker marker (breaking switch: 1 broken "
+                    "this step, decaying after)"})} if self._brk is not None else {}),
             },
             coords={"xs": xs, "particle": part, "time": self.time},
         )

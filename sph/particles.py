@@ -91,6 +91,7 @@ class Particles:
         S[K.LZZ, sl] = 1.0
         S[K.GRX, sl] = 0.0
         S[K.GRZ, sl] = 0.0
+        S[K.NUT, sl] = 0.0
         S[K.P, sl] = 0.0
         S[K.PR, sl] = 0.0
         S[K.IRHO, sl] = 1.0 / S[K.RHO, sl]

@@ -11,6 +11,7 @@ pair when present; ``benchmarks/sph_throughput.py`` measures it.
 | ``ViscosityArtificial(alpha, beta)`` | Pi_ab = (-alpha c0 mu_ab + beta mu_ab^2) / rho_bar on approaching pairs | Monaghan 1992 | ~10 flops/pair (+3 with beta) | violent flows (dam break): stabilises, alpha 0.01-0.1; beta: breakers |
 | ``ViscosityLaminar(nu)`` | Morris et al. 1997 laminar stress, nu in m^2/s | Morris, Fox & Zhu 1997 | ~12 flops/pair, adds the limit dt <= 0.125 h^2/nu | physical viscosity, low Reynolds numbers |
 | ``ViscosityMixingLength(length, alpha, nu)`` | nu_a = nu + length^2 abs(S_a) per particle (the strain rate's norm, lagged a step) in the Morris operator, plus the artificial term at alpha | Prandtl 1925; Smagorinsky 1963; Dalrymple & Rogers 2006 | ~25 flops/pair, 1 state row, adds dt <= 0.125 h^2 / max nu | breaking waves: the viscosity where the flow shears (a roller, a bore), little in a shoaling wave |
+| ``ViscosityBreaking(alpha, alpha_broken, onset, memory)`` | the artificial term at alpha, raised to alpha_broken on particles that have broken: abs(u_a) >= onset sqrt(g d) (d the still depth under the particle), remembered along the path with an e-folding time ``memory`` | kinematic breaking criterion (e.g. Perlin, Choi & Tian 2013); the breaker's Lagrangian marker: a roller's turbulence carried with the water | ~12 flops/pair, 1 state row | breaking waves: a low alpha keeps the shoaling wave, the broken water loses its energy |
 | ``DensityDiffusionMolteni(delta)`` | delta-SPH, 2 delta h c0 sum (rho_b - rho_a) F V_b | Molteni & Colagrossi 2009 | ~6 flops/pair | smooth pressure; biased at rest (diffuses the hydrostatic density gradient) |
 | ``DensityDiffusionFourtakas(delta)`` | the same minus the hydrostatic density difference of the pair | Fourtakas et al. 2019 | ~8 flops/pair | the default: unbiased in hydrostatics |
 | ``DensityDiffusionAntuono(delta)`` | the same minus the pair's renormalised density gradients (lagged a step) | Antuono et al. 2010 | ~14 flops/pair, 2 state rows | unbiased on any linear density field, at the free surface too: no packing with the kernel-gradient correction |
@@ -115,6 +116,46 @@ class ViscosityMixingLength:
         rate = "|S|" if self.rate == "strain" else "|omega|"
         return (f"mixing-length viscosity, nu = {self.nu:g} + ({self.length:g} m)^2 {rate} m^2/s"
                 + (f", artificial alpha = {self.alpha:g}" if self.alpha > 0.0 else ""))
+
+
+@dataclass(frozen=True)
+class ViscosityBreaking:
+    """Monaghan's artificial viscosity with a breaking switch: alpha, alpha_broken where broken.
+
+    Each fluid particle carries a breaker marker B (row NUT): 1 in a step whose
+    new velocity meets the kinematic breaking criterion |u_a| >= onset
+    sqrt(g d), d = level - z_b(x_a) the still depth under it (at least dx),
+    otherwise the last step's B times exp(-dt / memory). A pair's artificial
+    viscosity is alpha + (alpha_broken - alpha) (B_a + B_b) / 2. The
+    criterion is the kinematic one of breaking (the crest's water overtakes the
+    wave; Perlin, Choi & Tian 2013, Annu. Rev. Fluid Mech. 45,
+    doi:10.1146/annurev-fluid-011212-140721, review it): in shallow water the
+    long-wave speed sqrt(g d) stands for the crest speed. The marker travels with
+    the particle: water that has gone through a roller keeps dissipating for
+    ``memory`` seconds, the decay of a bore's turbulence behind its front, while
+    the shoaling wave, whose particles move at ~0.2-0.6 sqrt(g d) on Hansen &
+    Svendsen's slope, keeps the low alpha. ``level`` (m): the still level d is
+    measured from; None: the initial surface's highest point in the region.
+    """
+
+    alpha: float = 0.02
+    alpha_broken: float = 0.1
+    onset: float = 1.0
+    memory: float = 1.0
+    level: float = None
+
+    def __post_init__(self):
+        _check("viscosity.alpha", self.alpha, strict=True)
+        _check("viscosity.alpha_broken", self.alpha_broken)
+        _check("viscosity.onset", self.onset, strict=True)
+        _check("viscosity.memory", self.memory, strict=True)
+        if self.level is not None and not math.isfinite(self.level):
+            raise ValueError(f"viscosity.level = {self.level!r}: must be a finite number or None")
+
+    def describe(self):
+        return (f"artificial viscosity (Monaghan 1992), alpha = {self.alpha:g}, "
+                f"{self.alpha_broken:g} on broken water (|u| >= {self.onset:g} sqrt(g d), "
+                f"remembered {self.memory:g} s)")
 
 
 @dataclass(frozen=True)

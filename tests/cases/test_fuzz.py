@@ -69,6 +69,7 @@ BOUNDARY_KEYS = ["type", "q", "level", "wave", "wave.kind", "wave.amplitude", "w
                  "wave.period"]
 NEARFIELD_KEYS = ["x", "dx", "top", "density", "viscosity", "viscosity.model",
                   "viscosity.alpha", "viscosity.beta", "viscosity.nu", "viscosity.length", "viscosity.rate",
+                  "viscosity.alpha_broken", "viscosity.onset", "viscosity.memory",
                   "density_diffusion",
                   "density_diffusion.model", "density_diffusion.delta", "smoothing_ratio",
                   "kernel_gradient_correction", "kernel_gradient_correction.det_min",
