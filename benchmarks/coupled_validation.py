@@ -181,7 +181,9 @@ def breaking_slope(run_dir, periods=10, period=3.33, surf_from=9.3, still=0.2):
 
     From the run folder's gauges.nc: at each gauge, over the last ``periods``
     whole wave periods, H = the mean over those periods of (max - min) of eta,
-    setup = the mean of eta less the gauge's own still reading (t < ``still``);
+    setup = the mean of eta less the gauge's own still reading (t < ``still``;
+    the particles'-water reading inside SPH: less the lattice's mean still
+    level, ``lattice_still_level``);
     compared at the gauges that sit on the data's x (surf zone: x >= ``surf_from``,
     past the break point near 9.15 m). Both readings of an SPH gauge when the
     file has them: ``eta``, the kernel-sum surface, and ``eta_volume``, the
@@ -196,6 +198,9 @@ def breaking_slope(run_dir, periods=10, period=3.33, surf_from=9.3, still=0.2):
         if "eta_volume" in ds:
             readings["_volume"] = ds.eta_volume.values
         xg = ds.x.values
+    zeros = {}
+    if "_volume" in readings:
+        zeros["_volume"] = lattice_still_level(run_dir, xg)
     t1 = t[-1]
     if t1 < periods * period + still:
         print(f"note: the run ends at t = {t1:.1f} s; {periods} periods reach back to "
@@ -221,6 +226,11 @@ def breaking_slope(run_dir, periods=10, period=3.33, surf_from=9.3, still=0.2):
             # interface down by 0.4-0.5 mm (t < 3 s took that for the still level and read
             # the far field's setup 0.2-0.5 mm high)
             zero = float(np.mean(eta[t < still, j]))
+            if tag in zeros and zeros[tag] is not None and zeros[tag]["lo"] <= x <= zeros[tag]["hi"]:
+                # the volume reading inside SPH: from the lattice's mean still level instead
+                # (lattice_still_level): its own still reading carries the lattice's column
+                # pattern, which the waves' mixing erases
+                zero = zeros[tag]["level"]
             H, S = float(np.mean(hs)), float(np.mean(eta[sel, j])) - zero
             # the spread of the per-period means: the flume's long-wave seiche (period ~33 s)
             g.update({f"H{tag}": H, f"H{tag}_rel_error": H / Hd[k] - 1.0, f"setup{tag}": S,
@@ -266,6 +276,47 @@ def breaking_slope(run_dir, periods=10, period=3.33, surf_from=9.3, still=0.2):
         out["water_budget"] = water_budget(near, float(dx), t1 - periods * period, still)
         out["flume"] = flume_budget(run_dir, out, t1 - periods * period, surf_from)
     return out
+
+
+def lattice_still_level(run_dir, xg, margin=0.25):
+    """The zero of the particles'-water gauge reading (``eta_volume``) inside the SPH region.
+
+    The SPH lattice holds whole rows of dx^2 per column, each column short of
+    its still depth by a fraction of a row that varies with where the sloping bed
+    cuts it: a gauge's still reading (t < 0.2 s) on Hansen & Svendsen's slope
+    lies anywhere in -3.0 ... -0.6 mm at dx = 7.5 mm, gauge to gauge. The waves
+    mix that pattern out: over the last 10 periods the readings at 9.00 / 9.15 m
+    stand -2.85 / -2.94 mm against still readings of -0.64 / -2.60 mm. The
+    level the waves ride on is the lattice's mean: its particles' water, N dx^2
+    between the first SPH gauge less ``margin`` and the last plus it, against
+    the still water's area there (the scene's bed and initial level), per unit
+    length (-1.9 mm, about a quarter row, on that slope). Returns {"level", "lo",
+    "hi"} (m) or None without the near field's file or a gauge in it.
+    """
+    import xarray as xr
+    from cases.scene import validate
+    run_dir = Path(run_dir)
+    near = run_dir / "nearfield.nc"
+    if not near.exists():
+        return None
+    scene = validate(json.loads((run_dir / "scene.json").read_text())["raw"])
+    x0, x1 = scene.nearfield["x"]
+    dx = float(scene.nearfield["dx"])
+    inside = [x for x in xg if x0 + margin < x < x1 - margin]
+    if not inside:
+        return None
+    lo, hi = min(inside) - margin, max(inside) + margin
+    with xr.open_dataset(near) as ds:
+        px, kind = ds.px[0].values, ds.pkind[0].values
+    n = int(np.sum((kind == 0) & (px >= lo) & (px < hi)))
+    xs = np.linspace(lo, hi, 20001)
+    level0 = np.array([scene.initial.level_at(v) for v in xs])
+    area = float(np.mean(np.maximum(level0 - scene.bed(xs), 0.0)) * (hi - lo))
+    level = (n * dx * dx - area) / (hi - lo)
+    print(f"particles'-water reading's zero inside SPH ({lo:.2f}-{hi:.2f} m): the lattice's mean "
+          f"still level {1000 * level:+.2f} mm ({n} particles against the still water's "
+          f"{area / dx ** 2:.0f} dx^2)")
+    return {"level": level, "lo": lo, "hi": hi}
 
 
 def flume_budget(run_dir, out, t_from, surf_from=9.3):

@@ -142,6 +142,7 @@ NEAR_TERMS = {
     "viscosity (artificial)": (["alpha"], "viscosity", "ViscosityArtificial(0.05)"),
     "viscosity (laminar)": (["nu"], "viscosity", "ViscosityLaminar(1e-6)"),
     "viscosity (mixing length)": (["eddy"], "viscosity", "ViscosityMixingLength(0.01, alpha=0.01)"),
+    "viscosity (breaking switch)": (["brk"], "viscosity", "ViscosityBreaking(0.02, 0.1)"),
     "density diffusion (Fourtakas)": (["delta", "hydro_dg"], "density_diffusion",
                                       "DensityDiffusionFourtakas(0.1)"),
     "density diffusion (Molteni)": (["delta", "hydro_dg"], "density_diffusion",
