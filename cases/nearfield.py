@@ -232,9 +232,11 @@ def validate_nearfield(d):
         "x": (float(x[0]), float(x[1])),
         "dx": dx,
         "top": _num(d, "top", positive=True),
-        "density": _num(d, "density", 1000.0, positive=True),
+        # bounded far above any liquid (mercury 13,546 kg/m^3) and any weakly-compressible
+        # sound speed (~10 u_max; water's own 1,480 m/s): beyond, rho0 c0^2 overflows
+        "density": _num(d, "density", 1000.0, positive=True, hi=1e5),
         "smoothing_ratio": _num(d, "smoothing_ratio", 1.3, lo=1.0, hi=3.0),
-        "sound_speed": _num(d, "sound_speed", positive=True),
+        "sound_speed": _num(d, "sound_speed", positive=True, hi=1e4),
         "cfl": _num(d, "cfl", 0.2, positive=True, hi=0.3),
         "layers": _num(d, "layers", integer=True, lo=1, hi=10),
         "buffer_layers": _num(d, "buffer_layers", integer=True, lo=1, hi=40),

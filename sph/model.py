@@ -180,6 +180,8 @@ class WCSPH2D:
         self.x_start, self.x_end, self.dx = x_start, x_end, dx
         self.g = float(gravity)
         self.rho0 = float(density)
+        if not 0.0 < self.rho0 <= 1e5:
+            raise ValueError(f"density = {density}: must be > 0 and <= 1e5 kg/m^3")
         self.h = float(smoothing_ratio) * dx
         self.smoothing_ratio = float(smoothing_ratio)
         self.cfl = float(cfl)
@@ -265,8 +267,9 @@ class WCSPH2D:
                 raise ValueError("sound_speed: no water at t = 0 to derive it from; give it")
             sound_speed = 10.0 * math.sqrt(2.0 * self.g * depth_max)
         self.c0 = float(sound_speed)
-        if not self.c0 > 0.0:
-            raise ValueError(f"sound_speed = {sound_speed}: must be > 0")
+        if not 0.0 < self.c0 <= 1e4:
+            # beyond, rho0 c0^2 (the equation of state's stiffness) overflows a float
+            raise ValueError(f"sound_speed = {sound_speed}: must be > 0 and <= 1e4 m/s")
         self.b_eos = self.rho0 * self.c0 ** 2 / K.GAMMA
 
         # ---------------------------------------------------------- storage

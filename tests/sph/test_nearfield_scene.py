@@ -41,6 +41,9 @@ def with_(**kw):
     (with_(cfl=0.5), "nearfield.cfl = 0.5: must be <= 0.3"),
     (with_(smoothing_ratio=0.5), "nearfield.smoothing_ratio = 0.5: must be >= 1"),
     (with_(slip="sticky"), "nearfield.slip = 'sticky'"),
+    # found by the fuzzed corpus: rho0 c0^2 overflowed a float deep in the model
+    (with_(sound_speed=1e200), "nearfield.sound_speed = 1e+200: must be <= 10000"),
+    (with_(density=1e300), "nearfield.density = 1e+300: must be <= 100000"),
     ({"dx": 0.02, "left": {"type": "wall"}, "right": {"type": "wall"}}, "nearfield.x"),
 ])
 def test_invalid_nearfield_tables_name_the_key(table, message):
