@@ -282,8 +282,9 @@ def report_nearfield(scene, model):
                                  "swash (runup falls as alpha grows); slip = \"free-slip\" "
                                  "for frictionless comparisons")
         elif visc.get("model") == "breaking":
-            a0, a1 = float(visc.get("alpha", 0.02)), float(visc.get("alpha_broken", 0.0))
-            onset, memory = float(visc.get("onset", 1.0)), float(visc.get("memory", 1.0))
+            from .nearfield import VISCOSITY_MODELS
+            v = {**VISCOSITY_MODELS["breaking"][0], **visc}
+            a0, a1, onset, memory = (float(v[k]) for k in ("alpha", "alpha_broken", "onset", "memory"))
             lines.append(f"  artificial viscosity with a breaking switch: alpha c0 h / 8 = "
                          f"{a0 * c0 * d['h'] / 8.0:.3g} m^2/s, {a1 * c0 * d['h'] / 8.0:.3g} m^2/s "
                          f"(alpha {a1:g}) on water that has broken (|u| >= {onset:g} sqrt(g d), the "

@@ -498,10 +498,9 @@ def build_nearfield(scene):
         elif v["model"] == "mixing_length":
             visc = ViscosityMixingLength(v["length"], v["alpha"], v["nu"], v["rate"])
         elif v["model"] == "breaking":
-            # the criterion's still depth from the initial surface's highest point in the region
-            visc = ViscosityBreaking(v["alpha"], v["alpha_broken"], v["onset"], v["memory"],
-                                     level=float(np.max(np.where(depth > 0, surface(xc), -np.inf)))
-                                     if np.any(depth > 0) else None)
+            # the criterion's still level: the model's default, the initial surface's highest
+            # wet point in the region
+            visc = ViscosityBreaking(v["alpha"], v["alpha_broken"], v["onset"], v["memory"])
         else:
             visc = ViscosityLaminar(v["nu"])
     diff = None

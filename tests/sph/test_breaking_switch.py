@@ -7,8 +7,10 @@ import pytest
 
 from cases.nearfield import validate_nearfield
 from cases.scene import SceneError
-from sph import ViscosityArtificial, ViscosityBreaking, WCSPH2D
+from sph import ViscosityArtificial, ViscosityBreaking
 from sph import kernels as K
+
+from ._lattice import lattice_blob
 
 G = 9.81
 LEVEL = 0.5   # still level over the flat bed z_b = 0: still depth 0.5 m, sqrt(g d) = 2.215 m/s
@@ -17,14 +19,7 @@ LEVEL = 0.5   # still level over the flat bed z_b = 0: still depth 0.5 m, sqrt(g
 def blob(viscosity, field, dx=0.01):
     """A square lattice of fluid far from every wall (centre z = 1 m above a flat bed at 0),
     moving as ``field(x, z)``."""
-    m = WCSPH2D(0.0, 2.0, dx, surface=None, sound_speed=20.0, gravity=G, spare_capacity=2000,
-                top=2.0, viscosity=viscosity)
-    g = np.arange(-15, 16) * dx
-    x, z = np.meshgrid(1.0 + g, 1.0 + g)
-    x, z = x.ravel(), z.ravel()
-    u, w = field(x - 1.0, z - 1.0)
-    m.particles.add(K.FLUID, x, z, u=u, w=w, rho=np.full(x.size, 1000.0))
-    return m
+    return lattice_blob(field, viscosity, half=15, dx=dx, gravity=G)
 
 
 def by_pid(m, row):

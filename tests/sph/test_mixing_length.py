@@ -5,21 +5,16 @@ import pytest
 
 from cases.scene import SceneError
 from cases.nearfield import validate_nearfield
-from sph import KernelGradientCorrection, ViscosityMixingLength, WCSPH2D
+from sph import KernelGradientCorrection, ViscosityMixingLength
 from sph import kernels as K
+
+from ._lattice import lattice_blob
 
 
 def blob(field, length=0.01, nu=1e-6, kgc=True, dx=0.01, rate="strain"):
     """A square lattice of fluid far from every wall, without gravity, moving as ``field(x, z)``."""
-    m = WCSPH2D(0.0, 2.0, dx, surface=None, sound_speed=20.0, gravity=0.0, spare_capacity=2000,
-                top=2.0, viscosity=ViscosityMixingLength(length, nu=nu, rate=rate),
-                kernel_gradient_correction=KernelGradientCorrection() if kgc else None)
-    g = np.arange(-20, 21) * dx
-    x, z = np.meshgrid(1.0 + g, 1.0 + g)
-    x, z = x.ravel(), z.ravel()
-    u, w = field(x - 1.0, z - 1.0)
-    m.particles.add(K.FLUID, x, z, u=u, w=w, rho=np.full(x.size, 1000.0))
-    return m
+    return lattice_blob(field, ViscosityMixingLength(length, nu=nu, rate=rate), dx=dx,
+                        kernel_gradient_correction=KernelGradientCorrection() if kgc else None)
 
 
 def interior_nu(m, margin):
