@@ -274,8 +274,16 @@ def breaking_slope(run_dir, periods=10, period=3.33, surf_from=9.3, still=0.2):
     if near.exists():
         dx = json.loads((Path(run_dir) / "scene.json").read_text())["raw"]["nearfield"]["dx"]
         out["water_budget"] = water_budget(near, float(dx), t1 - periods * period, still)
+        if zeros.get("_volume") is not None:
+            out["setup_profile"] = setup_profile(run_dir, t1 - periods * period, zeros["_volume"],
+                                                 xd, Sd)
         out["flume"] = flume_budget(run_dir, out, t1 - periods * period, surf_from)
     return out
+
+
+def _still_depth(scene, xs):
+    """The still water's depth (m) at xs: the scene's initial level above its bed, >= 0."""
+    return np.maximum(np.array([scene.initial.level_at(v) for v in xs]) - scene.bed(xs), 0.0)
 
 
 def lattice_still_level(run_dir, xg, margin=0.25):
@@ -309,14 +317,65 @@ def lattice_still_level(run_dir, xg, margin=0.25):
     with xr.open_dataset(near) as ds:
         px, kind = ds.px[0].values, ds.pkind[0].values
     n = int(np.sum((kind == 0) & (px >= lo) & (px < hi)))
-    xs = np.linspace(lo, hi, 20001)
-    level0 = np.array([scene.initial.level_at(v) for v in xs])
-    area = float(np.mean(np.maximum(level0 - scene.bed(xs), 0.0)) * (hi - lo))
+    area = float(np.mean(_still_depth(scene, np.linspace(lo, hi, 20001))) * (hi - lo))
     level = (n * dx * dx - area) / (hi - lo)
     print(f"particles'-water reading's zero inside SPH ({lo:.2f}-{hi:.2f} m): the lattice's mean "
           f"still level {1000 * level:+.2f} mm ({n} particles against the still water's "
           f"{area / dx ** 2:.0f} dx^2)")
     return {"level": level, "lo": lo, "hi": hi}
+
+
+def setup_profile(run_dir, t_from, zero, xd, Sd, width=0.1):
+    """The SPH region's mean water level in bins of ``width`` from the particles' water.
+
+    Over the near field's snapshots after ``t_from``: the fluid particles in a
+    bin, dx^2 each, per bin length, less the still water's mean depth there (the
+    scene's bed and initial level) and less the lattice's mean still level
+    (``zero``, ``lattice_still_level``) between ``zero["lo"]`` and ``zero["hi"]``.
+    Many bins where the gauges are few: it tells a gauge's local reading from
+    the profile's shape. Prints the profile against the data (``xd``, ``Sd``,
+    interpolated) and where each rises through zero after its set-down minimum
+    (the data: between 9.675 and 10.10 m on Hansen & Svendsen's slope).
+    """
+    import xarray as xr
+    from cases.scene import validate
+    run_dir = Path(run_dir)
+    scene = validate(json.loads((run_dir / "scene.json").read_text())["raw"])
+    dx = float(scene.nearfield["dx"])
+    edges = np.arange(zero["lo"], zero["hi"] + 0.5 * width, width)
+    with xr.open_dataset(run_dir / "nearfield.nc") as ds:
+        late = np.where(ds.time.values > t_from)[0]
+        if late.size == 0:
+            return {}
+        n = np.zeros(edges.size - 1)
+        for i in late:
+            px, kind = ds.px[i].values, ds.pkind[i].values
+            n += np.histogram(px[kind == 0], edges)[0]
+    n /= late.size
+    xs = np.linspace(edges[0], edges[-1], 40 * (edges.size - 1) + 1)
+    d0 = _still_depth(scene, xs)
+    still = np.array([np.mean(d0[(xs >= a) & (xs < b)]) for a, b in zip(edges[:-1], edges[1:])])
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    level = n * dx * dx / width - still - zero["level"]
+    data = np.interp(mid, xd, Sd, left=np.nan, right=np.nan)
+
+    def rise(x, s):
+        # the first upward zero crossing after the minimum, linearly interpolated
+        ok = np.isfinite(s)
+        x, s = x[ok], s[ok]
+        k = int(np.argmin(s))
+        for j in range(k, s.size - 1):
+            if s[j] < 0.0 <= s[j + 1]:
+                return float(x[j] - s[j] * (x[j + 1] - x[j]) / (s[j + 1] - s[j]))
+        return float("nan")
+    x_sph, x_data = rise(mid, level), rise(np.asarray(xd, float), np.asarray(Sd, float))
+    print(f"SPH mean level by the particles' water after t = {t_from:.1f} s ({late.size} snapshots, "
+          f"{width:g} m bins; mm, data interpolated):")
+    print("  " + "  ".join(f"{x:.2f}: {1e3 * v:+.2f}" + (f"/{1e3 * d:+.2f}" if np.isfinite(d) else "")
+                           for x, v, d in zip(mid, level, data)))
+    print(f"  the setup rises through zero at x = {x_sph:.3f} m (data {x_data:.3f} m: "
+          f"{x_sph - x_data:+.3f} m)")
+    return {"x": mid.tolist(), "level": level.tolist(), "rise_x": x_sph, "rise_x_data": x_data}
 
 
 def flume_budget(run_dir, out, t_from, surf_from=9.3):
