@@ -198,9 +198,11 @@ def breaking_slope(run_dir, periods=10, period=3.33, surf_from=9.3, still=0.2):
         if "eta_volume" in ds:
             readings["_volume"] = ds.eta_volume.values
         xg = ds.x.values
+    from cases.scene import validate
+    scene = validate(json.loads((Path(run_dir) / "scene.json").read_text())["raw"])
     zeros = {}
     if "_volume" in readings:
-        zeros["_volume"] = lattice_still_level(run_dir, xg)
+        zeros["_volume"] = lattice_still_level(run_dir, scene, xg)
     t1 = t[-1]
     if t1 < periods * period + still:
         print(f"note: the run ends at t = {t1:.1f} s; {periods} periods reach back to "
@@ -272,12 +274,12 @@ def breaking_slope(run_dir, periods=10, period=3.33, surf_from=9.3, still=0.2):
                   f"per-period means spread up to {1000 * out[f'surf_setup{tag}_max_spread']:.1f} mm")
     near = Path(run_dir) / "nearfield.nc"
     if near.exists():
-        dx = json.loads((Path(run_dir) / "scene.json").read_text())["raw"]["nearfield"]["dx"]
-        out["water_budget"] = water_budget(near, float(dx), t1 - periods * period, still)
+        dx = float(scene.nearfield["dx"])
+        out["water_budget"] = water_budget(near, dx, t1 - periods * period, still)
         if zeros.get("_volume") is not None:
-            out["setup_profile"] = setup_profile(run_dir, t1 - periods * period, zeros["_volume"],
-                                                 xd, Sd)
-        out["flume"] = flume_budget(run_dir, out, t1 - periods * period, surf_from)
+            out["setup_profile"] = setup_profile(near, scene, t1 - periods * period,
+                                                 zeros["_volume"], xd, Sd)
+        out["flume"] = flume_budget(run_dir, scene, out, t1 - periods * period, surf_from)
     return out
 
 
@@ -286,7 +288,7 @@ def _still_depth(scene, xs):
     return np.maximum(np.array([scene.initial.level_at(v) for v in xs]) - scene.bed(xs), 0.0)
 
 
-def lattice_still_level(run_dir, xg, margin=0.25):
+def lattice_still_level(run_dir, scene, xg, margin=0.25):
     """The zero of the particles'-water gauge reading (``eta_volume``) inside the SPH region.
 
     The SPH lattice holds whole rows of dx^2 per column, each column short of
@@ -298,16 +300,14 @@ def lattice_still_level(run_dir, xg, margin=0.25):
     level the waves ride on is the lattice's mean: its particles' water, N dx^2
     between the first SPH gauge less ``margin`` and the last plus it, against
     the still water's area there (the scene's bed and initial level), per unit
-    length (-1.9 mm, about a quarter row, on that slope). Returns {"level", "lo",
-    "hi"} (m) or None without the near field's file or a gauge in it.
+    length (-1.9 mm, about a quarter row, on that slope). ``scene``: the run's
+    validated scene. Returns {"level", "lo", "hi"} (m) or None without the near
+    field's file or a gauge in it.
     """
     import xarray as xr
-    from cases.scene import validate
-    run_dir = Path(run_dir)
-    near = run_dir / "nearfield.nc"
+    near = Path(run_dir) / "nearfield.nc"
     if not near.exists():
         return None
-    scene = validate(json.loads((run_dir / "scene.json").read_text())["raw"])
     x0, x1 = scene.nearfield["x"]
     dx = float(scene.nearfield["dx"])
     inside = [x for x in xg if x0 + margin < x < x1 - margin]
@@ -325,10 +325,18 @@ def lattice_still_level(run_dir, xg, margin=0.25):
     return {"level": level, "lo": lo, "hi": hi}
 
 
-def setup_profile(run_dir, t_from, zero, xd, Sd, width=0.1):
+def _mean_fluid_counts(px, kind, idx, edges):
+    """Fluid particles per bin of ``edges``, averaged over the snapshots ``idx`` of (px, kind)."""
+    c = np.zeros(edges.size - 1)
+    for i in idx:
+        c += np.histogram(px[i][kind[i] == 0], edges)[0]
+    return c / idx.size
+
+
+def setup_profile(near_nc, scene, t_from, zero, xd, Sd, width=0.1):
     """The SPH region's mean water level in bins of ``width`` from the particles' water.
 
-    Over the near field's snapshots after ``t_from``: the fluid particles in a
+    Over the near field's snapshots (``near_nc``) after ``t_from``: the fluid particles in a
     bin, dx^2 each, per bin length, less the still water's mean depth there (the
     scene's bed and initial level) and less the lattice's mean still level
     (``zero``, ``lattice_still_level``) between ``zero["lo"]`` and ``zero["hi"]``.
@@ -338,20 +346,13 @@ def setup_profile(run_dir, t_from, zero, xd, Sd, width=0.1):
     (the data: between 9.675 and 10.10 m on Hansen & Svendsen's slope).
     """
     import xarray as xr
-    from cases.scene import validate
-    run_dir = Path(run_dir)
-    scene = validate(json.loads((run_dir / "scene.json").read_text())["raw"])
     dx = float(scene.nearfield["dx"])
     edges = np.arange(zero["lo"], zero["hi"] + 0.5 * width, width)
-    with xr.open_dataset(run_dir / "nearfield.nc") as ds:
+    with xr.open_dataset(near_nc) as ds:
         late = np.where(ds.time.values > t_from)[0]
         if late.size == 0:
             return {}
-        n = np.zeros(edges.size - 1)
-        for i in late:
-            px, kind = ds.px[i].values, ds.pkind[i].values
-            n += np.histogram(px[kind == 0], edges)[0]
-    n /= late.size
+        n = _mean_fluid_counts(ds.px.values, ds.pkind.values, late, edges)
     xs = np.linspace(edges[0], edges[-1], 40 * (edges.size - 1) + 1)
     d0 = _still_depth(scene, xs)
     still = np.array([np.mean(d0[(xs >= a) & (xs < b)]) for a, b in zip(edges[:-1], edges[1:])])
@@ -378,7 +379,7 @@ def setup_profile(run_dir, t_from, zero, xd, Sd, width=0.1):
     return {"x": mid.tolist(), "level": level.tolist(), "rise_x": x_sph, "rise_x_data": x_data}
 
 
-def flume_budget(run_dir, out, t_from, surf_from=9.3):
+def flume_budget(run_dir, scene, out, t_from, surf_from=9.3):
     """The coupled flume's water against a closed flume's, and the setup referred to one.
 
     Hansen & Svendsen's flume is closed: it holds its still water's volume, and
@@ -390,13 +391,11 @@ def flume_budget(run_dir, out, t_from, surf_from=9.3):
     than a closed flume of this length would (to first order: the waves see
     0.2 % more depth). Prints dV, dV / L and the surf zone's setup error with
     the levels lowered by it: what a run with the wave side's ``level`` lowered
-    by dV / L should read (zero where the scene already does).
+    by dV / L should read (zero where the scene already does). ``scene``: the
+    run's validated scene.
     """
     import xarray as xr
-    from cases.scene import validate
-    run_dir = Path(run_dir)
-    scene = validate(json.loads((run_dir / "scene.json").read_text())["raw"])
-    with xr.open_dataset(run_dir / "farfield.nc") as ds:
+    with xr.open_dataset(Path(run_dir) / "farfield.nc") as ds:
         t, h, x = ds.time.values, ds.h.values, ds.x.values
     late = t >= t_from
     if not np.any(late) or "water_budget" not in out or "gain" not in out["water_budget"]:
@@ -451,13 +450,8 @@ def water_budget(near_nc, dx, t_from, still=3.0, width=0.5):
     x0 = float(np.nanmin(xs)) - 0.5 * dx
     edges = np.arange(x0, float(np.nanmax(xs)) + width, width)
 
-    def counts(idx):
-        c = np.zeros(edges.size - 1)
-        for i in idx:
-            c += np.histogram(px[i][kind[i] == 0], edges)[0]
-        return c / idx.size
-
-    d_vol = (counts(late) - counts(early)) * dx * dx / width
+    d_vol = (_mean_fluid_counts(px, kind, late, edges)
+             - _mean_fluid_counts(px, kind, early, edges)) * dx * dx / width
     rise = np.nanmean(eta[late], axis=0) - np.nanmean(eta[early], axis=0)
     d_eta = np.array([np.nanmean(rise[(xs >= a) & (xs < b)]) if np.any((xs >= a) & (xs < b))
                       else np.nan for a, b in zip(edges[:-1], edges[1:])])

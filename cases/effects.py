@@ -84,10 +84,8 @@ def report(scene, model):
 
 
 def _report_farfield(scene, model):
-    g = scene.gravity
     lines = ["effects this scene calls for:"]
     far = scene.farfield
-    x = model.x
     h = model.h
     wet = h > scene.output.wet_depth
     has_disp = far.dispersion is not None
