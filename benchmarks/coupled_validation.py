@@ -238,13 +238,17 @@ def breaking_slope(run_dir, periods=10, period=3.33, surf_from=9.3, still=0.2):
             # the spread of the per-period means: the flume's long-wave seiche (period ~33 s)
             g.update({f"H{tag}": H, f"H{tag}_rel_error": H / Hd[k] - 1.0, f"setup{tag}": S,
                       f"H{tag}_spread": float(np.ptp(hs)), f"setup{tag}_spread": float(np.ptp(ms)),
+                      f"H{tag}_period_min": float(np.min(hs)), f"H{tag}_period_max": float(np.max(hs)),
                       f"still_reading{tag}": zero})
         out["gauges"].append(g)
         line = (f"x = {x:6.3f} m  H = {g['H']:.4f} m (data {Hd[k]:.4f}, {100 * g['H_rel_error']:+5.1f} %)  "
                 f"setup {1000 * g['setup']:+6.2f} mm (data {1000 * Sd[k]:+6.2f}; per-period means "
                 f"spread {1000 * g['setup_spread']:.1f} mm)")
         if "_volume" in readings:
-            line += (f"  | by volume: H {g['H_volume']:.4f} m ({100 * g['H_volume_rel_error']:+5.1f} %), "
+            # the per-period range tells a wandering break point (periods on both sides of the
+            # data) from a systematic one (every period on one side)
+            line += (f"  | by volume: H {g['H_volume']:.4f} m ({100 * g['H_volume_rel_error']:+5.1f} %; "
+                     f"per period {g['H_volume_period_min']:.4f}-{g['H_volume_period_max']:.4f}), "
                      f"setup {1000 * g['setup_volume']:+6.2f} mm")
         print(line)
     surf = [g for g in out["gauges"] if g["x"] >= surf_from]
@@ -280,7 +284,49 @@ def breaking_slope(run_dir, periods=10, period=3.33, surf_from=9.3, still=0.2):
             out["setup_profile"] = setup_profile(near, scene, t1 - periods * period,
                                                  zeros["_volume"], xd, Sd)
         out["flume"] = flume_budget(run_dir, scene, out, t1 - periods * period, surf_from)
+        out["overturning"] = overturning(near, dx, t1 - periods * period)
     return out
+
+
+def overturning(near, dx, t_from, x0=8.8, x1=10.2, width=0.01, gap=3.0):
+    """How often and how wide the breaker's jet encloses air, from the near field's snapshots.
+
+    In each snapshot after ``t_from`` and each vertical column of ``width`` over
+    [x0, x1): the fluid particles' heights sorted, a column is overturned where
+    two consecutive ones lie more than ``gap`` dx apart with at least two
+    particles above the gap (water over air: a plunging jet or its cavity).
+    Prints and returns the number of snapshots with an overturned column, the
+    widest such snapshot (columns) and the x range; None without ``pz``.
+    """
+    if near.get("pz") is None:
+        return None
+    idx = np.where(near["t"] > t_from)[0]
+    edges = np.arange(x0, x1 + 0.5 * width, width)
+    hits, widest, xs = 0, 0, []
+    for i in idx:
+        px, pz, kind = near["px"][i], near["pz"][i], near["kind"][i]
+        f = (kind == 0) & (px >= x0) & (px < x1)
+        col = np.floor((px[f] - x0) / width).astype(int)
+        z = pz[f]
+        order = np.lexsort((z, col))
+        col, z = col[order], z[order]
+        over = set()
+        for c in np.unique(col):
+            zz = z[col == c]
+            j = np.where(np.diff(zz) > gap * dx)[0]
+            if j.size and zz.size - 1 - j[-1] >= 2:
+                over.add(int(c))
+        if over:
+            hits += 1
+            widest = max(widest, len(over))
+            xs.extend(float(edges[c] + 0.5 * width) for c in over)
+    res = {"snapshots": int(idx.size), "with_air": hits, "widest_columns": widest,
+           "x_min": min(xs) if xs else None, "x_max": max(xs) if xs else None}
+    where = f" at {res['x_min']:.2f}-{res['x_max']:.2f} m" if xs else ""
+    print(f"overturning over {x0}-{x1} m: {hits} of {idx.size} snapshots after t = {t_from:.1f} s "
+          f"show water over an air gap > {gap:g} dx in {100 * width:g} cm columns, at most "
+          f"{widest} columns wide{where}")
+    return res
 
 
 def _still_depth(scene, xs):
@@ -289,12 +335,13 @@ def _still_depth(scene, xs):
 
 
 def _near_snapshots(near_nc):
-    """The near field's snapshots (time, px, pkind, eta, xs) from ``near_nc``, read once; None without the file."""
+    """The near field's snapshots (time, px, pz, pkind, eta, xs) from ``near_nc``, read once; None without the file."""
     import xarray as xr
     if not Path(near_nc).exists():
         return None
     with xr.open_dataset(near_nc) as ds:
         return {"t": ds.time.values, "px": ds.px.values, "kind": ds.pkind.values,
+                "pz": ds.pz.values if "pz" in ds else None,
                 "eta": ds.eta.values, "xs": ds.xs.values}
 
 
