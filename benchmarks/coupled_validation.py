@@ -301,28 +301,23 @@ def overturning(near, dx, t_from, x0=8.8, x1=10.2, width=0.01, gap=3.0):
     if near.get("pz") is None:
         return None
     idx = np.where(near["t"] > t_from)[0]
-    edges = np.arange(x0, x1 + 0.5 * width, width)
     hits, widest, xs = 0, 0, []
     for i in idx:
         px, pz, kind = near["px"][i], near["pz"][i], near["kind"][i]
         f = (kind == 0) & (px >= x0) & (px < x1)
         col = np.floor((px[f] - x0) / width).astype(int)
-        z = pz[f]
-        order = np.lexsort((z, col))
-        col, z = col[order], z[order]
-        over = set()
-        for c in np.unique(col):
-            zz = z[col == c]
-            j = np.where(np.diff(zz) > gap * dx)[0]
-            if j.size and zz.size - 1 - j[-1] >= 2:
-                over.add(int(c))
+        order = np.lexsort((pz[f], col))  # by column, then height: each column a contiguous run
+        col, z = col[order], pz[f][order]
+        cols, first = np.unique(col, return_index=True)
+        over = [int(c) for c, zz in zip(cols, np.split(z, first[1:]))
+                if (j := np.flatnonzero(np.diff(zz) > gap * dx)).size and zz.size - 1 - j[-1] >= 2]
         if over:
             hits += 1
             widest = max(widest, len(over))
-            xs.extend(float(edges[c] + 0.5 * width) for c in over)
+            xs.extend(x0 + (c + 0.5) * width for c in over)
     res = {"snapshots": int(idx.size), "with_air": hits, "widest_columns": widest,
            "x_min": min(xs) if xs else None, "x_max": max(xs) if xs else None}
-    where = f" at {res['x_min']:.2f}-{res['x_max']:.2f} m" if xs else ""
+    where = f" at {res['x_min']:.3f}-{res['x_max']:.3f} m (column centres)" if xs else ""
     print(f"overturning over {x0}-{x1} m: {hits} of {idx.size} snapshots after t = {t_from:.1f} s "
           f"show water over an air gap > {gap:g} dx in {100 * width:g} cm columns, at most "
           f"{widest} columns wide{where}")
