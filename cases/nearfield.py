@@ -227,7 +227,8 @@ def validate_nearfield(d):
     ncol = int(round(length / dx))
     if ncol < 1 or abs(ncol * dx - length) > 1e-6 * dx:
         raise SceneError(f"nearfield.dx = {dx:g}: does not divide the length {length:g} m into "
-                         f"whole columns (nearest: {length / max(ncol, 1):g} m)")
+                         f"whole columns (nearest: {length / max(ncol, 1):.12g} m, "
+                         f"{max(ncol, 1)} columns)")
     spec = {
         "x": (float(x[0]), float(x[1])),
         "dx": dx,

@@ -53,6 +53,19 @@ def test_invalid_nearfield_tables_name_the_key(table, message):
     assert message in str(e.value)
 
 
+def test_the_suggested_spacing_is_accepted_as_printed():
+    # Given a spacing that does not divide 7.5 m (0.0065: 1153.8 columns), When validated,
+    # Then the error suggests the nearest one that does, with enough digits that the printed
+    # value passes the 1e-6 dx check (at 6 digits, 0.00652174 m failed it: 1150 columns)
+    with pytest.raises(SceneError) as e:
+        validate_nearfield(with_(x=[7.0, 14.5], dx=0.0065))
+    message = str(e.value)
+    assert "1154 columns" in message
+    suggested = float(message.split("nearest: ")[1].split(" m")[0])
+    assert validate_nearfield(with_(x=[7.0, 14.5], dx=suggested))["dx"] == suggested
+    assert abs(7.5 / suggested - 1154) < 1e-6
+
+
 def test_defaults_and_terms_are_read():
     # Given an empty viscosity table and a molteni diffusion, Then the documented defaults apply
     spec = validate_nearfield(with_(viscosity={}, density_diffusion={"model": "molteni"},
