@@ -226,9 +226,9 @@ def validate_nearfield(d):
                          f"at most {MAX_PARTICLES:,} particles are supported")
     ncol = int(round(length / dx))
     if ncol < 1 or abs(ncol * dx - length) > 1e-6 * dx:
+        ncol = max(ncol, 1)
         raise SceneError(f"nearfield.dx = {dx:g}: does not divide the length {length:g} m into "
-                         f"whole columns (nearest: {length / max(ncol, 1):.12g} m, "
-                         f"{max(ncol, 1)} columns)")
+                         f"whole columns (nearest: {length / ncol:.12g} m, {ncol} columns)")
     spec = {
         "x": (float(x[0]), float(x[1])),
         "dx": dx,
