@@ -24,6 +24,44 @@ class BlowUp(RuntimeError):
         self.quantity = quantity
 
 
+def quadratic_fit(x, y):
+    """(c0, c1, c2) of the least-squares quadratic y ~ c0 + c1 x + c2 x^2, the same bits everywhere.
+
+    The normal equations in the centred abscissa t = x - mean(x), with every
+    sum taken by ``math.fsum`` (correctly rounded) and the 3 x 3 system solved
+    by Cramer's rule: IEEE operations only, in a fixed order. A LAPACK
+    least-squares solve (``numpy.linalg.lstsq``) gives last bits that depend on
+    the BLAS kernel the processor selects (OpenBLAS picks one per CPU type),
+    and a coupled breaking run amplifies a last-bit difference in the
+    interface's profile to a different runup. Centring keeps the system's
+    condition number near that of the Legendre basis (about 1e2 over 15
+    points) instead of 1e6.
+    """
+    x = [float(v) for v in x]
+    y = [float(v) for v in y]
+    n = len(x)
+    if n < 3:
+        raise ValueError(f"quadratic_fit: {n} points; needs at least 3")
+    xm = math.fsum(x) / n
+    t = [v - xm for v in x]
+    t2 = [v * v for v in t]
+    s1, s2 = math.fsum(t), math.fsum(t2)
+    s3, s4 = math.fsum(a * b for a, b in zip(t, t2)), math.fsum(v * v for v in t2)
+    r0, r1, r2 = math.fsum(y), math.fsum(a * b for a, b in zip(t, y)), math.fsum(a * b for a, b in zip(t2, y))
+
+    def det(a, b, c):  # columns a, b, c of a 3 x 3 matrix
+        return (a[0] * (b[1] * c[2] - b[2] * c[1]) - b[0] * (a[1] * c[2] - a[2] * c[1])
+                + c[0] * (a[1] * b[2] - a[2] * b[1]))
+
+    col0, col1, col2, rhs = (n, s1, s2), (s1, s2, s3), (s2, s3, s4), (r0, r1, r2)
+    d = det(col0, col1, col2)
+    if d == 0.0:
+        raise ValueError("quadratic_fit: the abscissae do not determine a quadratic")
+    b0, b1, b2 = det(rhs, col1, col2) / d, det(col0, rhs, col2) / d, det(col0, col1, rhs) / d
+    # back to powers of x: b0 + b1 (x - xm) + b2 (x - xm)^2
+    return b0 - b1 * xm + b2 * xm * xm, b1 - 2.0 * b2 * xm, b2
+
+
 class ShallowWater1D:
     """Well-balanced, positivity-preserving finite-volume shallow-water model.
 
@@ -244,9 +282,8 @@ class ShallowWater1D:
         u = np.where(wet, self.hu[idx] / np.maximum(h, self.dry_depth), 0.0)
         eta = h + self.bed[idx]
         xi = (np.arange(m) + 0.5) * self.dx  # distance inwards from the face
-        V = np.vander(xi[wet], 3, increasing=True)
-        cu, *_ = np.linalg.lstsq(V, u[wet], rcond=None)
-        ce, *_ = np.linalg.lstsq(V, eta[wet], rcond=None)
+        cu = quadratic_fit(xi[wet], u[wet])
+        ce = quadratic_fit(xi[wet], eta[wet])
         sgn = 1.0 if side == 0 else -1.0  # d/dxi = sgn d/dx
         return float(sgn * cu[1]), float(2.0 * cu[2]), float(2.0 * ce[2])
 

@@ -263,3 +263,24 @@ def test_the_datum_is_kept_in_checkpoints():
     _, _, old = _slope_pair("rest")
     old.load_state(dict(state, coupler=state["coupler"][:13]))
     assert old.depth_offset == 0.0
+
+
+def test_interface_fit_is_the_least_squares_quadratic_in_plain_arithmetic():
+    # Given noisy cell values over the 15 cells next to a coupled face (the flagship's fit)
+    from waves1d.model import quadratic_fit
+    rng = np.random.default_rng(7)
+    x = (np.arange(15) + 0.5) * 0.005
+    y = 0.3 - 2.0 * x + 7.0 * x ** 2 + 1e-3 * rng.standard_normal(x.size)
+    # When fitted with the project's fit and with numpy's (LAPACK) least squares
+    c = quadratic_fit(x, y)
+    ref = np.polynomial.polynomial.polyfit(x, y, 2)
+    # Then they agree to the conditioning of the problem (relative 1e-9: the Vandermonde
+    # system's condition number here is about 1e5, times round-off 1e-16, with margin)
+    assert np.allclose(c, ref, rtol=1e-9, atol=1e-12), (c, ref)
+    # and the fit is computed without BLAS: the same bits on every processor, so the same
+    # call gives the same bits again, and a permutation of the points gives the same fit to
+    # round-off (math.fsum is exact-then-rounded, independent of order)
+    p = rng.permutation(x.size)
+    assert quadratic_fit(x[p], y[p]) == c
+    with pytest.raises(ValueError, match="at least 3"):
+        quadratic_fit(x[:2], y[:2])
