@@ -7,6 +7,9 @@
     wavecouple scenes
     wavecouple study SCENE|STUDY [--vary KEY=V1,V2,... ...] [--reference analytic|data|finest]
                      [--metric NAME] [--out DIR] [--workers N] [--scheduler ADDRESS]
+                     [--ensemble N [--jitter J]]
+    wavecouple validate [--tier fast|full] [--case NAME ...] [--out DIR] [--write]
+                        [--run-dir DIR] [--docs]
 
 SCENE is a TOML file or the name of a scene shipped in cases/scenes/. Exit
 status: 0 success, 1 a run that failed or was interrupted, 2 invalid input
@@ -18,6 +21,14 @@ import sys
 from pathlib import Path
 
 from .scene import UNSET, SceneError, load_scene, parse_override, shipped_scenes, SCENES_DIR
+
+
+RUNUP_RULES = {
+    "wet": "the highest cell deeper than output.wet_depth",
+    "depth": "the end of the particles' continuous film, 1 dx deep",
+    "pair": "a near-bed particle with a neighbour",
+    "film": "a near-bed particle with four neighbours",
+}
 
 
 def _load(args):
@@ -52,12 +63,10 @@ def cmd_run(args):
     for name, led in summary.get("ledger", {}).items():
         print(f"  {name} ledger: volume {led['volume_start']:.6g} -> {led['volume_end']:.6g} m^2, "
               f"relative defect {led['defect_relative']:.2e}")
-    if "runup_max" in summary:
-        print(f"  maximum runup {summary['runup_max']:.5g} m at t = {summary['runup_time']:.4g} s "
-              f"(wet where h > {summary['runup_wet_depth']:g} m)")
-    if "runup_max_film" in summary:
-        print(f"  maximum runup of the particles' film (five within 3 dx) "
-              f"{summary['runup_max_film']:.5g} m at t = {summary['runup_film_time']:.4g} s")
+    for rule, r in summary.get("runup_by_rule", {}).items():
+        what = RUNUP_RULES.get(rule, rule)
+        if r["time"] is not None:
+            print(f"  maximum runup ({what}) {r['max']:.5g} m at t = {r['time']:.4g} s")
     if "error" in summary:
         print("  against the reference: " + ", ".join(
             f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}"
@@ -145,6 +154,8 @@ def cmd_study(args):
                          "`wavecouple study --list` lists the shipped studies")
     if args.workers is not None and args.workers < 1:
         raise SceneError(f"--workers {args.workers}: must be an integer >= 1")
+    if args.jitter is not None and args.ensemble is None:
+        raise SceneError("--jitter: applies to an ensemble; give --ensemble N with it")
     study = st.study_from_args(args)
     out = Path(args.out) if args.out else Path("studies") / study.name
     result = st.run_study(study, out, reference=args.reference, metric=args.metric,
@@ -156,10 +167,43 @@ def cmd_study(args):
     print(st.markdown(result))
     print()
     print(f"written: {out}/study.csv, {out}/study.nc, {out}/frontier.png; runs in {out}/runs/")
+    if args.ensemble is not None:
+        stats = st.ensemble_stats(result)
+        js, png = st.write_ensemble(stats, out)
+        print()
+        print(f"ensemble: {args.ensemble} members per combination, lattice jitter "
+              f"{args.jitter or st.JITTER:g} dx")
+        print(st.ensemble_markdown(stats))
+        print(f"written: {js}, {png}")
     bad = [r for r in result["rows"] if r["status"] != "completed"]
     for r in bad:
         print(f"  {r['variant']}: {r['status']}: {r['reason']}", file=sys.stderr)
     return 1 if bad else 0
+
+
+def cmd_validate(args):
+    from . import records as R
+    try:
+        if args.docs:
+            for p in R.write_docs():
+                print(f"written: {p}")
+            return 0
+        if args.run_dir and (not args.case or len(args.case) != 1):
+            raise R.ValidationError("--run-dir DIR: give the one --case NAME whose scene ran there")
+        cases = R.select(args.tier, args.case)
+        rows, failures = R.validate(cases, out=args.out, write=args.write, run_dir=args.run_dir)
+    except R.ValidationError as e:
+        raise SceneError(str(e)) from None
+    print(R.table(rows))
+    if args.write:
+        print(f"records written: {', '.join(c.name for c in cases)} in {R.RECORDS_DIR}/ "
+              f"(regenerate the docs' tables with `wavecouple validate --docs`)")
+    for f in failures:
+        print(f"  {f}", file=sys.stderr)
+    missing = [r for r in rows if r["pass"] is None and not args.write]
+    if missing:
+        print(f"  {len(missing)} figures have no record to compare with", file=sys.stderr)
+    return 1 if failures else 0
 
 
 def parser():
@@ -211,8 +255,31 @@ def parser():
     st.add_argument("--scheduler", metavar="ADDRESS",
                     help="run on a dask.distributed cluster (e.g. tcp://host:8786); needs the "
                     "optional extra wavecouple[cluster]")
+    st.add_argument("--ensemble", type=int, metavar="N",
+                    help="N members that differ only by a jitter of the SPH lattice (seeds 1..N), "
+                    "per combination of the --vary keys; prints and writes DIR/ensemble.json "
+                    "(mean, std, range of every summary figure) and DIR/ensemble.png")
+    st.add_argument("--jitter", type=float, metavar="J",
+                    help="the ensemble's jitter in dx (default 1e-6: round-off size)")
     st.add_argument("--list", action="store_true", help="list the shipped studies")
     st.set_defaults(func=cmd_study)
+    v = sub.add_parser("validate", help="rerun the validation records' cases and compare",
+                       description="Rerun the headline cases and compare each figure with its "
+                       "record (cases/records/CASE.json): prints case, figure, record, now, "
+                       "tolerance, reference, whether the reference's acceptance is met, and "
+                       "pass; exits 1 when a figure moved beyond its record's tolerance.")
+    v.add_argument("--tier", choices=("fast", "full"), default=None,
+                   help="fast (default: the far field's benchmarks and the flagship, minutes) or "
+                   "full (every headline case, hours)")
+    v.add_argument("--case", action="append", metavar="NAME", help="only this case (repeatable)")
+    v.add_argument("--out", help="keep the runs in this folder (default: a temporary one)")
+    v.add_argument("--write", action="store_true",
+                   help="write the records from this rerun instead of comparing")
+    v.add_argument("--run-dir", metavar="DIR",
+                   help="score a finished run folder of the --case's scene instead of rerunning it")
+    v.add_argument("--docs", action="store_true",
+                   help="regenerate docs/validation.md and the README's table from the records")
+    v.set_defaults(func=cmd_validate)
     return p
 
 

@@ -35,6 +35,7 @@ Keys this project adds (all optional):
 | ``cfl`` | Courant number of dt <= cfl h / (c0 + max abs v), default 0.2, allowed (0, 0.3] (the leapfrog's acoustic limit is about 0.25) |
 | ``layers`` | rows of boundary particles behind walls and under the bed, default ceil(2h/dx) |
 | ``buffer_layers`` | columns (of dx) of an open or coupled side's buffer zone, allowed 1-40; default ``layers``, or ceil(8h/dx) (11 at h = 1.3 dx) where a side is coupled (``farfield``): under waves the buffer's particles swing with the flow, and a buffer one kernel support wide let the fluid lag its velocity by 7 % (``sph.WCSPH2D``) |
+| ``perturbation`` | ``{jitter = 1e-6, seed = 0}``: moves every fluid particle of the initial lattice by a uniform random offset of at most ``jitter`` dx in x and z (jitter in (0, 0.1], seed an integer >= 0): one member of an ensemble (``wavecouple study SCENE --ensemble N``); absent: the lattice as it is |
 | ``slip`` | ``"no-slip"`` (default: walls at rest in the viscous term) or ``"free-slip"`` |
 | ``column_spacing`` | spacing of the surface-sampling columns ``xs`` in ``nearfield.nc`` (m), default dx |
 | ``settle`` | seconds of settling before t = 0 (``WCSPH2D.settle``: velocities damped, open and coupled sides held at the still state; the clock, counters and ledger then restart), default 0; the released lattice otherwise sloshes by a fraction of a millimetre, which an open or coupled side sends out as waves; still water only (no dam, no initial velocity, no SPH solitary wave, no ``wave`` side) |
@@ -103,7 +104,7 @@ from .scene import SceneError
 
 ALLOWED = {"x", "dx", "top", "density", "viscosity", "density_diffusion", "left", "right",
            "smoothing_ratio", "kernel_gradient_correction", "sound_speed", "cfl", "layers",
-           "slip", "column_spacing", "settle", "buffer_layers"}
+           "slip", "column_spacing", "settle", "buffer_layers", "perturbation"}
 OPEN_TYPES = ("open", "discharge", "level", "wave")
 COUPLED_TYPES = ("farfield", "nearfield")
 _OPEN_KEYS = {"type", "method", "filter_time", "mass_time", "measure_distance"}
@@ -248,6 +249,17 @@ def validate_nearfield(d):
         "kernel_gradient_correction": None,
         "slip": "no-slip",
     }
+    spec["perturbation"] = None
+    if "perturbation" in d:
+        t = _subtable(d, "perturbation", {"jitter", "seed"})
+        jitter = _term_number(t, "nearfield.perturbation", "jitter", 1e-6, positive=True)
+        if jitter > 0.1:
+            raise SceneError(f"nearfield.perturbation.jitter = {jitter!r}: at most 0.1 (a fraction "
+                             f"of dx; an ensemble's perturbations are of round-off size, 1e-6)")
+        seed = t.get("seed", 0)
+        if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2 ** 63:
+            raise SceneError(f"nearfield.perturbation.seed = {seed!r}: must be an integer >= 0")
+        spec["perturbation"] = {"jitter": jitter, "seed": seed}
     if "slip" in d:
         if d["slip"] not in ("no-slip", "free-slip"):
             raise SceneError(f"nearfield.slip = {d['slip']!r}: allowed 'no-slip', 'free-slip'")
@@ -549,10 +561,13 @@ def build_nearfield(scene):
             if spec[side] != "wall" and spec[side]["type"] == "wave":
                 raise SceneError(f"nearfield.settle = {spec['settle']:g}: not with a wave side "
                                  f"(nearfield.{side}), which generates its wave from t = 0")
-    return WCSPH2D(x0, x1, dx, bed=scene.bed, left=sides[0], right=sides[1], surface=surface, velocity=velocity,
+    model = WCSPH2D(x0, x1, dx, bed=scene.bed, left=sides[0], right=sides[1], surface=surface, velocity=velocity,
                    gravity=scene.gravity, density=spec["density"], sound_speed=spec["sound_speed"],
                    smoothing_ratio=spec["smoothing_ratio"], cfl=spec["cfl"], viscosity=visc,
                    density_diffusion=diff, kernel_gradient_correction=kgc, top=spec["top"],
                    layers=spec["layers"], wall_viscosity=spec["slip"] == "no-slip",
                    column_spacing=spec["column_spacing"], kinematics=kinematics,
                    buffer_layers=spec["buffer_layers"])
+    if spec["perturbation"] is not None:
+        model.perturb(spec["perturbation"]["jitter"], spec["perturbation"]["seed"])
+    return model

@@ -613,6 +613,15 @@ def load_koshizuka_oka():
     return exp, mps
 
 
+def load_martin_moyce():
+    """Martin & Moyce (1952) collapsing column, n^2 = 2, a = 2.25 in: surge front (T, Z) as above.
+
+    Martin, J. C. & Moyce, W. J. (1952), Phil. Trans. R. Soc. A 244,
+    doi:10.1098/rsta.1952.0006 (plate 2; their gate release delays the start).
+    """
+    return np.loadtxt(data_file("dam_break_fronts/pysph_mm_data_2.txt"), comments="#")
+
+
 def load_hansen_svendsen(test="031041"):
     """Hansen & Svendsen (1979) regular waves breaking on a 1:34.25 slope: (x, H, setup).
 

@@ -3,8 +3,8 @@
 It drives any model of the protocol of DESIGN.md (``time``, ``max_dt()``,
 ``step(dt)``, ``diagnostics()``, ``to_dataset()``); a model that also offers
 ``eta_at(xs, out)`` feeds gauges (and ``eta_volume_at(xs, out)``, the SPH
-particles' water-volume reading, their ``eta_volume``), ``highest_wet_bed(wet_depth)``
-the runup, and ``check()`` a blow-up test after every step.
+particles' water-volume reading, their ``eta_volume``), ``runup_rules()`` the
+runup (the highest shoreline by each rule, the primary first), and ``check()`` a blow-up test after every step.
 
 Snapshots fall exactly on multiples of ``output.every`` (the step is shortened
 to land on them). SIGINT and SIGTERM end the run after the current step; the
@@ -45,7 +45,7 @@ def _datasets(model):
 
 def _has_shoreline(model, scene):
     """True when a model (or a part of it) starts with a wet-dry transition (a beach, an island)."""
-    if not hasattr(model, "highest_wet_bed") or scene.initial.level is None:
+    if not hasattr(model, "runup_rules") or scene.initial.level is None:
         return False
     for m in _components(model).values():
         if hasattr(m, "has_shoreline"):
@@ -156,17 +156,15 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
                                       title=f"wavecouple {name}: {scene.name}",
                                       attrs={"scene": scene.name})
                    for name, ds in _datasets(model).items()}
-        loop = {"next_snap": 0, "runup": -math.inf, "runup_time": None, "diag0": diag0,
+        loop = {"next_snap": 0, "runup": {}, "diag0": diag0,
                 "shoreline": shoreline, "snapshots": 0, "step_seconds": 0.0, "wall": 0.0}
-        if shoreline:
-            loop["runup"] = model.highest_wet_bed(wet_depth)
-            loop["runup_time"] = model.time
-    runup, runup_time = loop["runup"], loop["runup_time"]
-    # particles also give the runup of their film (a cluster, not a pair: WCSPH2D.highest_film_bed)
-    film_of = getattr(model, "highest_film_bed", None) if shoreline else None
-    if film_of is not None and "runup_film" not in loop:
-        loop["runup_film"], loop["runup_film_time"] = film_of(wet_depth), model.time
-    film, film_time = loop.get("runup_film", -math.inf), loop.get("runup_film_time")
+    # the shoreline's highest bed by each of the model's rules (runup_rules, the primary first):
+    # {rule: [elevation, time]}, updated after every step
+    rules = model.runup_rules() if shoreline else {}
+    runup = loop["runup"]
+    for name, rule in rules.items():
+        if name not in runup:
+            runup[name] = [rule(wet_depth), model.time]
     has_check = hasattr(model, "check")
 
     stop = {"signal": None}
@@ -198,8 +196,7 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
     def snapshot(next_snap):
         for name, ds in _datasets(model).items():
             writers[name].append(ds)
-        loop.update(next_snap=next_snap, runup=runup, runup_time=runup_time,
-                    runup_film=film, runup_film_time=film_time,
+        loop.update(next_snap=next_snap, runup=runup,
                     snapshots=next(iter(writers.values())).records,
                     wall=wall0 + wallclock.perf_counter() - t0,
                     step_seconds=loop["step_seconds0"] + step_seconds)
@@ -236,14 +233,10 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
                 model.check()
             if gauges is not None:
                 gauges.record(model.time, model)
-            if shoreline:
-                z = model.highest_wet_bed(wet_depth)
-                if z > runup:
-                    runup, runup_time = z, model.time
-                if film_of is not None:
-                    z = film_of(wet_depth)
-                    if z > film:
-                        film, film_time = z, model.time
+            for name, rule in rules.items():
+                z = rule(wet_depth)
+                if z > runup[name][0]:
+                    runup[name] = [z, model.time]
             if last:
                 next_snap += 1
                 snapshot(next_snap)
@@ -299,13 +292,15 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
         regimes = {name: m.regimes() for name, m in parts.items() if hasattr(m, "regimes")}
         if regimes:
             summary["boundary_regimes"] = regimes
-        if shoreline:
-            summary["runup_max"] = runup - scene.initial.level
-            summary["runup_time"] = runup_time
+        if rules:
+            primary = next(iter(rules))
+            by_rule = {name: {"max": z - scene.initial.level, "time": t}
+                       for name, (z, t) in runup.items()}
+            summary["runup_max"] = by_rule[primary]["max"]
+            summary["runup_time"] = by_rule[primary]["time"]
+            summary["runup_rule"] = primary
+            summary["runup_by_rule"] = by_rule
             summary["runup_wet_depth"] = wet_depth
-            if film_of is not None:
-                summary["runup_max_film"] = film - scene.initial.level
-                summary["runup_film_time"] = film_time
         if scene.reference is not None and status == "completed":
             from .validation import evaluate
             series = None

@@ -663,9 +663,12 @@ def run_study(study, out_dir, reference=None, metric=None, workers=None, schedul
         metric_name = "L1_eta_vs_finest"
         f = finest_index([r["cells"] for r in rows])
         ref_final = rows[f]["_final"]
-        if rows[f]["status"] != "completed" or ref_final is None:
+        if rows[f]["status"] != "completed":
             print(f"study {study.name}: the finest variant {rows[f]['variant']} did not complete; "
                   f"no errors", file=log)
+        elif ref_final is None:
+            print(f"study {study.name}: the scene has no far field whose final surface the "
+                  f"variants could be compared on; no errors", file=log)
         else:
             rows[f]["reference"] = True
             for r in rows:
@@ -854,9 +857,144 @@ def study_from_args(args):
         study.vary = [(k, given.pop(k, v)) for k, v in study.vary] + list(given.items())
         study.fixed = study.fixed + fixed
         return study
+    ensemble = getattr(args, "ensemble", None)
+    if ensemble is not None:
+        return ensemble_study(args.scene, ensemble, getattr(args, "jitter", None) or JITTER,
+                              vary=vary, fixed=fixed)
     if not vary:
         shipped = ", ".join(shipped_studies())
         raise StudyError(f"study {args.scene!r}: not a shipped study or a study file, and no "
                          f"--vary given; give --vary KEY=V1,V2,... or a study (shipped: {shipped})")
     scene = load_scene(args.scene, fixed)  # the scene itself must be valid
     return Study(scene=args.scene, vary=vary, fixed=fixed, name=scene.name)
+
+
+# ---------------------------------------------------------------------------
+# ensembles: the run-to-run spread of a chaotic figure
+# ---------------------------------------------------------------------------
+
+JITTER = 1e-6  # an ensemble member's lattice jitter, in dx: a perturbation of round-off size
+ENSEMBLE_KEY = "nearfield.perturbation"
+
+
+def ensemble_study(scene, members, jitter=JITTER, vary=(), fixed=()):
+    """A Study of ``members`` runs of ``scene`` that differ by a lattice jitter only.
+
+    Member k (1..members) sets ``nearfield.perturbation = {jitter, seed = k}``:
+    every fluid particle moves by at most ``jitter`` dx. The perturbation key
+    varies fastest, after any ``vary`` keys, so that each combination of those
+    (e.g. three particle spacings) is one ensemble.
+    """
+    if isinstance(members, bool) or not isinstance(members, int) or not 2 <= members <= 1000:
+        raise StudyError(f"--ensemble {members!r}: the number of members, an integer 2-1000")
+    if not (isinstance(jitter, (int, float)) and 0.0 < jitter <= 0.1):
+        raise StudyError(f"--jitter {jitter!r}: a fraction of dx in (0, 0.1]")
+    if any(k == ENSEMBLE_KEY for k, _ in vary):
+        raise StudyError(f"--vary {ENSEMBLE_KEY}: set by --ensemble; give one or the other")
+    base = load_scene(scene, list(fixed))
+    if base.nearfield is None:
+        raise StudyError(f"--ensemble: scene {base.name!r} has no [nearfield]; an ensemble "
+                         f"perturbs the SPH particles' initial lattice (a far field alone is "
+                         f"deterministic and gives one answer)")
+    seeds = [{"jitter": float(jitter), "seed": k} for k in range(1, members + 1)]
+    return Study(scene=scene, vary=list(vary) + [(ENSEMBLE_KEY, seeds)], fixed=list(fixed),
+                 name=f"{base.name}_ensemble{members}")
+
+
+def summary_figures(summary):
+    """{figure: value} of a run's summary: the runup by each rule, the reference's numeric figures, cost."""
+    out = {}
+    for rule, r in summary.get("runup_by_rule", {}).items():
+        out[f"runup.{rule}"] = r["max"]
+    err = summary.get("error") or {}
+    if "unavailable" not in err:
+        for k in numeric_keys(err):
+            out[f"error.{k}"] = float(_dig(err, k))
+    led = summary.get("ledger", {})
+    for name, l in led.items():
+        if isinstance(l, dict) and "defect_relative" in l:
+            out[f"ledger.{name}.defect_relative"] = l["defect_relative"]
+    ws = summary.get("wall_seconds", {})
+    if "total" in ws:
+        out["wall_seconds"] = ws["total"]
+    return out
+
+
+def spread(values):
+    """{n, mean, std (sample, n - 1), min, max, values} of a list of numbers."""
+    v = np.asarray(values, float)
+    return {"n": int(v.size), "mean": float(np.mean(v)),
+            "std": float(np.std(v, ddof=1)) if v.size > 1 else 0.0,
+            "min": float(np.min(v)), "max": float(np.max(v)), "values": v.tolist()}
+
+
+def ensemble_stats(result):
+    """Per combination of the keys other than the perturbation: the spread of every figure."""
+    keys = [k for k in result["keys"] if k != ENSEMBLE_KEY]
+    groups = {}
+    for r in result["rows"]:
+        g = groups.setdefault(tuple(r["values"][k] for k in keys), {"members": [], "failed": 0})
+        path = Path(r["run_dir"]) / "summary.json"
+        if r["status"] != "completed" or not path.exists():
+            g["failed"] += 1
+            continue
+        import json
+        g["members"].append(summary_figures(json.loads(path.read_text())))
+    out = []
+    for values, g in groups.items():
+        names = []
+        for m in g["members"]:
+            names += [n for n in m if n not in names]
+        figs = {n: spread([m[n] for m in g["members"] if n in m]) for n in names}
+        out.append({"values": dict(zip(keys, values)), "completed": len(g["members"]),
+                    "failed": g["failed"], "figures": figs})
+    return {"study": result["study"], "scene": result["scene"], "keys": keys, "groups": out}
+
+
+def ensemble_markdown(stats, pattern=("runup.", "error.R_over_d", "error.relative_error",
+                                      "error.runup_relative_error", "wall_seconds")):
+    head = stats["keys"] + ["figure", "n", "mean", "std", "min", "max"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for g in stats["groups"]:
+        for name, f in g["figures"].items():
+            if not any(name.startswith(p) for p in pattern):
+                continue
+            lines.append("| " + " | ".join([str(g["values"][k]) for k in stats["keys"]] + [
+                name, str(f["n"]), _fmt(f["mean"], ".4g"), _fmt(f["std"], ".2g"),
+                _fmt(f["min"], ".4g"), _fmt(f["max"], ".4g")]) + " |")
+    return "\n".join(lines)
+
+
+def write_ensemble(stats, out_dir):
+    """DIR/ensemble.json and DIR/ensemble.png (each runup rule's members, mean and +-1 std)."""
+    import json
+    out = Path(out_dir)
+    (out / "ensemble.json").write_text(json.dumps(stats, indent=1))
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    names = []
+    for g in stats["groups"]:
+        names += [n for n in g["figures"] if (n.startswith("runup.") or n.startswith("error.R_over_d"))
+                  and n not in names]
+    names = names or ["wall_seconds"]
+    fig, axes = plt.subplots(1, len(names), figsize=(3.2 * len(names) + 1, 4.2), squeeze=False)
+    labels = [", ".join(f"{k.split('.')[-1]}={v}" for k, v in g["values"].items()) or "members"
+              for g in stats["groups"]]
+    for ax, name in zip(axes[0], names):
+        for i, g in enumerate(stats["groups"]):
+            f = g["figures"].get(name)
+            if f is None:
+                continue
+            ax.plot(np.full(f["n"], i) + np.linspace(-0.15, 0.15, f["n"]), f["values"], "o",
+                    ms=4, alpha=0.6, color="C0")
+            ax.errorbar(i + 0.3, f["mean"], yerr=f["std"], fmt="s", color="k", capsize=4)
+        ax.set_xticks(range(len(labels)))
+        ax.set_xticklabels(labels, rotation=30, ha="right", fontsize=7)
+        ax.set_title(name, fontsize=9)
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"{stats['study']}: members (dots), mean +- 1 std (squares)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out / "ensemble.png", dpi=120)
+    plt.close(fig)
+    return out / "ensemble.json", out / "ensemble.png"

@@ -122,7 +122,15 @@ def evaluate(scene, model, summary, series=None, out_dir=None):
         if "runup_max" in summary:
             out["runup_max"] = summary["runup_max"]
             out["runup_relative_error"] = summary["runup_max"] / r_ex - 1.0
+            for rule, r in _other_rules(summary):
+                out[f"runup_relative_error_{rule}"] = r / r_ex - 1.0
     return out
+
+
+def _other_rules(summary):
+    """[(rule, runup)] of the shoreline rules besides the primary (the particles' pair and film)."""
+    primary = summary.get("runup_rule")
+    return [(k, v["max"]) for k, v in summary.get("runup_by_rule", {}).items() if k != primary]
 
 
 def _harmonic(t, eta, omega):
@@ -223,6 +231,8 @@ def evaluate_data(scene, model, summary, series, out_dir=None):
         if "runup_max" in summary:
             out["R_over_d"] = summary["runup_max"] / d
             out["relative_error"] = summary["runup_max"] / d / r_lab - 1.0
+            for rule, r in _other_rules(summary):
+                out[f"R_over_d_{rule}"] = r / d
         return out
     if kind == "beji_battjes_1993":
         xs, t, eta = series

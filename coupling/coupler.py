@@ -308,14 +308,22 @@ class Coupler:
             self.near.name: dn,
         }
 
-    def highest_wet_bed(self, wet_depth):
-        return max(m.highest_wet_bed(wet_depth) for m in (self.far, self.near)
-                   if hasattr(m, "highest_wet_bed"))
+    def runup_rules(self):
+        """The near field's shoreline rules, each read over both models (the higher shoreline)."""
+        far = self.far.runup_rules() if hasattr(self.far, "runup_rules") else {}
+        near = self.near.runup_rules() if hasattr(self.near, "runup_rules") else {}
+        if not near:
+            return far
+        far_wet = list(far.values())[0] if far else None
 
-    def highest_film_bed(self, wet_depth):
-        """The film runup (``WCSPH2D.highest_film_bed``) of a side that has one, else its wet bed."""
-        return max(getattr(m, "highest_film_bed", m.highest_wet_bed)(wet_depth)
-                   for m in (self.far, self.near) if hasattr(m, "highest_wet_bed"))
+        def both(rule):
+            if far_wet is None:
+                return rule
+            return lambda wet_depth: max(rule(wet_depth), far_wet(wet_depth))
+        return {name: both(rule) for name, rule in near.items()}
+
+    def highest_wet_bed(self, wet_depth):
+        return list(self.runup_rules().values())[0](wet_depth)
 
     def state_dict(self):
         out = {f"far.{k}": v for k, v in self.far.state_dict().items()}

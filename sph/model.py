@@ -36,6 +36,10 @@ from .terms import (DensityDiffusionAntuono, DensityDiffusionFourtakas, DensityD
 
 Columns = namedtuple("Columns", "x eta depth u")
 
+# the depth runup rule's threshold, in particle spacings (WCSPH2D.highest_depth_bed): a
+# continuous film one particle thick
+RUNUP_LAYERS = 1.0
+
 
 class BlowUp(RuntimeError):
     """A numerical failure, with the time, place and quantity that went wrong."""
@@ -260,6 +264,8 @@ class WCSPH2D:
         self._bed_x0 = float(bx[0])
         self._bed_dx = dx
         self._bed_z = np.ascontiguousarray(bzb)
+        # the shoreline rules walk landward: towards the side whose bed is higher
+        self._landward = 1 if bzb[-1] >= bzb[0] else -1
 
         # ---------------------------------------------------------- sound speed, EOS
         if sound_speed is None:
@@ -830,6 +836,27 @@ class WCSPH2D:
                 self.x_start if not self._open[0] else -np.inf,
                 self.x_end if not self._open[1] else np.inf)
 
+    def perturb(self, jitter, seed):
+        """Move every fluid particle by a uniform random offset in [-jitter, jitter] dx, x and z.
+
+        A member of an ensemble (``cases.study``, ``--ensemble``): offsets of
+        1e-6 dx are perturbations at the level of round-off, and the spread of
+        a figure over members with different ``seed`` is the run-to-run spread
+        of a chaotic flow (a breaking swash) that one run cannot show. Done
+        before the first step; the neighbour sort and the kernel-gradient
+        correction are redone.
+        """
+        if self.steps:
+            raise RuntimeError("perturb: only before the first step")
+        rng = np.random.default_rng(int(seed))
+        f = self.fluid()
+        P = self.particles
+        P.S[K.X, f] += float(jitter) * self.dx * rng.uniform(-1.0, 1.0, f.size)
+        P.S[K.Z, f] += float(jitter) * self.dx * rng.uniform(-1.0, 1.0, f.size)
+        self._sort_from_state()
+        if self.kgc is not None:
+            self._initial_correction()
+
     def _initial_correction(self):
         """One pair loop with dt = 0: fills the kernel-gradient correction of the initial state."""
         P = self.particles
@@ -1155,6 +1182,53 @@ class WCSPH2D:
         """True when the bed rises above the still level ``level`` inside the region and water is there."""
         zb = self.bed_at(self.xs)
         return bool(np.max(zb) > level and np.min(zb) < level and self.n_fluid0 > 0)
+
+    def runup_rules(self):
+        """{rule: f(wet_depth) -> bed elevation (m)} of the shoreline, the primary rule first.
+
+        ``depth`` (``highest_depth_bed``): the end of the continuous film of
+        water at least ``RUNUP_LAYERS`` dx deep, a figure that converges with dx;
+        ``pair`` (``highest_wet_bed``) and ``film`` (``highest_film_bed``):
+        the most landward near-bed particle with one / four neighbours, which
+        follow the swash's leading particles.
+        """
+        return {"depth": self.highest_depth_bed, "pair": self.highest_wet_bed,
+                "film": self.highest_film_bed}
+
+    def highest_depth_bed(self, wet_depth=None, layers=None):
+        """Bed elevation (m) at the shoreline where the particles' water is ``layers`` dx deep.
+
+        The fluid particles are counted in columns of width dx on the
+        lattice's columns; a column's water depth is dx^2 times the particles
+        in it and its two neighbours, over 3 dx (the particles' own water, as
+        a resistance gauge reads it). Walking landward from the sea side (the
+        side whose bed is lower), the shoreline is the last column of the run
+        of columns whose depth is at least ``layers`` dx (default
+        ``RUNUP_LAYERS`` = 1: a continuous film one particle thick, the
+        thinnest water the particles represent without gaps). A detached drop
+        does not move it, nor do leading particles ahead of a gap in the film
+        (two particles over three otherwise dry columns read 0.67 dx); as
+        dx -> 0 the threshold -> 0 and the reading tends to the shoreline of
+        the continuum. The bed is read at the column's centre (resolution dx
+        along the bed). ``wet_depth``, the far field's threshold, is not used.
+        Returns -inf when the sea-side column is dry.
+        """
+        layers = RUNUP_LAYERS if layers is None else float(layers)
+        ncol = self._bed_z.size - 2 * self.layers
+        f = self.fluid()
+        col = np.floor((self.particles.S[K.X, f] - self.x_start) / self.dx).astype(np.int64)
+        counts = np.bincount(col[(col >= 0) & (col < ncol)], minlength=ncol).astype(float)
+        window = counts.copy()
+        window[1:] += counts[:-1]
+        window[:-1] += counts[1:]
+        wet = window * (self.dx / 3.0) >= layers * self.dx - 1e-12 * self.dx
+        order = np.arange(ncol) if self._landward > 0 else np.arange(ncol)[::-1]
+        wet = wet[order]
+        if not wet[0]:
+            return -math.inf
+        dry = np.flatnonzero(~wet)
+        last = order[(dry[0] if dry.size else ncol) - 1]
+        return float(self.bed_at(np.array([self.x_start + (last + 0.5) * self.dx]))[0])
 
     def highest_wet_bed(self, wet_depth=None):
         """Bed elevation (m) at the most landward water: the runup of the particles.

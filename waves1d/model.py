@@ -513,7 +513,12 @@ class ShallowWater1D:
         return out
 
     def highest_wet_bed(self, wet_depth):
+        """Bed elevation (m) of the highest cell deeper than ``wet_depth`` (m)."""
         return K.highest_wet_bed(self.q[0], self.zb, wet_depth)
+
+    def runup_rules(self):
+        """{rule: f(wet_depth) -> bed elevation}: one rule, the highest wet cell."""
+        return {"wet": self.highest_wet_bed}
 
     def to_dataset(self):
         import xarray as xr

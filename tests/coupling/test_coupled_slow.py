@@ -3,18 +3,13 @@
 Each runs a shipped coupled scene through the one run loop, as
 ``wavecouple run`` does, and checks issue 6's acceptance figures.
 """
-import sys
-from pathlib import Path
-
 import pytest
 
+from cases.analyses import coupled as CV
 from cases.runloop import run_scene
 from cases.scene import load_scene
 
 pytestmark = pytest.mark.slow
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
-import coupled_validation as CV  # noqa: E402
 
 
 def test_solitary_wave_crosses_the_interface_without_reflection():
@@ -70,4 +65,4 @@ def test_nonbreaking_runup_against_the_analytic_value(tmp_path):
     assert abs(err["runup_relative_error"]) <= 0.05, err
     # and the particles' film (five within 3 dx) reaches as high within the same 5 % (-3.5 %;
     # SGN: session 18 -6.2 %, session 8 -4.9 %, session 7 -3.8 %)
-    assert abs(s["runup_max_film"] / err["runup_exact"] - 1.0) <= 0.05, s
+    assert abs(s["runup_by_rule"]["film"]["max"] / err["runup_exact"] - 1.0) <= 0.05, s

@@ -4,13 +4,10 @@ Each test drives one case of ``benchmarks/sph_open_validation.py`` at the
 resolution named in it and checks the issue's acceptance figure; the scene
 files' headers give the costs.
 """
-import sys
-from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
-import sph_open_validation as V  # noqa: E402
+from cases.analyses import sph_open as V
 
 
 @pytest.mark.slow

@@ -305,3 +305,61 @@ def test_film_runup_ignores_a_pair_that_the_wet_bed_rule_counts():
     assert abs(m.highest_wet_bed() - float(m.bed_at(xs[1:])[0])) < 1e-12
     film = m.highest_film_bed()
     assert film == film0 and pair0 - dx <= film <= pair0 and abs(film - 0.2) < 1.5 * dx
+
+
+def test_depth_runup_reads_the_still_shoreline_and_ignores_detached_water():
+    # Given the shipped sloping beach (still level 0.2 m, 1:4) at rest
+    from cases.nearfield import build_nearfield
+    from cases.scene import load_scene
+    m = build_nearfield(load_scene("sph_sloping_beach"))
+    dx = m.dx
+    # Then the depth rule reads the bed where the still water is RUNUP_LAYERS = 1 dx deep: the
+    # lattice holds floor(d / dx + 1/4) rows, so a three-column mean of 1 row stands where
+    # d is 0.75-1.25 dx, read at a column centre (dx / 4 of bed along the 1:4 slope)
+    z0 = m.highest_depth_bed()
+    assert 0.2 - 1.5 * dx <= z0 <= 0.2 - 0.5 * dx, (z0, dx)
+    # and with 2 dx of water asked for, a row lower
+    assert 0.2 - 2.5 * dx <= m.highest_depth_bed(layers=2) <= 0.2 - 1.5 * dx
+    # When a pair and a detached block of 3 x 3 particles (taken from the deep water) are put
+    # on the dry beach, the pair touching the shoreline's water and the block 0.1 m beyond it
+    f = m.fluid()
+    deep = f[np.argsort(m.particles.S[K.Z, f])[:11]]
+    x_shore = 1.6
+    xs = np.r_[x_shore + 0.5 * dx, x_shore + 1.5 * dx,
+               np.repeat(x_shore + 0.1 + dx * np.arange(3), 3)]
+    zs = m.bed_at(xs) + 0.5 * dx + np.r_[0.0, 0.0, np.tile(dx * np.arange(3), 3)]
+    m.particles.S[K.X, deep] = xs
+    m.particles.S[K.Z, deep] = zs
+    m._sort_from_state()
+    # Then the depth rule does not move (the pair lies beyond the last columns of the still
+    # water's film, under 0.75 dx deep; the block is not connected to the sea), while the pair
+    # rule climbs onto the block
+    assert m.highest_depth_bed() == z0
+    assert m.highest_wet_bed() > 0.2 + 0.09 / 4
+
+
+def test_ensemble_perturbation_moves_the_fluid_by_at_most_the_jitter():
+    # Given the shipped sloping beach, as shipped and with nearfield.perturbation (two seeds)
+    from cases.nearfield import build_nearfield
+    from cases.scene import SceneError, load_scene
+    base = build_nearfield(load_scene("sph_sloping_beach"))
+    a, b = (build_nearfield(load_scene("sph_sloping_beach",
+                                       [("nearfield.perturbation", {"jitter": 1e-6, "seed": s})]))
+            for s in (1, 2))
+    dx = base.dx
+
+    def positions(m):
+        f = m.fluid()
+        order = np.argsort(m.particles.pid[f])
+        return m.particles.S[K.X, f][order], m.particles.S[K.Z, f][order]
+    x0, z0 = positions(base)
+    for m in (a, b):
+        x, z = positions(m)
+        # Then every fluid particle moved, by at most 1e-6 dx in x and in z (plus round-off of x)
+        d = np.maximum(np.abs(x - x0), np.abs(z - z0))
+        assert np.all(d <= 1e-6 * dx * (1 + 1e-9) + 1e-15) and np.all(d > 0)
+    # and two seeds give two members
+    assert not np.array_equal(positions(a)[0], positions(b)[0])
+    # and a jitter beyond a tenth of dx is refused, naming the key
+    with pytest.raises(SceneError, match="nearfield.perturbation.jitter"):
+        build_nearfield(load_scene("sph_sloping_beach", [("nearfield.perturbation", {"jitter": 0.5})]))

@@ -8,11 +8,8 @@ to the coefficient: the depression is no permanent form and disperses into a
 train, so its peak falls while its volume stays. This is why the SPH test
 reads the coefficient at that gauge by volume.
 """
-import sys
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
-import sph_open_validation as V  # noqa: E402
+from cases.analyses import sph_open as V
 
 
 def test_returned_depression_keeps_its_volume_not_its_peak():

@@ -1,0 +1,628 @@
+"""Validation records: each headline case's figures, as data, and ``wavecouple validate``.
+
+A record (``cases/records/CASE.json``) holds what a validation computed, where
+and when: the case, its tier, the scene and overrides it ran, each figure's
+value with the tolerance within which a rerun must reproduce it (its
+``tolerance``, absolute, with where that tolerance comes from) and its
+reference (a laboratory, analytic or published value, the acceptance it is
+held to, and whether the value meets it), the wall time, the commit and the
+machine (processor, instruction sets, numerical libraries, threads).
+
+    wavecouple validate [--tier fast|full] [--case NAME ...] [--out DIR]
+    wavecouple validate --write [...]          # rerun and write the records
+    wavecouple validate --case NAME --run-dir DIR [--write]   # score a run folder
+    wavecouple validate --docs                 # regenerate the docs' tables from the records
+
+A rerun prints one row per figure (case, figure, record, now, reference,
+pass) and exits 1 when a figure moved beyond its record's tolerance (or a run
+failed), 0 otherwise. ``pass`` is the regression check; ``ref`` says whether
+the figure meets its reference's acceptance. The ``fast`` tier (the far
+field's benchmarks and the README's main job, the flagship at its shipped
+resolution) runs in CI; ``full`` adds the SPH and coupled validations, which
+take from minutes to more than an hour each.
+
+Tolerances. The far field is deterministic and not chaotic: a rerun on
+another processor agrees to round-off, so its figures carry a relative
+tolerance of 1e-6. A breaking SPH flow is chaotic: a perturbation of the
+initial lattice by 1e-6 dx moves the flagship's runup by the ensemble spread
+that ``flagship_ensemble`` records, so its figures carry a tolerance of three
+ensemble standard deviations; where no ensemble exists a figure's tolerance
+says what it was taken from.
+"""
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time as wallclock
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+
+RECORDS_DIR = Path(__file__).resolve().parent / "records"
+TIERS = ("fast", "full")
+FAR_RTOL = 1e-6  # the far field's figures: deterministic, round-off across machines
+
+
+class ValidationError(Exception):
+    pass
+
+
+@dataclass
+class Reference:
+    """What a figure is held to: ``kind`` "max" (|value| <= bound), "relative" (|value / target - 1|
+    <= bound) or "report" (no acceptance: shown beside the value)."""
+    kind: str
+    bound: float = None
+    target: float = None
+    source: str = ""
+
+    def meets(self, v):
+        if v is None or not math.isfinite(v):
+            return False
+        if self.kind == "max":
+            return abs(v) <= self.bound
+        if self.kind == "relative":
+            return abs(v / self.target - 1.0) <= self.bound
+        return None
+
+    def text(self):
+        if self.kind == "max":
+            return f"abs(x) <= {self.bound:.3g}"
+        if self.kind == "relative":
+            return f"{self.target:.4g} +- {100 * self.bound:.3g} %"
+        return "report"
+
+    def as_dict(self):
+        return {"kind": self.kind, "bound": self.bound, "target": self.target,
+                "source": self.source}
+
+
+@dataclass
+class Figure:
+    name: str
+    reference: Reference
+    rtol: float = FAR_RTOL       # tolerance relative to the recorded value ...
+    atol: float = 0.0            # ... or absolute, the larger of the two
+    tolerance_source: str = "far field: deterministic, round-off across machines"
+    unit: str = ""
+
+    def tolerance(self, recorded):
+        return max(self.rtol * abs(recorded), self.atol)
+
+
+@dataclass
+class Case:
+    name: str
+    tier: str
+    description: str
+    scene: str
+    figures: list
+    evaluate: object               # f(run_dir or None, workdir) -> {figure: value}
+    overrides: list = field(default_factory=list)
+    runs_scene: bool = True        # the case's figures come from one run folder of `scene`
+    cost: str = ""
+
+
+# ---------------------------------------------------------------------------
+# the cases
+# ---------------------------------------------------------------------------
+
+def _run(case, workdir):
+    """Run the case's scene into ``workdir`` (as ``wavecouple run`` does); return the summary."""
+    from .runloop import run_scene
+    from .scene import load_scene
+    s = run_scene(load_scene(case.scene, case.overrides), workdir, progress=False)
+    if s["status"] != "completed":
+        raise ValidationError(f"{case.name}: the run {s['status']}: {s.get('reason')}")
+    return s
+
+
+def _error(summary, key):
+    v = summary.get("error", {}).get(key)
+    if v is None:
+        raise ValidationError(f"the run's summary has no error figure {key!r}")
+    return float(v)
+
+
+def _from_error(*keys):
+    """A case evaluation that reads figures from the run's summary['error'] (the scene's [reference])."""
+    def evaluate(run_dir, summary):
+        return {k: _error(summary, k) for k in keys}
+    return evaluate
+
+
+def _runup(run_dir, summary):
+    err = summary["error"]
+    out = {"R_over_d": float(err["R_over_d"])}
+    for rule in ("pair", "film"):
+        if f"R_over_d_{rule}" in err:
+            out[f"R_over_d_{rule}"] = float(err[f"R_over_d_{rule}"])
+    led = summary["ledger"]["coupled"] if "coupled" in summary["ledger"] else None
+    if led is not None and led.get("interface_throughput"):
+        out["ledger_defect_over_throughput"] = led["defect"] / led["interface_throughput"]
+    return out
+
+
+def _runup_nonbreaking(run_dir, summary):
+    err = summary["error"]
+    out = {"runup_relative_error": float(err["runup_relative_error"])}
+    for rule in ("pair", "film"):
+        k = f"runup_relative_error_{rule}"
+        if k in err:
+            out[k] = float(err[k])
+    return out
+
+
+def _breaking_slope(run_dir, summary):
+    from .analyses.coupled import breaking_slope
+    import contextlib
+    import io
+    with contextlib.redirect_stdout(io.StringIO()):
+        r = breaking_slope(run_dir)
+    rng = r["surf_setup_range_data"]
+    return {"surf_H_volume_max_rel_error": r["surf_H_volume_max_rel_error"],
+            "surf_setup_volume_rms_over_range": r["surf_setup_volume_rms_error"] / rng,
+            "surf_H_max_rel_error": r["surf_H_max_rel_error"],
+            "surf_setup_rms_over_range": r["surf_setup_rms_error"] / rng}
+
+
+def _analysis(fn_path, keys, **kw):
+    """A case that calls an analysis function (module:function) and keeps ``keys`` of its result."""
+    def evaluate(run_dir, summary):
+        import contextlib
+        import importlib
+        import io
+        mod, fn = fn_path.split(":")
+        with contextlib.redirect_stdout(io.StringIO()):
+            r = getattr(importlib.import_module(mod), fn)(**kw)
+        return {k: float(r[k]) for k in keys}
+    return evaluate
+
+
+def _ensemble(run_dir, summary, members=8, spacings=(0.01, 0.00750469043152, 0.005)):
+    """The flagship's ensemble: per dx, the mean and standard deviation of R/d by each rule."""
+    from . import study as st
+    workdir = Path(run_dir)
+    study = st.ensemble_study("flagship_solitary_breaking", members,
+                              vary=[("nearfield.dx", list(spacings))])
+    result = st.run_study(study, workdir, log=open(os.devnull, "w"), plot=False)
+    stats = st.ensemble_stats(result)
+    st.write_ensemble(stats, workdir)
+    out = {}
+    for g in stats["groups"]:
+        tag = f"dx{1000 * g['values']['nearfield.dx']:.1f}mm"
+        if g["failed"]:
+            raise ValidationError(f"flagship_ensemble: {g['failed']} members at {tag} failed")
+        for rule in ("", "_pair", "_film"):
+            f = g["figures"][f"error.R_over_d{rule}"]
+            out[f"R_over_d{rule}_mean_{tag}"] = f["mean"]
+            out[f"R_over_d{rule}_std_{tag}"] = f["std"]
+    return out
+
+
+LAB_RUNUP = Reference("relative", 0.10, 0.5353,
+                      "Synolakis (1987) laboratory runs near H/d = 0.3 (mean of the three nearest, "
+                      "R/d 0.551, 0.542, 0.513); NTHMP's 10 % for laboratory data")
+# the flagship's R/d from one run: three standard deviations of its 8-member ensemble at
+# the shipped dx = 5 mm (flagship_ensemble); members differ by a lattice jitter of 1e-6 dx
+FLAGSHIP_SIGMA = {"R_over_d": 0.02, "R_over_d_pair": 0.02, "R_over_d_film": 0.02}
+_SPH = "SPH: 3 standard deviations of the flagship ensemble at the shipped dx"
+
+
+def _flagship_figures():
+    out = []
+    for name, what in (("R_over_d", "depth rule (2 dx of water)"), ("R_over_d_pair", "pair rule"),
+                       ("R_over_d_film", "film rule")):
+        out.append(Figure(name, LAB_RUNUP if name == "R_over_d" else
+                          Reference("relative", 0.10, 0.5353, LAB_RUNUP.source + f"; {what}"),
+                          rtol=0.0, atol=3 * FLAGSHIP_SIGMA[name], tolerance_source=_SPH))
+    out.append(Figure("ledger_defect_over_throughput",
+                      Reference("max", 0.005, source="the design's ledger: 0.5 % of the interface throughput"),
+                      rtol=0.0, atol=1e-3, tolerance_source="SPH: the ledger's own bound / 5"))
+    return out
+
+
+def _far(name, scene, key, ref, tier="fast", overrides=(), cost="seconds"):
+    return Case(name, tier, f"{scene}: {key}", scene, [Figure(key, ref)], _from_error(key),
+                overrides=list(overrides), cost=cost)
+
+
+CASES = [
+    _far("goutal_subcritical", "goutal_subcritical", "L1_h",
+         Reference("max", 1e-4, source="Goutal & Maurel (1997) analytic; L1(h) <= 0.1 mm")),
+    _far("goutal_transcritical", "goutal_transcritical", "L1_h",
+         Reference("max", 2e-4, source="Goutal & Maurel (1997) analytic; L1(h) <= 0.2 mm")),
+    Case("goutal_shock", "fast", "goutal_shock: L1(h) and the jump's position", "goutal_shock",
+         [Figure("L1_h", Reference("max", 5e-4, source="Goutal & Maurel (1997) analytic; <= 0.5 mm")),
+          Figure("shock_offset_cells", Reference("max", 1.0, source="jump within 1 cell of 11.666 m"))],
+         _from_error("L1_h", "shock_offset_cells"), cost="seconds"),
+    _far("bump_talk_shock", "bump_talk_shock", "shock_offset_cells",
+         Reference("max", 1.0, source="the founding talk's bump: jump within 1 cell of 6.666 m")),
+    _far("dam_break_ritter", "dam_break_ritter", "L1_h",
+         Reference("max", 2e-3, source="Ritter (1892) analytic; L1(h) <= 2 mm (TELEMAC 7.2's figure)")),
+    _far("dam_break_stoker", "dam_break_stoker", "L1_h",
+         Reference("max", 1.5e-3, source="Stoker (1957) analytic; L1(h) <= 1.5 mm (CelerisAi's figure)")),
+    Case("lake_at_rest_island", "fast", "lake_at_rest_island: max_abs_u", "lake_at_rest_island",
+         [Figure("max_abs_u", Reference("max", 1e-10, source="well-balanced: at rest to round-off"),
+                 rtol=0.0, atol=1e-12, tolerance_source="round-off itself: 1e-12 m/s")],
+         _from_error("max_abs_u"), cost="seconds"),
+    _far("solitary_runup_bp1", "solitary_runup_bp1", "runup_relative_error",
+         Reference("max", 0.05, source="Synolakis (1987) analytic runup, NTHMP BP1")),
+    _far("solitary_sgn", "solitary_sgn", "max_error_over_a",
+         Reference("max", 0.0126, source="exact SGN solitary wave; Basilisk's 1.26 %")),
+    _far("dispersion_kh1", "dispersion_kh1", "phase_speed_error",
+         Reference("max", 0.01, source="Airy phase speed at kh = 1")),
+    _far("dispersion_kh2", "dispersion_kh2", "phase_speed_error",
+         Reference("max", 0.015, source="Airy phase speed at kh = 2")),
+    _far("dispersion_kh3", "dispersion_kh3", "phase_speed_error",
+         Reference("max", 0.015, source="Airy phase speed at kh = 3")),
+    _far("solitary_runup_breaking", "solitary_runup_breaking", "relative_error",
+         Reference("max", 0.10, source="Synolakis (1987) laboratory R/d at H/d = 0.3 (far field "
+                   "alone, Manning n = 0.01)")),
+    Case("flagship", "fast", "the README's main job: the coupled flagship's runup at its shipped "
+         "resolution (dx = 5 mm)", "flagship_solitary_breaking", _flagship_figures(), _runup,
+         cost="about 2.5 minutes on 2 cores"),
+    Case("flagship_ensemble", "full", "the flagship's runup over 8 members per dx (lattice jitter "
+         "1e-6 dx) at dx = 10, 7.5 and 5 mm: mean and standard deviation by each rule",
+         "flagship_solitary_breaking",
+         [Figure(f"R_over_d{rule}_{stat}_dx{d}mm",
+                 LAB_RUNUP if stat == "mean" else Reference("report"), rtol=0.0,
+                 atol=(3 * FLAGSHIP_SIGMA["R_over_d"] / math.sqrt(8) if stat == "mean" else
+                       2 * FLAGSHIP_SIGMA["R_over_d"]),
+                 tolerance_source=("3 standard errors of the mean (3 sigma / sqrt 8)" if stat == "mean"
+                                   else "2 sigma: a standard deviation from 8 members is itself "
+                                   "uncertain by ~25 %"))
+          for d in ("10.0", "7.5", "5.0") for rule in ("", "_pair", "_film")
+          for stat in ("mean", "std")],
+         _ensemble, runs_scene=False, cost="about 30 minutes on 2 cores"),
+    Case("coupled_runup_nonbreaking", "full", "the same beach at H/d = 0.0185: runup against the "
+         "analytic value", "coupled_runup_nonbreaking",
+         [Figure("runup_relative_error", Reference("max", 0.05, source="Synolakis (1987) analytic "
+                 "runup 2.831 sqrt(cot beta) (H/d)^(5/4) d"), rtol=0.0, atol=0.01,
+                 tolerance_source="SPH, non-breaking: 1 % of the runup (no ensemble)"),
+          Figure("runup_relative_error_pair", Reference("max", 0.05, source="pair rule"), rtol=0.0,
+                 atol=0.01, tolerance_source="SPH, non-breaking: 1 % of the runup (no ensemble)"),
+          Figure("runup_relative_error_film", Reference("max", 0.05, source="film rule"), rtol=0.0,
+                 atol=0.01, tolerance_source="SPH, non-breaking: 1 % of the runup (no ensemble)")],
+         _runup_nonbreaking, cost="about 20 minutes on one core"),
+    Case("coupled_breaking_slope", "full", "regular waves breaking on a 1:34.25 slope: surf-zone wave "
+         "height and setup against Hansen & Svendsen (1979)", "coupled_breaking_slope",
+         [Figure("surf_H_volume_max_rel_error", Reference("max", 0.15, source="Hansen & Svendsen "
+                 "(1979) test 031041, x >= 9.3 m, particles' water"), rtol=0.0, atol=0.02,
+                 tolerance_source="SPH, breaking: 2 points (no ensemble; the per-window spread is 0.5 points)"),
+          Figure("surf_setup_volume_rms_over_range", Reference("max", 0.15, source="RMS setup error over "
+                 "the data's range, particles' water"), rtol=0.0, atol=0.03,
+                 tolerance_source="SPH, breaking: 3 points (no ensemble; shorter windows read 4-7 points more)"),
+          Figure("surf_H_max_rel_error", Reference("report", source="kernel-sum surface"), rtol=0.0,
+                 atol=0.03, tolerance_source="SPH, breaking: 3 points (no ensemble)"),
+          Figure("surf_setup_rms_over_range", Reference("report", source="kernel-sum surface"),
+                 rtol=0.0, atol=0.05, tolerance_source="SPH, breaking: 5 points (no ensemble)")],
+         _breaking_slope, cost="about 85 minutes on one core"),
+    Case("sph_still_tank", "full", "SPH still tank (H = 0.5 m, dx = H/50, 5 s): hydrostatic bed "
+         "pressure and spurious speed", "sph_still_tank",
+         [Figure("bed_pressure_over_hydrostatic_minus_1", Reference("max", 0.01, source="hydrostatic"),
+                 rtol=0.0, atol=5e-4, tolerance_source="SPH at rest: a tenth of a percent's half"),
+          Figure("speed_p99_over_sqrt_gH", Reference("max", 0.01, source="at rest: 1 % of sqrt(g H)"),
+                 rtol=0.2, atol=0.0, tolerance_source="SPH noise: 20 % of its level")],
+         _analysis("cases.analyses.sph_tank:still_tank",
+                   ("bed_pressure_over_hydrostatic_minus_1", "speed_p99_over_sqrt_gH")),
+         runs_scene=False, cost="about 4 minutes on 2 cores"),
+    Case("sph_dam_break", "full", "SPH dam break (a = 1 m, dx = a/100): surge front against "
+         "Koshizuka & Oka's MPS and Martin & Moyce", "sph_dam_break",
+         [Figure("front_max_relative_error_mps", Reference("max", 0.05, source="Koshizuka & Oka (1996) "
+                 "MPS, 0.5 < T <= 3"), rtol=0.0, atol=0.005, tolerance_source="SPH front: half a point"),
+          Figure("front_speed_relative_error_martin_moyce", Reference("max", 0.05, source="Martin & "
+                 "Moyce (1952), dZ/dT over 1.5 <= Z <= 3.8"), rtol=0.0, atol=0.005,
+                 tolerance_source="SPH front: half a point")],
+         _analysis("cases.analyses.sph_tank:dam_break_front",
+                   ("front_max_relative_error_mps", "front_speed_relative_error_martin_moyce")),
+         runs_scene=False, cost="about 5 minutes on 2 cores"),
+    Case("sph_bump_subcritical", "full", "SPH subcritical bump between a discharge inlet and a level "
+         "outlet (dx = 2.5 cm): depth against the analytic steady state", "sph_bump_subcritical",
+         [Figure("max_rel_depth_error", Reference("max", 0.03, source="analytic shallow-water steady "
+                 "state, q = 0.25, outlet 0.5 m"), rtol=0.0, atol=0.003,
+                 tolerance_source="SPH steady flow: 0.3 points")],
+         _analysis("cases.analyses.sph_open:bump_subcritical", ("max_rel_depth_error",)),
+         runs_scene=False, cost="about 8 minutes on one core"),
+    Case("sph_uniform_channel", "full", "SPH uniform channel between open sides (dx = 2 cm, 24 s): "
+         "volume drift", "sph_uniform_channel",
+         [Figure("volume_drift", Reference("max", 0.01, source="<= 1 % over 5 flow-through times"),
+                 rtol=0.0, atol=0.002, tolerance_source="SPH open flow: 0.2 points")],
+         _analysis("cases.analyses.sph_open:uniform", ("volume_drift",)),
+         runs_scene=False, cost="a few minutes on 2 cores"),
+    Case("coupled_solitary", "full", "a solitary wave a/h = 0.1 through the interface: reflection "
+         "and interface depth agreement", "coupled_solitary",
+         [Figure("reflected_raw", Reference("max", 0.03, source="<= 3 % of the incident amplitude "
+                 "(DualSPHysics' open boundaries: < 5 %, Verbrugghe et al. 2019)"), rtol=0.0, atol=0.003,
+                 tolerance_source="SPH, non-breaking: 0.3 points"),
+          Figure("rms_over_dx", Reference("max", 0.5, source="RMS(h_SPH - h_far) <= 0.5 dx"), rtol=0.0,
+                 atol=0.02, tolerance_source="SPH, non-breaking")],
+         _analysis("cases.analyses.coupled:solitary", ("reflected_raw", "rms_over_dx")),
+         runs_scene=False, cost="about 4 minutes on one core"),
+]
+CASE_BY_NAME = {c.name: c for c in CASES}
+
+
+# ---------------------------------------------------------------------------
+# where it ran
+# ---------------------------------------------------------------------------
+
+def machine():
+    """The environment a record was computed in: processor, instruction sets, libraries, threads."""
+    import numba
+    import numpy as np
+    import scipy
+    cpu, flags = platform.processor() or "", set()
+    try:
+        info = Path("/proc/cpuinfo").read_text().splitlines()
+        cpu = next((l.split(":", 1)[1].strip() for l in info if l.startswith("model name")), cpu)
+        flags = next((set(l.split(":", 1)[1].split()) for l in info if l.startswith("flags")), flags)
+    except OSError:
+        pass
+    blas = None
+    try:
+        cfg = np.show_config(mode="dicts")["Build Dependencies"]["blas"]
+        blas = f"{cfg.get('name')} {cfg.get('version')}"
+    except Exception:
+        pass
+    import llvmlite
+    return {"processor": cpu, "machine": platform.machine(), "cores": os.cpu_count(),
+            "isa": sorted(flags & {"sse4_2", "avx", "avx2", "fma", "avx512f", "avx512vl"}),
+            "system": f"{platform.system()} {platform.release()}", "libc": "-".join(platform.libc_ver()),
+            "python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
+            "numba": numba.__version__, "llvmlite": llvmlite.__version__, "blas": blas,
+            "numba_threads": numba.config.NUMBA_NUM_THREADS}
+
+
+def commit():
+    """(commit, dirty) of the checkout the package runs from, or (None, None)."""
+    root = Path(__file__).resolve().parents[1]
+    try:
+        head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
+                              text=True, timeout=10)
+        if head.returncode != 0:
+            return None, None
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10)
+        return head.stdout.strip(), bool(dirty.stdout.strip())
+    except (OSError, subprocess.SubprocessError):
+        return None, None
+
+
+# ---------------------------------------------------------------------------
+# records
+# ---------------------------------------------------------------------------
+
+def record_path(name, directory=None):
+    return Path(directory or RECORDS_DIR) / f"{name}.json"
+
+
+def load_record(name, directory=None):
+    p = record_path(name, directory)
+    if not p.exists():
+        return None
+    return json.loads(p.read_text())
+
+
+def make_record(case, values, wall):
+    head, dirty = commit()
+    figs = {}
+    for f in case.figures:
+        v = values.get(f.name)
+        figs[f.name] = {"value": v, "tolerance": f.tolerance(v) if v is not None else None,
+                        "tolerance_source": f.tolerance_source,
+                        "reference": f.reference.as_dict(), "acceptance": f.reference.text(),
+                        "meets_reference": f.reference.meets(v) if v is not None else False}
+    return {"case": case.name, "tier": case.tier, "description": case.description,
+            "scene": case.scene, "overrides": [[k, v] for k, v in case.overrides],
+            "figures": figs, "wall_seconds": wall, "commit": head, "dirty": dirty,
+            "machine": machine(), "written": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+
+
+def evaluate_case(case, workdir, run_dir=None):
+    """Run (or, with ``run_dir``, read) the case; return ({figure: value}, wall seconds)."""
+    t0 = wallclock.perf_counter()
+    workdir = Path(workdir)
+    if run_dir is not None:
+        if not case.runs_scene:
+            raise ValidationError(f"--run-dir: case {case.name!r} runs its own analysis, not one "
+                                  f"run folder; rerun it without --run-dir")
+        run_dir = Path(run_dir)
+        summary = _summary_of(case, run_dir)
+        wall = summary["wall_seconds"]["total"]
+    elif case.runs_scene:
+        run_dir = workdir / case.name
+        summary = _run(case, run_dir)
+        wall = None
+    else:
+        run_dir = workdir / case.name
+        run_dir.mkdir(parents=True, exist_ok=True)
+        summary = None
+        wall = None
+    values = case.evaluate(run_dir, summary)
+    if wall is None:
+        wall = wallclock.perf_counter() - t0
+    return values, wall
+
+
+def _summary_of(case, run_dir):
+    """The summary of a finished run folder of the case's scene (refused otherwise)."""
+    from .scene import load_scene
+    p = run_dir / "summary.json"
+    if not p.exists():
+        raise ValidationError(f"--run-dir {run_dir}: no summary.json (not a run folder)")
+    s = json.loads(p.read_text())
+    if s.get("status") != "completed":
+        raise ValidationError(f"--run-dir {run_dir}: the run is {s.get('status')!r}, not completed")
+    saved = json.loads((run_dir / "scene.json").read_text())
+    want = load_scene(case.scene, case.overrides).raw
+    if saved["raw"] != want:
+        raise ValidationError(f"--run-dir {run_dir}: its scene differs from case {case.name!r}'s "
+                              f"({case.scene} with {case.overrides or 'no overrides'})")
+    return s
+
+
+def select(tier=None, names=None):
+    if names:
+        unknown = [n for n in names if n not in CASE_BY_NAME]
+        if unknown:
+            raise ValidationError(f"--case {unknown[0]}: unknown; cases: {', '.join(CASE_BY_NAME)}")
+        return [CASE_BY_NAME[n] for n in names]
+    tier = tier or "fast"
+    if tier not in TIERS:
+        raise ValidationError(f"--tier {tier!r}: allowed {', '.join(TIERS)}")
+    return [c for c in CASES if c.tier == "fast" or tier == "full"]
+
+
+def compare(case, values, record):
+    """Rows (case, figure, record, now, tolerance, reference text, pass, meets reference)."""
+    rows = []
+    for f in case.figures:
+        now = values.get(f.name)
+        rec = None if record is None else record["figures"].get(f.name, {})
+        old = None if rec is None else rec.get("value")
+        tol = None if rec is None else rec.get("tolerance")
+        if old is None or now is None or tol is None:
+            ok = None
+        else:
+            ok = bool(abs(now - old) <= tol)
+        rows.append({"case": case.name, "figure": f.name, "record": old, "now": now,
+                     "tolerance": tol, "reference": f.reference.text(), "pass": ok,
+                     "meets_reference": f.reference.meets(now) if now is not None else False})
+    return rows
+
+
+def _fmt(v):
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "NO"
+    return f"{v:.4g}"
+
+
+def table(rows):
+    head = ("case", "figure", "record", "now", "tolerance", "reference", "ref", "pass")
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        ok = "no record" if r["pass"] is None else ("pass" if r["pass"] else "REGRESSION")
+        lines.append("| " + " | ".join([r["case"], r["figure"], _fmt(r["record"]), _fmt(r["now"]),
+                                        _fmt(r["tolerance"]), r["reference"],
+                                        _fmt(r["meets_reference"]) if r["meets_reference"] is not None
+                                        else "-", ok]) + " |")
+    return "\n".join(lines)
+
+
+def validate(cases, out=None, write=False, run_dir=None, records_dir=None, log=sys.stderr):
+    """Rerun ``cases``; return (rows, failures). Writes records with ``write``."""
+    rows, failures = [], []
+    tmp = None
+    if out is None:
+        tmp = tempfile.TemporaryDirectory(prefix="wavecouple-validate-")
+        out = tmp.name
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        for case in cases:
+            print(f"validate {case.name} ({case.tier}; {case.cost}) ...", file=log, flush=True)
+            record = load_record(case.name, records_dir)
+            try:
+                values, wall = evaluate_case(case, out, run_dir)
+            except ValidationError as e:
+                failures.append(f"{case.name}: {e}")
+                rows += compare(case, {}, record)
+                continue
+            print(f"  {wall:.0f} s", file=log, flush=True)
+            case_rows = compare(case, values, record)
+            rows += case_rows
+            (out / f"{case.name}.now.json").write_text(json.dumps(make_record(case, values, wall),
+                                                                  indent=1))
+            if write:
+                p = record_path(case.name, records_dir)
+                p.parent.mkdir(parents=True, exist_ok=True)
+                p.write_text(json.dumps(make_record(case, values, wall), indent=1) + "\n")
+            elif any(r["pass"] is False for r in case_rows):
+                failures.append(f"{case.name}: " + ", ".join(
+                    f"{r['figure']} {_fmt(r['now'])} against the record's {_fmt(r['record'])} "
+                    f"+- {_fmt(r['tolerance'])}" for r in case_rows if r["pass"] is False))
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
+    return rows, failures
+
+
+# ---------------------------------------------------------------------------
+# the docs' tables, from the records
+# ---------------------------------------------------------------------------
+
+README_START = "<!-- validation-records:start (generated by `wavecouple validate --docs`) -->"
+README_END = "<!-- validation-records:end -->"
+
+
+def all_records(records_dir=None):
+    out = []
+    for case in CASES:
+        r = load_record(case.name, records_dir)
+        if r is not None:
+            out.append((case, r))
+    return out
+
+
+def summary_table(records):
+    """The README's table: one row per figure with an acceptance."""
+    lines = ["| case | figure | value | acceptance | meets | tier |", "|---|---|---|---|---|---|"]
+    for case, r in records:
+        for name, f in r["figures"].items():
+            if f["reference"]["kind"] == "report":
+                continue
+            lines.append(f"| {case.name} | {name} | {_fmt(f['value'])} | {f['acceptance']} | "
+                         f"{_fmt(f['meets_reference'])} | {case.tier} |")
+    return "\n".join(lines)
+
+
+def docs_page(records):
+    """docs/validation.md: every record in full, with where and when it was computed."""
+    out = ["# Validation records", "",
+           "Generated by `wavecouple validate --docs` from `cases/records/*.json`; each record is",
+           "written by `wavecouple validate --case NAME --write`, which reruns its case. A rerun",
+           "(`wavecouple validate --tier fast|full`) fails where a figure leaves its tolerance.",
+           "Do not edit this page by hand.", ""]
+    for case, r in records:
+        m = r["machine"]
+        out += [f"## {case.name}", "", r["description"], "",
+                f"Scene `{r['scene']}`" + (f" with {r['overrides']}" if r["overrides"] else "") +
+                f"; tier {r['tier']}; {r['wall_seconds']:.0f} s wall; commit "
+                f"{(r['commit'] or 'unknown')[:10]}{' (with local changes)' if r['dirty'] else ''}; "
+                f"{r['written']}.", "",
+                f"Computed on {m['processor']} ({m['cores']} cores; {', '.join(m['isa'])}), "
+                f"Python {m['python']}, numpy {m['numpy']}, numba {m['numba']}, llvmlite "
+                f"{m['llvmlite']}, {m['blas']}, {m['numba_threads']} numba threads.", "",
+                "| figure | value | tolerance | acceptance | meets | reference | tolerance from |",
+                "|---|---|---|---|---|---|---|"]
+        for name, f in r["figures"].items():
+            out.append(f"| {name} | {_fmt(f['value'])} | {_fmt(f['tolerance'])} | {f['acceptance']} | "
+                       f"{_fmt(f['meets_reference']) if f['meets_reference'] is not None else '-'} | "
+                       f"{f['reference']['source']} | {f['tolerance_source']} |")
+        out.append("")
+    return "\n".join(out)
+
+
+def write_docs(root=None, records_dir=None):
+    """Regenerate docs/validation.md and the README's table between its markers; return the paths."""
+    root = Path(root or Path(__file__).resolve().parents[1])
+    records = all_records(records_dir)
+    page = root / "docs" / "validation.md"
+    page.parent.mkdir(parents=True, exist_ok=True)
+    page.write_text(docs_page(records) + "\n")
+    written = [page]
+    readme = root / "README.md"
+    if readme.exists():
+        text = readme.read_text()
+        if README_START in text and README_END in text:
+            a = text.index(README_START) + len(README_START)
+            b = text.index(README_END)
+            readme.write_text(text[:a] + "\n" + summary_table(records) + "\n" + text[b:])
+            written.append(readme)
+    return written
