@@ -32,14 +32,14 @@ says what it was taken from.
 import json
 import math
 import os
-import platform
-import subprocess
 import sys
 import tempfile
 import time as wallclock
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
+
+from .provenance import commit, machine
 
 RECORDS_DIR = Path(__file__).resolve().parent / "records"
 TIERS = ("fast", "full")
@@ -347,52 +347,6 @@ CASE_BY_NAME = {c.name: c for c in CASES}
 
 
 # ---------------------------------------------------------------------------
-# where it ran
-# ---------------------------------------------------------------------------
-
-def machine():
-    """The environment a record was computed in: processor, instruction sets, libraries, threads."""
-    import numba
-    import numpy as np
-    import scipy
-    cpu, flags = platform.processor() or "", set()
-    try:
-        info = Path("/proc/cpuinfo").read_text().splitlines()
-        cpu = next((l.split(":", 1)[1].strip() for l in info if l.startswith("model name")), cpu)
-        flags = next((set(l.split(":", 1)[1].split()) for l in info if l.startswith("flags")), flags)
-    except OSError:
-        pass
-    blas = None
-    try:
-        cfg = np.show_config(mode="dicts")["Build Dependencies"]["blas"]
-        blas = f"{cfg.get('name')} {cfg.get('version')}"
-    except Exception:
-        pass
-    import llvmlite
-    return {"processor": cpu, "machine": platform.machine(), "cores": os.cpu_count(),
-            "isa": sorted(flags & {"sse4_2", "avx", "avx2", "fma", "avx512f", "avx512vl"}),
-            "system": f"{platform.system()} {platform.release()}", "libc": "-".join(platform.libc_ver()),
-            "python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
-            "numba": numba.__version__, "llvmlite": llvmlite.__version__, "blas": blas,
-            "numba_threads": numba.config.NUMBA_NUM_THREADS}
-
-
-def commit():
-    """(commit, dirty) of the checkout the package runs from, or (None, None)."""
-    root = Path(__file__).resolve().parents[1]
-    try:
-        head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
-                              text=True, timeout=10)
-        if head.returncode != 0:
-            return None, None
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=10)
-        return head.stdout.strip(), bool(dirty.stdout.strip())
-    except (OSError, subprocess.SubprocessError):
-        return None, None
-
-
-# ---------------------------------------------------------------------------
 # records
 # ---------------------------------------------------------------------------
 
@@ -407,8 +361,12 @@ def load_record(name, directory=None):
     return json.loads(p.read_text())
 
 
-def make_record(case, values, wall):
-    head, dirty = commit()
+def make_record(case, values, wall, prov=None):
+    """The record of ``values``; ``prov``: the run folder's own provenance (commit, machine), when
+    the figures were read from a run folder, else this checkout's and this machine's."""
+    if prov is None:
+        head, dirty = commit()
+        prov = {"commit": head, "dirty": dirty, "machine": machine()}
     figs = {}
     for f in case.figures:
         v = values.get(f.name)
@@ -418,14 +376,18 @@ def make_record(case, values, wall):
                         "meets_reference": f.reference.meets(v) if v is not None else False}
     return {"case": case.name, "tier": case.tier, "description": case.description,
             "scene": case.scene, "overrides": [[k, v] for k, v in case.overrides],
-            "figures": figs, "wall_seconds": wall, "commit": head, "dirty": dirty,
-            "machine": machine(), "written": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+            "figures": figs, "wall_seconds": wall, "commit": prov["commit"], "dirty": prov["dirty"],
+            "machine": prov["machine"], "written": datetime.now(timezone.utc).isoformat(timespec="seconds")}
 
 
 def evaluate_case(case, workdir, run_dir=None):
-    """Run (or, with ``run_dir``, read) the case; return ({figure: value}, wall seconds)."""
+    """Run (or, with ``run_dir``, read) the case; return ({figure: value}, wall seconds, provenance).
+
+    The provenance is the run folder's (its summary's) with ``run_dir``, else None (this run's).
+    """
     t0 = wallclock.perf_counter()
     workdir = Path(workdir)
+    prov = None
     if run_dir is not None:
         if not case.runs_scene:
             raise ValidationError(f"--run-dir: case {case.name!r} runs its own analysis, not one "
@@ -433,6 +395,10 @@ def evaluate_case(case, workdir, run_dir=None):
         run_dir = Path(run_dir)
         summary = _summary_of(case, run_dir)
         wall = summary["wall_seconds"]["total"]
+        prov = summary.get("provenance")
+        if prov is None:
+            raise ValidationError(f"--run-dir {run_dir}: its summary.json does not say which commit "
+                                  f"and machine ran it; rerun the case")
     elif case.runs_scene:
         run_dir = workdir / case.name
         summary = _run(case, run_dir)
@@ -445,7 +411,7 @@ def evaluate_case(case, workdir, run_dir=None):
     values = case.evaluate(run_dir, summary)
     if wall is None:
         wall = wallclock.perf_counter() - t0
-    return values, wall
+    return values, wall, prov
 
 
 def _summary_of(case, run_dir):
@@ -529,20 +495,22 @@ def validate(cases, out=None, write=False, run_dir=None, records_dir=None, log=s
             print(f"validate {case.name} ({case.tier}; {case.cost}) ...", file=log, flush=True)
             record = load_record(case.name, records_dir)
             try:
-                values, wall = evaluate_case(case, out, run_dir)
+                values, wall, prov = evaluate_case(case, out, run_dir)
             except ValidationError as e:
+                if run_dir is not None:  # the folder given is not this case's: invalid input
+                    raise
                 failures.append(f"{case.name}: {e}")
                 rows += compare(case, {}, record)
                 continue
             print(f"  {wall:.0f} s", file=log, flush=True)
             case_rows = compare(case, values, record)
             rows += case_rows
-            (out / f"{case.name}.now.json").write_text(json.dumps(make_record(case, values, wall),
-                                                                  indent=1))
+            now = json.dumps(make_record(case, values, wall, prov), indent=1) + "\n"
+            (out / f"{case.name}.now.json").write_text(now)
             if write:
                 p = record_path(case.name, records_dir)
                 p.parent.mkdir(parents=True, exist_ok=True)
-                p.write_text(json.dumps(make_record(case, values, wall), indent=1) + "\n")
+                p.write_text(now)
             elif any(r["pass"] is False for r in case_rows):
                 failures.append(f"{case.name}: " + ", ".join(
                     f"{r['figure']} {_fmt(r['now'])} against the record's {_fmt(r['record'])} "

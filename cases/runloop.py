@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from .build import build, prepare
+from .provenance import commit, machine
 from .writers import GaugeRecorder, SeriesWriter, write_gauges, write_summary
 
 
@@ -62,6 +63,12 @@ def _has_shoreline(model, scene):
 
 CHECKPOINT = "checkpoint.npz"
 SCENE_COPY = "scene.json"
+
+
+def provenance():
+    """The commit (and whether the checkout had local changes) and the machine of this run."""
+    head, dirty = commit()
+    return {"commit": head, "dirty": dirty, "machine": machine()}
 
 
 def _write_checkpoint(out, model, loop, gauges):
@@ -144,6 +151,7 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
             "reason": None,
             "duration": duration,
             "models": {name: m.describe() for name, m in _components(model).items()},
+            "provenance": provenance(),
             "wall_seconds": {},
             "steps": {},
         }
