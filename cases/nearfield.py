@@ -44,55 +44,34 @@ The scene's ``[bed]`` gives z_b(x), ``[initial]`` the water: ``level`` or a
 ``dam`` (``left_level`` for x < x_dam, ``right_level`` beyond; at or below the
 bed is dry) and ``velocity``; ``gravity`` is g. ``initial.solitary`` adds the
 solitary wave in an SPH-only scene, with the Serre-Green-Naghdi vertical
-structure (u(z), w(z), the non-hydrostatic pressure: see ``_surface``; started
-depth-uniform and hydrostatic, the flagship's H/d = 0.3 wave fell to 0.88 of
-its height within 0.2 s, now 0.97-0.99); in a coupled scene the wave starts in
-the far field and the near field starts still.
+structure (u(z), w(z), the non-hydrostatic pressure: see ``_surface``; a
+depth-uniform, hydrostatic start would shed part of the wave's height at
+once); in a coupled scene the wave starts in the far field and the near field
+starts still.
 
 A ``farfield`` side is the coupled one: an open side whose entering invariant
-the coupler sets from the far field (``method`` and ``filter_time`` as above;
+the coupler sets from the far field (``method`` and ``filter_time`` as above).
 ``profile = "uniform"`` (default: the buffer carries the depth-uniform
-velocity and the hydrostatic pressure) or ``"dispersive"`` (experimental: the
-vertical profile of the far field's Serre-Green-Naghdi kinematics, u(z) with
-its quadratic correction, w(z) linear in z, the non-hydrostatic pressure;
-the buffer's columns advected by the depth mean, since a column sheared by
-u(z) got a created particle on top of another and blew up (the failure of
-``coupled_regular_waves`` at a = 0.025 m, t = 6.5 s, traced in session 8; it
-now runs through). Measured (with the measuring line at 2h): on ``coupled_solitary`` the
-pressure alone leaves the transmitted crest unchanged within 0.5 %; on
-``coupled_regular_waves`` at a = 0.025 m with a 0.3 m taper the SPH crests are
--12 to +2 % of the far field alone's (uniform: -8 to +8 %) but the troughs up
-to 36 % deeper (uniform: 11 %); on ``coupled_breaking_slope`` (taper 0.3 m) the
-surf zone's H is within 28 % of the data (uniform: 37 %): not the default;
-session 16 (no taper): the uniform buffer (w = 0) holds the kernel-sum
-surface ~0.8 mm low within 0.05 m of it, which a line 5h inside reads and
-passes to the far field as its level, the SPH interior standing that much
-higher (a line 0.1 m inside leaves the dip in place); the profile fills the
-dip, and ``coupled_breaking_slope`` uses it with the line 0.1 m inside;
-session 18, with the buffer four kernel supports wide (``buffer_layers``):
-the flagship's runup R/d 0.529 with the profile against 0.629 uniform (the
-laboratory 0.535, the full SPH 0.508), so it uses it too; the solitary wave
-reflects 5.4 % with it, 2.2 % uniform, and the regular waves 4.2 / 2.0 %);
-``measure = "kernel"`` (default: the inside
-state it sends to the far field read from the kernel-sum density, as the
-free-surface columns) or ``"volume"`` (from the particles' own water: a
-solitary wave reflects 2.2 % instead of 5.5 % of a, but under regular waves
-the fluid piles up against the buffer; see ``sph.WCSPH2D.interface_state``);
-``datum = "reading"`` (default: the two models' interface depths exchanged as
-each reads them) or ``"rest"`` (referred to their difference in the still
-water at t = 0, ``coupling.Coupler``: on a slope the far field's boundary cell
-reads its depth half a cell from the interface, 0.29 mm deeper on Hansen &
-Svendsen's 1:34.25 slope at dx = 2 cm, which "reading" takes for a level step));
-``surface_offset``: the buffer's pressure surface stands below its depth by
-the kernel-sum surface less the pressure surface the fluid shows on the
-measuring line, ``"follow"`` relaxed with the measurement (under a crest
-that takes the fluid's non-hydrostatic deficit off the uniform buffer's
-hydrostatic pressure), ``"hold"`` as it stands at t = 0, after the settle;
-``"auto"`` (default) holds it with the dispersive profile, which carries that
-pressure itself (followed, it counted twice, and its mean drifted by +2.5 mm
-on Hansen & Svendsen), and follows it with the uniform one (the flagship's
-runup R/d 0.512 followed, 0.588 held, the full SPH 0.508); see
-``sph.OpenBoundary``.
+velocity and the hydrostatic pressure) or ``"dispersive"`` (the vertical
+profile of the far field's Serre-Green-Naghdi kinematics: u(z) with its
+quadratic correction, w(z) linear in z, the non-hydrostatic pressure; the
+buffer's columns are advected by the depth mean, so that a column sheared by
+u(z) never puts a created particle on top of another). ``measure =
+"kernel"`` (default: the inside state sent to the far field is read from the
+kernel-sum density, as the free-surface columns) or ``"volume"`` (from the
+particles' own water; see ``sph.WCSPH2D.interface_state``). ``datum =
+"reading"`` (default: the two models' interface depths are exchanged as each
+reads them) or ``"rest"`` (referred to their difference in the still water
+at t = 0, ``coupling.Coupler``: on a slope the far field's boundary cell reads
+its depth half a cell from the interface, which "reading" takes for a level
+step). ``surface_offset``: the buffer's pressure surface stands below its
+depth by the kernel-sum surface less the pressure surface the fluid shows on
+the measuring line; ``"follow"`` relaxes it with the measurement (under a
+crest that takes the fluid's non-hydrostatic deficit off the uniform
+buffer's hydrostatic pressure), ``"hold"`` keeps it as it stands at t = 0,
+after the settle, and ``"auto"`` (default) holds it with the dispersive
+profile, which carries that pressure itself (followed, it would count twice),
+and follows it with the uniform one; see ``sph.OpenBoundary``.
 """
 import json
 import math

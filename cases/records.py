@@ -103,6 +103,7 @@ class Case:
     evaluate: object               # f(run_dir or None, workdir) -> {figure: value}
     overrides: list = field(default_factory=list)
     runs_scene: bool = True        # the case's figures come from one run folder of `scene`
+    reads_study: bool = False      # --run-dir: a study folder (an ensemble) instead
     cost: str = ""
 
 
@@ -182,25 +183,52 @@ def _analysis(fn_path, keys, **kw):
     return evaluate
 
 
-def _ensemble(run_dir, summary, members=8, spacings=(0.01, 0.00750469043152, 0.005)):
-    """The flagship's ensemble: per dx, the mean and standard deviation of R/d by each rule."""
+ENSEMBLE_SPACINGS = (0.01, 0.00750469043152, 0.005)  # 7.5 mm: 4 m / 533 columns
+ENSEMBLE_MEMBERS = 8
+
+
+def _ensemble(run_dir, summary):
+    """The flagship's ensemble: per dx, the mean and standard deviation of R/d by each rule.
+
+    Runs the ensemble study into ``run_dir`` unless it already holds one (``--run-dir``: a
+    folder written by ``wavecouple study flagship_solitary_breaking --ensemble 8 --vary
+    nearfield.dx=...`` with these spacings).
+    """
     from . import study as st
     workdir = Path(run_dir)
-    study = st.ensemble_study("flagship_solitary_breaking", members,
-                              vary=[("nearfield.dx", list(spacings))])
-    result = st.run_study(study, workdir, log=open(os.devnull, "w"), plot=False)
-    stats = st.ensemble_stats(result)
-    st.write_ensemble(stats, workdir)
+    if not (workdir / "ensemble.json").exists():
+        study = st.ensemble_study("flagship_solitary_breaking", ENSEMBLE_MEMBERS,
+                                  vary=[("nearfield.dx", list(ENSEMBLE_SPACINGS))])
+        result = st.run_study(study, workdir, log=open(os.devnull, "w"), plot=False)
+        st.write_ensemble(st.ensemble_stats(result), workdir)
+    stats = json.loads((workdir / "ensemble.json").read_text())
+    if stats["scene"] != "flagship_solitary_breaking" or stats["keys"] != ["nearfield.dx"]:
+        raise ValidationError(f"{workdir}: not the flagship's ensemble over nearfield.dx")
     out = {}
     for g in stats["groups"]:
-        tag = f"dx{1000 * g['values']['nearfield.dx']:.1f}mm"
-        if g["failed"]:
-            raise ValidationError(f"flagship_ensemble: {g['failed']} members at {tag} failed")
+        tag = f"dx{1000 * float(g['values']['nearfield.dx']):.1f}mm"
+        if g["failed"] or g["completed"] != ENSEMBLE_MEMBERS:
+            raise ValidationError(f"flagship_ensemble: {g['completed']} of {ENSEMBLE_MEMBERS} members "
+                                  f"completed at {tag}")
         for rule in ("", "_pair", "_film"):
             f = g["figures"][f"error.R_over_d{rule}"]
             out[f"R_over_d{rule}_mean_{tag}"] = f["mean"]
             out[f"R_over_d{rule}_std_{tag}"] = f["std"]
     return out
+
+
+def _study_provenance(study_dir):
+    """The provenance of a study folder's runs (one commit and machine for all, else refused)."""
+    provs = []
+    for p in sorted(Path(study_dir).glob("runs/*/summary.json")):
+        provs.append(json.loads(p.read_text()).get("provenance"))
+    if not provs or any(p is None for p in provs):
+        raise ValidationError(f"--run-dir {study_dir}: its runs do not all say which commit and "
+                              f"machine ran them")
+    if any(p["commit"] != provs[0]["commit"] or p["dirty"] for p in provs):
+        raise ValidationError(f"--run-dir {study_dir}: its runs come from different or modified "
+                              f"checkouts")
+    return provs[0]
 
 
 LAB_RUNUP = Reference("relative", 0.10, 0.5353,
@@ -277,7 +305,7 @@ CASES = [
                                    "uncertain by ~25 %"))
           for d in ("10.0", "7.5", "5.0") for rule in ("", "_pair", "_film")
           for stat in ("mean", "std")],
-         _ensemble, runs_scene=False, cost="about 30 minutes on 2 cores"),
+         _ensemble, runs_scene=False, reads_study=True, cost="about 30 minutes on 2 cores"),
     Case("coupled_runup_nonbreaking", "full", "the same beach at H/d = 0.0185: runup against the "
          "analytic value", "coupled_runup_nonbreaking",
          [Figure("runup_relative_error", Reference("max", 0.05, source="Synolakis (1987) analytic "
@@ -388,6 +416,12 @@ def evaluate_case(case, workdir, run_dir=None):
     t0 = wallclock.perf_counter()
     workdir = Path(workdir)
     prov = None
+    if run_dir is not None and case.reads_study:
+        values = case.evaluate(run_dir, None)
+        prov = _study_provenance(run_dir)
+        wall = sum(json.loads(p.read_text())["wall_seconds"]["total"]
+                   for p in Path(run_dir).glob("runs/*/summary.json"))
+        return values, wall, prov
     if run_dir is not None:
         if not case.runs_scene:
             raise ValidationError(f"--run-dir: case {case.name!r} runs its own analysis, not one "
@@ -539,14 +573,20 @@ def all_records(records_dir=None):
 
 
 def summary_table(records):
-    """The README's table: one row per figure with an acceptance."""
-    lines = ["| case | figure | value | acceptance | meets | tier |", "|---|---|---|---|---|---|"]
+    """The README's table: one row per figure with an acceptance (an ensemble's mean with its std)."""
+    lines = ["| case | figure | value | acceptance | meets | wall s | tier |",
+             "|---|---|---|---|---|---|---|"]
     for case, r in records:
-        for name, f in r["figures"].items():
+        figs = r["figures"]
+        for name, f in figs.items():
             if f["reference"]["kind"] == "report":
                 continue
-            lines.append(f"| {case.name} | {name} | {_fmt(f['value'])} | {f['acceptance']} | "
-                         f"{_fmt(f['meets_reference'])} | {case.tier} |")
+            value = _fmt(f["value"])
+            std = figs.get(name.replace("_mean_", "_std_")) if "_mean_" in name else None
+            if std is not None:
+                value += f" +- {_fmt(std['value'])}"
+            lines.append(f"| {case.name} | {name} | {value} | {f['acceptance']} | "
+                         f"{_fmt(f['meets_reference'])} | {_fmt(r['wall_seconds'])} | {case.tier} |")
     return "\n".join(lines)
 
 

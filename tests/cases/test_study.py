@@ -378,3 +378,44 @@ def test_a_study_varies_the_interface_and_the_scene_itself():
     bad = st.Study(scene="flagship_solitary_breaking", vary=[("scene", ["no_such_scene", 3])])
     with pytest.raises(st.StudyError, match="no_such_scene"):
         st.prepare(bad)
+
+
+def test_an_ensemble_reports_the_spread_of_every_figure(tmp_path, capsys):
+    # Given the shipped sloping SPH beach, shortened to 0.05 s, as an ensemble of 3 members at
+    # two particle spacings (lattice jitter 1e-6 dx, seeds 1..3)
+    out = tmp_path / "ens"
+    rc = main(["study", "sph_sloping_beach", "--ensemble", "3", "--set", "duration=0.05",
+               "--vary", "nearfield.dx=0.025,0.0125", "--workers", "1", "--out", str(out)])
+    printed = capsys.readouterr().out
+    assert rc == 0
+    stats = json.loads((out / "ensemble.json").read_text())
+    # Then there is one ensemble per spacing, of 3 completed members each
+    assert [g["values"] for g in stats["groups"]] == [{"nearfield.dx": "0.025"},
+                                                      {"nearfield.dx": "0.0125"}]
+    for g in stats["groups"]:
+        assert g["completed"] == 3 and g["failed"] == 0
+        # and every runup rule has its n, mean, sample standard deviation and range, the mean
+        # and std those of the members' own summaries
+        for rule in ("depth", "pair", "film"):
+            f = g["figures"][f"runup.{rule}"]
+            assert f["n"] == 3 and f["min"] <= f["mean"] <= f["max"]
+            assert f["mean"] == pytest.approx(np.mean(f["values"]), rel=1e-12)
+            assert f["std"] == pytest.approx(np.std(f["values"], ddof=1), rel=1e-9, abs=1e-15)
+    members = sorted((out / "runs").glob("*/summary.json"))
+    assert len(members) == 6
+    s = json.loads(members[0].read_text())
+    assert stats["groups"][0]["figures"]["runup.depth"]["values"][0] == s["runup_by_rule"]["depth"]["max"]
+    assert (out / "ensemble.png").stat().st_size > 0
+    assert "runup.depth" in printed and "| nearfield.dx | figure | n | mean | std | min | max |" in printed
+
+
+def test_an_ensemble_needs_a_near_field_and_sane_counts(tmp_path, capsys):
+    assert main(["study", "dam_break_ritter", "--ensemble", "4", "--out", str(tmp_path)]) == 2
+    assert "has no [nearfield]" in capsys.readouterr().err
+    assert main(["study", "sph_sloping_beach", "--ensemble", "1", "--out", str(tmp_path)]) == 2
+    assert "--ensemble 1" in capsys.readouterr().err
+    assert main(["study", "sph_sloping_beach", "--ensemble", "2", "--jitter", "0.5",
+                 "--out", str(tmp_path)]) == 2
+    assert "--jitter 0.5" in capsys.readouterr().err
+    assert main(["study", "sph_sloping_beach", "--jitter", "1e-6", "--out", str(tmp_path)]) == 2
+    assert "--jitter" in capsys.readouterr().err
