@@ -1248,8 +1248,8 @@ class WCSPH2D:
         a particle within 2 dx of the bed with at least four others within
         3 dx. A breaking swash sends pairs of particles up to 1 cm of elevation
         ahead of its film (the flagship at dx = 5 mm); this reading of the
-        runup varies by 2 % where the pair's varies by 13 % (five interface
-        positions, read from snapshots 0.1 s apart; session 6).
+        runup varies by 2 % where the pair's varies by 13 % (measured on five
+        interface positions, read from snapshots 0.1 s apart).
         """
         return self._highest_bed(5, 3.0, 64)
 

@@ -32,9 +32,8 @@ def test_flagship_runup_against_the_laboratory(tmp_path):
     s = run_scene(load_scene("flagship_solitary_breaking"), tmp_path, progress=False)
     assert s["status"] == "completed", s["reason"]
     # Then the maximum runup is within 10 % of the laboratory R/d (NTHMP's criterion
-    # for laboratory data; measured 0.511 against 0.535, -4.6 %, interface at -1.5 m (session
-    # 12 with the buffer creating only where there is room while flowing in, as in session 8;
-    # 0.5125 with that check on both ways); 0.543 before session 8's interface mends)
+    # for laboratory data; the flagship's figures and their spread over lattice
+    # perturbations are in the validation records flagship and flagship_ensemble)
     err = s["error"]
     assert abs(err["relative_error"]) <= 0.10, err
     # and the ledger across the interface closes within 0.5 % of the gross
@@ -57,12 +56,10 @@ def test_nonbreaking_runup_against_the_analytic_value(tmp_path):
     s = run_scene(load_scene("coupled_runup_nonbreaking"), tmp_path, progress=False)
     assert s["status"] == "completed", s["reason"]
     # Then the maximum runup is within 5 % of 2.831 sqrt(cot beta) (H/d)^(5/4) d (issue 6;
-    # measured -3.1 % (session 19; with the SGN far field of sessions 7-18, whose dispersion
-    # the analytic value leaves out: -5.7 % with the four-support buffer of session 18,
-    # -4.2 % in session 12, -4.5 % in session 8, -3.5 % in session 7); SGN with dx = 5 mm
-    # from x = -2.0 m: -6.2 %, the SPH film's tip converges with dx)
+    # measured -3.1 %; with an SGN far field, whose dispersion the analytic value leaves
+    # out, -5.7 %; the SPH film's tip converges with dx)
     err = s["error"]
     assert abs(err["runup_relative_error"]) <= 0.05, err
-    # and the particles' film (five within 3 dx) reaches as high within the same 5 % (-3.5 %;
-    # SGN: session 18 -6.2 %, session 8 -4.9 %, session 7 -3.8 %)
+    # and the particles' film (five within 3 dx) reaches as high within the same 5 % (measured
+    # -3.5 %; with an SGN far field -6.2 %)
     assert abs(s["runup_by_rule"]["film"]["max"] / err["runup_exact"] - 1.0) <= 0.05, s

@@ -140,7 +140,7 @@ def _packing(diffusion, t_end=4.0):
 
 
 @pytest.mark.parametrize("diffusion, lo, hi", [
-    # measured (session 15): Fourtakas 1.0105 -> 1.0175 by 4 s (+0.70 %; 1.0183 by 8 s),
+    # measured: Fourtakas 1.0105 -> 1.0175 by 4 s (+0.70 %; 1.0183 by 8 s),
     # Antuono 1.0105 -> 1.0135 (+0.30 %), no diffusion 1.0105 -> 1.0096 (-0.09 %)
     (DensityDiffusionFourtakas(0.1), 0.0055, 0.02),
     (DensityDiffusionAntuono(0.1), -0.005, 0.0045),

@@ -34,7 +34,7 @@ def test_subcritical_bump_acceptance():
 @pytest.mark.slow
 def test_shock_bump_acceptance():
     # issue 5: the jump within 0.3 m of 6.666 m, by its toe (the steepest rise; measured 6.55 m
-    # with the scene's eddy viscosity nu = 0.01 m^2/s, session 4) and by its mid-height
+    # with the scene's eddy viscosity nu = 0.01 m^2/s) and by its mid-height
     # crossing (6.59 m); the outlet's particles follow its boundary-state flux within 1 %
     # (measured 0.23 %)
     r = V.bump_shock(0.02, 40.0)
@@ -54,7 +54,7 @@ def pulse_wall():
 
     A wall reflects +1 exactly (no water crosses it); in SPH the pulse still
     loses on its way from a gauge to the boundary and back (dx = 2 cm, alpha = 0.02,
-    final code of session 4: peak +0.920 at x = 3 m, a 10 m round trip, +0.959 on the
+    measured: peak +0.920 at x = 3 m, a 10 m round trip, +0.959 on the
     split at x = 7 m, 2 m; by volume +1.013 at x = 3 m). The level and discharge sides'
     coefficients are measured relative to it.
     """
@@ -73,7 +73,7 @@ def test_pulse_sign_acceptance(kind, sign, pulse_wall):
     #   depression is no permanent form and disperses on the way back; the SGN far field with
     #   an exact level side in the same geometry gives -0.79 by peak there, -0.95 by volume
     #   (test_sign_reference.py); SPH measured -0.825 by peak, i.e. -0.896 relative (printed)
-    #   and -0.931 by volume, i.e. -0.919 relative (session 4);
+    #   and -0.931 by volume, i.e. -0.919 relative;
     # - at x = 7 m (1 m from the side) by peak on the characteristic split (the SGN model:
     #   -0.95 raw there; SPH -0.882, i.e. -0.920 relative).
     r = V.pulse(kind, "riemann", 0.02, 12.0)
