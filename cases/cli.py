@@ -52,6 +52,10 @@ def cmd_run(args):
             raise SceneError("run: give a SCENE (a .toml file or a shipped scene's name), "
                              "or --resume DIR")
         scene = _load(args)
+        if scene.nearfield is not None:
+            from .nearfield import numerics_warnings, validate_nearfield
+            for w in numerics_warnings(validate_nearfield(scene.nearfield)):
+                print(f"wavecouple: warning: {w}", file=sys.stderr)
         out = Path(args.out) if args.out else Path("runs") / scene.name
         summary = run_scene(scene, out, progress=progress)
         scene_name, duration = scene.name, scene.duration

@@ -262,7 +262,8 @@ def report_nearfield(scene, model):
         lines.append(f"  Reynolds number U H / nu_water = {re_phys:.3g}: "
                      + ("turbulent (breaking, bores): SPH resolves the large eddies only"
                         if re_phys > 1e4 else "laminar to transitional"))
-        visc = nearfield.get("viscosity") or {}
+        from .nearfield import validate_nearfield
+        visc = validate_nearfield(nearfield)["viscosity"] or {}
         slip = nearfield.get("slip", "no-slip")
         if visc.get("model") == "artificial":
             nu_art = float(visc.get("alpha", 0.0)) * c0 * d["h"] / 8.0
@@ -304,15 +305,27 @@ def report_nearfield(scene, model):
             nu_art = float(visc.get("alpha", 0.0)) * c0 * d["h"] / 8.0
             if nu_art > 0:
                 lines.append(f"  with artificial viscosity alpha c0 h / 8 = {nu_art:.3g} m^2/s")
-    terms = " ".join(d["terms"])
-    lines.append("terms:")
-    lines.append("  viscosity: " + ("present" if "viscosity" in terms else
-                 "ABSENT - the particles will be noisy; add nearfield.viscosity"))
-    lines.append("  density diffusion: " + ("present" if "density diffusion" in terms else
-                 "absent: pressure noise grows; add nearfield.density_diffusion"))
-    lines.append("  kernel-gradient correction: " + (
-        "present (removes the ~2.5 % hydrostatic bias at h = 1.3 dx; costs ~17 % of a step: "
-        "droppable where a 2.5 % bias of the bed pressure is acceptable)" if "correction" in terms
-        else "absent: bed pressure about 2.5 % above hydrostatic at h = 1.3 dx"))
+    from .nearfield import NUMERICS_DEFAULTS, numerics_warnings, validate_nearfield
+    spec = validate_nearfield(nearfield)
+    lines.append("numerics (the stabilisation WCSPH needs; the defaults are the same for every scene):")
+    for key, src in spec["numerics"].items():
+        what = key.replace("_", " ")
+        if src == "off":
+            lines.append(f"  {what}: OFF (nearfield.{key} = \"none\")")
+        else:
+            lines.append(f"  {what}: {_table(spec[key])}" + (
+                " (the default; set nearfield." + key + " to choose, \"none\" to turn off)"
+                if src == "default" else " (the scene's)"))
+    lines.append(f"  sound speed: {d['sound_speed']:.4g} m/s (" + (
+        "the scene's" if spec["sound_speed"] is not None else
+        "derived: 10 sqrt(2 g H_max), H_max the largest initial depth") + ")")
+    for w in numerics_warnings(spec):
+        lines.append(f"  WARNING: {w}")
     lines.append("  surface tension: not needed (Weber number >> 1 at these scales; not modelled)")
     return lines
+
+
+def _table(t):
+    return "{" + ", ".join(f'{k} = "{v}"' if isinstance(v, str) else f"{k} = {v:g}"
+                           for k, v in t.items()) + "}"
+

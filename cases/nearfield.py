@@ -8,8 +8,8 @@ Keys of the contract (../shared/CASE_FORMAT.md):
 | ``dx`` | particle spacing (m, > 0, dividing the length into whole columns) |
 | ``top`` | optional ceiling above the highest bed point (m): the height of the side walls; default twice the largest initial depth plus the wall layers |
 | ``density`` | optional reference density rho0, default 1000 kg/m^3 |
-| ``viscosity`` | optional ``{model = "artificial", alpha = 0.01}`` (Monaghan 1992; the default model; ``beta``, default 0: its quadratic term beta mu^2, which acts where neighbours approach fast, as at a breaker's jet and bore front, and hardly in smooth flow) or ``{model = "laminar", nu = 1e-6}`` (Morris et al. 1997, m^2/s) or ``{model = "mixing_length", length, alpha = 0, nu = 1e-6, rate = "strain"}`` (an eddy viscosity nu + length^2 abs(S) from each particle's strain rate, Prandtl's mixing length / Smagorinsky 1963 with length in m, or with ``rate = "vorticity"`` nu + length^2 abs(omega) from its vorticity (Baldwin & Lomax 1978: none in irrotational wave motion), plus the artificial term at alpha: ``sph.ViscosityMixingLength``) or ``{model = "breaking", alpha = 0.02, alpha_broken, onset = 1.0, memory = 1.0}`` (the artificial term at alpha, at alpha_broken on water that has broken: a particle whose speed reaches onset sqrt(g d), d the still depth under it, carries a breaker marker that fades over ``memory`` seconds: ``sph.ViscosityBreaking``); absent: no viscous term |
-| ``density_diffusion`` | optional ``{model = "fourtakas", delta = 0.1}`` (delta-SPH without its hydrostatic part, Fourtakas et al. 2019; the default model), ``{model = "antuono", delta = 0.1}`` (without the pair's renormalised density gradients, Antuono et al. 2010: no packing under the kernel-gradient correction) or ``{model = "molteni", delta = 0.1}`` (Molteni & Colagrossi 2009); absent: none |
+| ``viscosity`` | default ``{model = "artificial", alpha = 0.01}`` when the scene names none; ``"none"`` turns it off (with a warning); otherwise ``{model = "artificial", alpha = 0.01}`` (Monaghan 1992; the default model; ``beta``, default 0: its quadratic term beta mu^2, which acts where neighbours approach fast, as at a breaker's jet and bore front, and hardly in smooth flow) or ``{model = "laminar", nu = 1e-6}`` (Morris et al. 1997, m^2/s) or ``{model = "mixing_length", length, alpha = 0, nu = 1e-6, rate = "strain"}`` (an eddy viscosity nu + length^2 abs(S) from each particle's strain rate, Prandtl's mixing length / Smagorinsky 1963 with length in m, or with ``rate = "vorticity"`` nu + length^2 abs(omega) from its vorticity (Baldwin & Lomax 1978: none in irrotational wave motion), plus the artificial term at alpha: ``sph.ViscosityMixingLength``) or ``{model = "breaking", alpha = 0.02, alpha_broken, onset = 1.0, memory = 1.0}`` (the artificial term at alpha, at alpha_broken on water that has broken: a particle whose speed reaches onset sqrt(g d), d the still depth under it, carries a breaker marker that fades over ``memory`` seconds: ``sph.ViscosityBreaking``); absent: no viscous term |
+| ``density_diffusion`` | default ``{model = "fourtakas", delta = 0.1}`` when the scene names none; ``"none"`` turns it off (with a warning); otherwise ``{model = "fourtakas", delta = 0.1}`` (delta-SPH without its hydrostatic part, Fourtakas et al. 2019; the default model), ``{model = "antuono", delta = 0.1}`` (without the pair's renormalised density gradients, Antuono et al. 2010: no packing under the kernel-gradient correction) or ``{model = "molteni", delta = 0.1}`` (Molteni & Colagrossi 2009); absent: none |
 | ``left``, ``right`` | ``{type = "wall"}``, ``{type = "open"}``, ``{type = "discharge", q, level}``, ``{type = "level", level}``, ``{type = "wave", wave = {kind = "solitary", amplitude, crest} or {kind = "sine", amplitude, period}}``: the far field's tables; an open side has a buffer zone of particles outside the region (issue 5) |
 
 Keys an open side adds (optional): ``method = "riemann"`` (default: the founding
@@ -30,7 +30,7 @@ Keys this project adds (all optional):
 | key | meaning |
 | --- | --- |
 | ``smoothing_ratio`` | h / dx of the Wendland C2 kernel (support 2h), default 1.3, allowed [1, 3] |
-| ``kernel_gradient_correction`` | ``{}`` or ``{det_min = 0.3}``: Bonet & Lok (1999) correction of the pressure gradient; removes the +2.5 % hydrostatic bias of h = 1.3 dx; absent: none |
+| ``kernel_gradient_correction`` | ``{}`` or ``{det_min = 0.3}``: Bonet & Lok (1999) correction of the pressure gradient; removes the +2.5 % hydrostatic bias of h = 1.3 dx; on with ``det_min = 0.3`` when the scene names none, ``"none"`` turns it off (with a warning) |
 | ``sound_speed`` | c0 (m/s); default 10 sqrt(2 g H_max), H_max the largest initial depth |
 | ``cfl`` | Courant number of dt <= cfl h / (c0 + max abs v), default 0.2, allowed (0, 0.3] (the leapfrog's acoustic limit is about 0.25) |
 | ``layers`` | rows of boundary particles behind walls and under the bed, default ceil(2h/dx) |
@@ -132,11 +132,48 @@ def _num(d, key, default=None, positive=False, lo=None, hi=None, integer=False):
     return int(v) if integer else float(v)
 
 
+# The stabilisation WCSPH cannot run without, on where a scene names none (the same values
+# for every scene; a scene turns one off with KEY = "none"): Monaghan's (1992) artificial
+# viscosity at DualSPHysics' default alpha = 0.01 (Crespo et al. 2015, doi:10.1016/
+# j.cpc.2014.10.004), Fourtakas et al.'s (2019, doi:10.1016/j.compfluid.2019.06.009) density
+# diffusion at delta = 0.1 (Molteni & Colagrossi's 2009 value), and Bonet & Lok's (1999)
+# kernel-gradient correction, without which the pressure at rest is 2.5 % above hydrostatic at
+# h = 1.3 dx.
+NUMERICS_DEFAULTS = {
+    "viscosity": {"model": "artificial", "alpha": 0.01},
+    "density_diffusion": {"model": "fourtakas", "delta": 0.1},
+    "kernel_gradient_correction": {"det_min": 0.3},
+}
+NUMERICS_OFF_WARNING = {
+    "viscosity": "without viscosity the particles' velocity noise grows unchecked",
+    "density_diffusion": "without density diffusion the pressure field grows noisy",
+    "kernel_gradient_correction": "without the kernel-gradient correction the pressure at rest "
+                                  "stands about 2.5 % above hydrostatic",
+}
+
+
+def numerics_summary(spec, model):
+    """{key: {"value", "source"}} of the near field's numerics: what ran and who chose it."""
+    out = {k: {"value": spec[k], "source": src} for k, src in spec["numerics"].items()}
+    out["sound_speed"] = {"value": model.c0, "source": "scene" if spec["sound_speed"] is not None
+                          else "derived: 10 sqrt(2 g H_max), H_max the largest initial depth"}
+    out["smoothing_length"] = {"value": model.h, "source": f"smoothing_ratio {spec['smoothing_ratio']:g} dx"}
+    out["cfl"] = {"value": spec["cfl"], "source": "scene or default 0.2"}
+    return out
+
+
+def numerics_warnings(spec):
+    """Lines warning about the stabilisation a scene turned off ("none")."""
+    return [f"nearfield.{k} = \"none\": {NUMERICS_OFF_WARNING[k]}"
+            for k, v in spec.get("numerics", {}).items() if v == "off"]
+
+
 def _subtable(d, key, allowed):
     t = d[key]
     if not isinstance(t, dict):
+        off = " or the string \"none\" (off)" if key in NUMERICS_DEFAULTS else ""
         raise SceneError(f"nearfield.{key} = {t!r}: must be a table (an empty table {{}} turns "
-                         f"the term on with its defaults)")
+                         f"the term on with its defaults){off}")
     unknown = sorted(set(t) - set(allowed))
     if unknown:
         raise SceneError(f"nearfield.{key}.{_key(unknown[0])}: unknown key; allowed in "
@@ -243,6 +280,19 @@ def validate_nearfield(d):
         if d["slip"] not in ("no-slip", "free-slip"):
             raise SceneError(f"nearfield.slip = {d['slip']!r}: allowed 'no-slip', 'free-slip'")
         spec["slip"] = d["slip"]
+    # the numerical stabilisation WCSPH needs: on with NUMERICS_DEFAULTS where the scene names
+    # none, off where it says "none" (with a warning from check and run)
+    d = dict(d)
+    spec["numerics"] = {}
+    for key, default in NUMERICS_DEFAULTS.items():
+        if key not in d:
+            d[key] = dict(default)
+            spec["numerics"][key] = "default"
+        elif d[key] == "none":
+            del d[key]
+            spec["numerics"][key] = "off"
+        else:
+            spec["numerics"][key] = "scene"
     if "viscosity" in d:
         t = _subtable(d, "viscosity", {"model", *(k for keys, _ in VISCOSITY_MODELS.values()
                                                    for k in keys)})

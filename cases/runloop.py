@@ -65,6 +65,15 @@ CHECKPOINT = "checkpoint.npz"
 SCENE_COPY = "scene.json"
 
 
+def _numerics(scene, model):
+    """{"nearfield_numerics": ...} for a scene with a near field: the values used and who chose them."""
+    if scene.nearfield is None:
+        return {}
+    from .nearfield import numerics_summary, validate_nearfield
+    near = _components(model).get("nearfield", model)
+    return {"nearfield_numerics": numerics_summary(validate_nearfield(scene.nearfield), near)}
+
+
 def provenance():
     """The commit (and whether the checkout had local changes) and the machine of this run."""
     head, dirty = commit()
@@ -152,6 +161,7 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
             "duration": duration,
             "models": {name: m.describe() for name, m in _components(model).items()},
             "provenance": provenance(),
+            **_numerics(scene, model),
             "wall_seconds": {},
             "steps": {},
         }

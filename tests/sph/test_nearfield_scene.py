@@ -76,6 +76,31 @@ def test_defaults_and_terms_are_read():
     assert spec["cfl"] == 0.2 and spec["smoothing_ratio"] == 1.3 and spec["density"] == 1000.0
 
 
+def test_the_stabilisation_is_on_by_default_and_none_turns_it_off(capsys):
+    # Given a [nearfield] that names no stabilisation, When validated, Then the method's
+    # documented defaults are on (cases.nearfield.NUMERICS_DEFAULTS, the same for every scene)
+    from cases.nearfield import NUMERICS_DEFAULTS, numerics_warnings
+    spec = validate_nearfield(BASE)
+    assert spec["viscosity"] == NUMERICS_DEFAULTS["viscosity"] == {"model": "artificial", "alpha": 0.01}
+    assert spec["density_diffusion"] == {"model": "fourtakas", "delta": 0.1}
+    assert spec["kernel_gradient_correction"] == {"det_min": 0.3}
+    assert set(spec["numerics"].values()) == {"default"} and numerics_warnings(spec) == []
+    # and the model built from such a scene carries the three terms
+    sc = validate({"duration": 0.05, "initial": {"level": 0.1}, "nearfield": dict(BASE)}, name="t")
+    terms = " ".join(build_nearfield(sc).describe()["terms"])
+    assert "artificial viscosity" in terms and "density diffusion" in terms and "correction" in terms
+    # When a scene turns each off with "none", Then it runs without it and is warned, naming the key
+    off = validate_nearfield(with_(viscosity="none", density_diffusion="none",
+                                   kernel_gradient_correction="none"))
+    assert off["viscosity"] is None and off["density_diffusion"] is None
+    assert off["kernel_gradient_correction"] is None
+    warnings = numerics_warnings(off)
+    assert len(warnings) == 3 and all(w.startswith("nearfield.") and '"none"' in w for w in warnings)
+    # and another word is refused, naming the key and the way to turn it off
+    with pytest.raises(SceneError, match='nearfield.viscosity = .off.: must be a table.*"none"'):
+        validate_nearfield(with_(viscosity="off"))
+
+
 def scene(**near):
     raw = {"duration": 0.05, "initial": {"level": 0.1},
            "nearfield": with_(viscosity={"alpha": 0.1}, density_diffusion={}, **near),
