@@ -554,6 +554,16 @@ def build_nearfield(scene):
     if spec["kernel_gradient_correction"] is not None:
         kgc = KernelGradientCorrection(spec["kernel_gradient_correction"]["det_min"])
     sides = []
+    n_open = sum(spec[side] != "wall" for side in ("left", "right"))
+    # the buffer's width as the model will take it (sph.WCSPH2D: buffer_layers)
+    coupled = any(spec[side] != "wall" and spec[side]["type"] == "farfield" for side in ("left", "right"))
+    buffer_cols = spec["buffer_layers"] or (max(layers, math.ceil(8.0 * spec["smoothing_ratio"] - 1e-9))
+                                            if coupled else layers)
+    if n_open and n_open * buffer_cols * dx >= x1 - x0:
+        raise SceneError(f"nearfield.buffer_layers = {buffer_cols}: {n_open} buffer zone(s) of "
+                         f"{buffer_cols * dx:g} m fill the {x1 - x0:g} m region; set "
+                         f"nearfield.buffer_layers < {(x1 - x0) / (n_open * dx):.0f} or widen "
+                         f"nearfield.x")
     for side in ("left", "right"):
         b = spec[side]
         if b == "wall":
@@ -571,6 +581,16 @@ def build_nearfield(scene):
         if b["type"] == "level" and not b["level"] > float(scene.bed(np.array([xb]))[0]):
             raise SceneError(f"nearfield.{side}.level = {b['level']:g}: at or below the bed at "
                              f"x = {xb:g}; an imposed level must leave water at the boundary")
+        # the boundary state is read from the particles over a kernel support (2h): with less
+        # water than that at an open or coupled side the reading is the lattice's, not the flow's
+        h_side = max(h_b, (b["level"] - float(scene.bed(np.array([xb]))[0]))
+                     if b["type"] == "level" else h_b)
+        support = 2.0 * spec["smoothing_ratio"] * dx
+        if 0.0 < h_side < support:
+            raise SceneError(f"nearfield.dx = {dx:g}: the {b['type']} side at x = {xb:g} has "
+                             f"{h_side:.3g} m of water, under one kernel support (2h = {support:.3g} m); "
+                             f"set nearfield.dx <= {h_side / (2.0 * spec['smoothing_ratio']):.3g} "
+                             f"(or move the side where the water is deeper)")
         sides.append(OpenBoundary("external" if b["type"] == "farfield" else b["type"],
                                   q=b["q"], level=b["level"], wave=b["wave"],
                                   method=b["method"], filter_time=b["filter_time"],

@@ -232,3 +232,27 @@ def test_settled_still_tank_restarts_its_clock_and_keeps_its_water(tmp_path):
     # Then the model starts at t = 0 from the settled lattice, its water and count unchanged
     assert m.time == 0.0 and m.steps == 0 and m.settled == 0.5
     assert m.n_fluid == m.n_fluid0
+
+
+def test_a_scene_that_cannot_work_is_refused_before_it_runs(tmp_path, capsys):
+    from cases.cli import main
+    # Given an open side with less water than one kernel support (2h = 2.6 dx = 5.2 cm at
+    # dx = 2 cm) and one whose buffer zone is wider than the region
+    shallow = {"duration": 0.05, "initial": {"level": 0.04},
+               "nearfield": with_(right={"type": "open"})}
+    wide = {"duration": 0.05, "initial": {"level": 0.2},
+            "nearfield": with_(right={"type": "open"}, buffer_layers=20)}
+    for raw, key, fragment in ((shallow, "nearfield.dx", "set nearfield.dx <= 0.0154"),
+                               (wide, "nearfield.buffer_layers", "set nearfield.buffer_layers < 20")):
+        # When built (as `wavecouple run` and `check` do)
+        with pytest.raises(SceneError) as e:
+            build_nearfield(validate(raw, name="t"))
+        # Then the error names the key and the value to set
+        assert str(e.value).startswith(key) and fragment in str(e.value), str(e.value)
+    # and `wavecouple run` exits 2 with that one line, before writing anything
+    path = tmp_path / "shallow.toml"
+    path.write_text('duration = 0.05\n[initial]\nlevel = 0.04\n[nearfield]\nx = [0.0, 0.4]\n'
+                    'dx = 0.02\nleft = {type = "wall"}\nright = {type = "open"}\n')
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
+    assert "nearfield.dx = 0.02" in capsys.readouterr().err
+    assert not (tmp_path / "out" / "summary.json").exists()
