@@ -308,13 +308,11 @@ CASES = [
          _ensemble, runs_scene=False, reads_study=True, cost="about 30 minutes on 2 cores"),
     Case("coupled_runup_nonbreaking", "full", "the same beach at H/d = 0.0185: runup against the "
          "analytic value", "coupled_runup_nonbreaking",
-         [Figure("runup_relative_error", Reference("max", 0.05, source="Synolakis (1987) analytic "
-                 "runup 2.831 sqrt(cot beta) (H/d)^(5/4) d"), rtol=0.0, atol=0.01,
-                 tolerance_source="SPH, non-breaking: 1 % of the runup (no ensemble)"),
-          Figure("runup_relative_error_pair", Reference("max", 0.05, source="pair rule"), rtol=0.0,
-                 atol=0.01, tolerance_source="SPH, non-breaking: 1 % of the runup (no ensemble)"),
-          Figure("runup_relative_error_film", Reference("max", 0.05, source="film rule"), rtol=0.0,
-                 atol=0.01, tolerance_source="SPH, non-breaking: 1 % of the runup (no ensemble)")],
+         [Figure(f"runup_relative_error{rule}", Reference(
+             "max", 0.05, source="Synolakis (1987) analytic runup 2.831 sqrt(cot beta) (H/d)^(5/4) d"
+             + (f"; {rule[1:]} rule" if rule else "; depth rule")), rtol=0.0, atol=0.01,
+             tolerance_source="SPH, non-breaking: 1 % of the runup (no ensemble)")
+          for rule in ("", "_pair", "_film")],
          _runup_nonbreaking, cost="about 20 minutes on one core"),
     Case("coupled_breaking_slope", "full", "regular waves breaking on a 1:34.25 slope: surf-zone wave "
          "height and setup against Hansen & Svendsen (1979)", "coupled_breaking_slope",
