@@ -89,7 +89,13 @@ class Figure:
     tolerance_source: str = "far field: deterministic, round-off across machines"
     unit: str = ""
 
-    def tolerance(self, recorded):
+    spread: object = None        # f(name, values) -> tolerance from an ensemble's spread, or None
+
+    def tolerance(self, recorded, values=None):
+        if self.spread is not None:
+            t = self.spread(self.name, values or {})
+            if t is not None:
+                return t
         return max(self.rtol * abs(recorded), self.atol)
 
 
@@ -234,10 +240,31 @@ def _study_provenance(study_dir):
 LAB_RUNUP = Reference("relative", 0.10, 0.5353,
                       "Synolakis (1987) laboratory runs near H/d = 0.3 (mean of the three nearest, "
                       "R/d 0.551, 0.542, 0.513); NTHMP's 10 % for laboratory data")
-# the flagship's R/d from one run: three standard deviations of its 8-member ensemble at
-# the shipped dx = 5 mm (flagship_ensemble); members differ by a lattice jitter of 1e-6 dx
-FLAGSHIP_SIGMA = {"R_over_d": 0.02, "R_over_d_pair": 0.02, "R_over_d_film": 0.02}
-_SPH = "SPH: 3 standard deviations of the flagship ensemble at the shipped dx"
+# A single flagship run's R/d is one draw of a chaotic statistic: its tolerance is three
+# standard deviations of the 8-member ensemble at the shipped dx = 5 mm (the flagship_ensemble
+# record, members differing by a lattice jitter of 1e-6 dx); without that record, 0.06.
+_SPH = "SPH, breaking: 3 standard deviations of the flagship_ensemble record at dx = 5 mm"
+
+
+def _ensemble_sigma(name, values):
+    rec = load_record("flagship_ensemble")
+    if rec is None:
+        return None
+    f = rec["figures"].get(f"{name}_std_dx5.0mm")
+    return None if f is None else 3.0 * f["value"]
+
+
+def _mean_tolerance(name, values):
+    """An ensemble mean: three standard errors, 3 std / sqrt(members)."""
+    std = values.get(name.replace("_mean_", "_std_"))
+    return None if std is None else 3.0 * std / math.sqrt(ENSEMBLE_MEMBERS)
+
+
+def _std_tolerance(name, values):
+    """An ensemble's standard deviation: 0.8 of itself (three standard errors of a sample
+    standard deviation from 8 members, 1 / sqrt(2 (n - 1)) = 0.27 each)."""
+    std = values.get(name)
+    return None if std is None else 0.8 * std
 
 
 def _flagship_figures():
@@ -246,7 +273,7 @@ def _flagship_figures():
                        ("R_over_d_film", "film rule")):
         out.append(Figure(name, LAB_RUNUP if name == "R_over_d" else
                           Reference("relative", 0.10, 0.5353, LAB_RUNUP.source + f"; {what}"),
-                          rtol=0.0, atol=3 * FLAGSHIP_SIGMA[name], tolerance_source=_SPH))
+                          rtol=0.0, atol=0.06, tolerance_source=_SPH, spread=_ensemble_sigma))
     out.append(Figure("ledger_defect_over_throughput",
                       Reference("max", 0.005, source="the design's ledger: 0.5 % of the interface throughput"),
                       rtol=0.0, atol=1e-3, tolerance_source="SPH: the ledger's own bound / 5"))
@@ -297,12 +324,11 @@ CASES = [
          "1e-6 dx) at dx = 10, 7.5 and 5 mm: mean and standard deviation by each rule",
          "flagship_solitary_breaking",
          [Figure(f"R_over_d{rule}_{stat}_dx{d}mm",
-                 LAB_RUNUP if stat == "mean" else Reference("report"), rtol=0.0,
-                 atol=(3 * FLAGSHIP_SIGMA["R_over_d"] / math.sqrt(8) if stat == "mean" else
-                       2 * FLAGSHIP_SIGMA["R_over_d"]),
-                 tolerance_source=("3 standard errors of the mean (3 sigma / sqrt 8)" if stat == "mean"
-                                   else "2 sigma: a standard deviation from 8 members is itself "
-                                   "uncertain by ~25 %"))
+                 LAB_RUNUP if stat == "mean" else Reference("report"), rtol=0.0, atol=0.0,
+                 spread=_mean_tolerance if stat == "mean" else _std_tolerance,
+                 tolerance_source=("3 standard errors of the mean, 3 std / sqrt 8" if stat == "mean"
+                                   else "0.8 std: 3 standard errors of a sample standard deviation "
+                                   "from 8 members"))
           for d in ("10.0", "7.5", "5.0") for rule in ("", "_pair", "_film")
           for stat in ("mean", "std")],
          _ensemble, runs_scene=False, reads_study=True, cost="about 30 minutes on 2 cores"),
@@ -396,7 +422,7 @@ def make_record(case, values, wall, prov=None):
     figs = {}
     for f in case.figures:
         v = values.get(f.name)
-        figs[f.name] = {"value": v, "tolerance": f.tolerance(v) if v is not None else None,
+        figs[f.name] = {"value": v, "tolerance": f.tolerance(v, values) if v is not None else None,
                         "tolerance_source": f.tolerance_source,
                         "reference": f.reference.as_dict(), "acceptance": f.reference.text(),
                         "meets_reference": f.reference.meets(v) if v is not None else False}
