@@ -379,6 +379,14 @@ CASES = [
                  tolerance_source="SPH steady flow: 0.3 points")],
          _analysis("cases.analyses.sph_open:bump_subcritical", ("max_rel_depth_error",)),
          runs_scene=False, cost="about 8 minutes on one core"),
+    Case("sph_bump_shock", "full", "SPH bump with a stationary hydraulic jump (q = 0.18, outlet "
+         "0.33 m, dx = 2 cm, 40 s): the jump's position", "sph_bump_shock",
+         [Figure(name, Reference("max", 0.3, source="analytic shallow-water jump at 6.666 m; "
+                 "within 0.3 m"), rtol=0.0, atol=0.04,
+                 tolerance_source="SPH, a turbulent jump: two particle spacings")
+          for name in ("x_jump_error", "x_jump_mid_height_error")],
+         _analysis("cases.analyses.sph_open:bump_shock", ("x_jump_error", "x_jump_mid_height_error")),
+         runs_scene=False, cost="about 12 minutes on one core"),
     Case("sph_uniform_channel", "full", "SPH uniform channel between open sides (dx = 2 cm, 24 s): "
          "volume drift", "sph_uniform_channel",
          [Figure("volume_drift", Reference("max", 0.01, source="<= 1 % over 5 flow-through times"),
