@@ -592,11 +592,15 @@ def _run_all(tasks, workers, client):
             client.close()
         return
     from concurrent.futures import ProcessPoolExecutor, as_completed as done
-    import netCDF4  # noqa: F401  imported before the pool starts: forked workers inherit them
-    import xarray  # noqa: F401
-    from . import runloop  # noqa: F401
+    import multiprocessing
+    # workers fork from a fresh server process, not from this one: a process that has run the
+    # SPH kernels holds numba's OpenMP threads, and OpenMP aborts a child forked from it
+    # ("fork() called from a process already using GNU OpenMP"); the server imports the run
+    # loop, netCDF4 and xarray once, and every worker inherits them
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(["netCDF4", "xarray", "cases.runloop"])
     workers = max(1, min(workers or os.cpu_count() or 1, len(tasks)))
-    pool = ProcessPoolExecutor(max_workers=workers)
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
     try:
         futs = {pool.submit(run_variant, *t): i for i, t in enumerate(tasks)}
         for fut in done(futs):
