@@ -63,9 +63,9 @@ class Reference:
         if v is None or not math.isfinite(v):
             return False
         if self.kind == "max":
-            return abs(v) <= self.bound
+            return bool(abs(v) <= self.bound)
         if self.kind == "relative":
-            return abs(v / self.target - 1.0) <= self.bound
+            return bool(abs(v / self.target - 1.0) <= self.bound)
         return None
 
     def text(self):
@@ -430,6 +430,7 @@ def make_record(case, values, wall, prov=None):
     figs = {}
     for f in case.figures:
         v = values.get(f.name)
+        v = None if v is None else float(v)  # numpy scalars from an analysis: plain JSON numbers
         figs[f.name] = {"value": v, "tolerance": f.tolerance(v, values) if v is not None else None,
                         "tolerance_source": f.tolerance_source,
                         "reference": f.reference.as_dict(), "acceptance": f.reference.text(),
