@@ -244,6 +244,8 @@ def report_nearfield(scene, model):
         lev = scene.initial.level
     depth = float(np.max(np.maximum(lev - zb(xs), 0.0)))
     nearfield = scene.nearfield if isinstance(scene.nearfield, dict) else {}
+    from .nearfield import numerics_warnings, validate_nearfield
+    spec = validate_nearfield(nearfield)
     u_max, what = _nearfield_speed(scene, nearfield, depth, g)
     c0 = d["sound_speed"]
     lines = ["effects this scene calls for (near field):"]
@@ -262,8 +264,7 @@ def report_nearfield(scene, model):
         lines.append(f"  Reynolds number U H / nu_water = {re_phys:.3g}: "
                      + ("turbulent (breaking, bores): SPH resolves the large eddies only"
                         if re_phys > 1e4 else "laminar to transitional"))
-        from .nearfield import validate_nearfield
-        visc = validate_nearfield(nearfield)["viscosity"] or {}
+        visc = spec["viscosity"] or {}
         slip = nearfield.get("slip", "no-slip")
         if visc.get("model") == "artificial":
             nu_art = float(visc.get("alpha", 0.0)) * c0 * d["h"] / 8.0
@@ -305,8 +306,6 @@ def report_nearfield(scene, model):
             nu_art = float(visc.get("alpha", 0.0)) * c0 * d["h"] / 8.0
             if nu_art > 0:
                 lines.append(f"  with artificial viscosity alpha c0 h / 8 = {nu_art:.3g} m^2/s")
-    from .nearfield import NUMERICS_DEFAULTS, numerics_warnings, validate_nearfield
-    spec = validate_nearfield(nearfield)
     lines.append("numerics (the stabilisation WCSPH needs; the defaults are the same for every scene):")
     for key, src in spec["numerics"].items():
         what = key.replace("_", " ")

@@ -163,12 +163,17 @@ def _runup_nonbreaking(run_dir, summary):
     return out
 
 
-def _breaking_slope(run_dir, summary):
-    from .analyses.coupled import breaking_slope
+def _quiet(fn, *args, **kw):
+    """Call an analysis without its printout (the records keep its returned figures)."""
     import contextlib
     import io
     with contextlib.redirect_stdout(io.StringIO()):
-        r = breaking_slope(run_dir)
+        return fn(*args, **kw)
+
+
+def _breaking_slope(run_dir, summary):
+    from .analyses.coupled import breaking_slope
+    r = _quiet(breaking_slope, run_dir)
     rng = r["surf_setup_range_data"]
     return {"surf_H_volume_max_rel_error": r["surf_H_volume_max_rel_error"],
             "surf_setup_volume_rms_over_range": r["surf_setup_volume_rms_error"] / rng,
@@ -179,12 +184,9 @@ def _breaking_slope(run_dir, summary):
 def _analysis(fn_path, keys, **kw):
     """A case that calls an analysis function (module:function) and keeps ``keys`` of its result."""
     def evaluate(run_dir, summary):
-        import contextlib
         import importlib
-        import io
         mod, fn = fn_path.split(":")
-        with contextlib.redirect_stdout(io.StringIO()):
-            r = getattr(importlib.import_module(mod), fn)(**kw)
+        r = _quiet(getattr(importlib.import_module(mod), fn), **kw)
         return {k: float(r[k]) for k in keys}
     return evaluate
 
@@ -205,7 +207,8 @@ def _ensemble(run_dir, summary):
     if not (workdir / "ensemble.json").exists():
         study = st.ensemble_study("flagship_solitary_breaking", ENSEMBLE_MEMBERS,
                                   vary=[("nearfield.dx", list(ENSEMBLE_SPACINGS))])
-        result = st.run_study(study, workdir, log=open(os.devnull, "w"), plot=False)
+        with open(os.devnull, "w") as quiet:
+            result = st.run_study(study, workdir, log=quiet, plot=False)
         st.write_ensemble(st.ensemble_stats(result), workdir)
     stats = json.loads((workdir / "ensemble.json").read_text())
     if stats["scene"] != "flagship_solitary_breaking" or stats["keys"] != ["nearfield.dx"]:
