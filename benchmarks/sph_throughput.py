@@ -13,7 +13,10 @@ Reports:
    loop, i.e. one force evaluation, per step; wall pass and sort included);
 2. the same at N = 10k, 40k, 160k (2 threads): cost per particle-step relative to 20k;
 3. the cost of each optional term at 20k (the scene's set minus one term;
-   "none" has no optional term at all: what an absent term costs is nothing);
+   "none" has no optional term at all: what an absent term costs is nothing),
+   and the near field's default numerics (``cases.nearfield.NUMERICS_DEFAULTS``,
+   what a scene that names no term gets) against that bare WCSPH step, in
+   interleaved repeats (target: at most 30 % more time per step);
 4. set-up (particle generation) and the first step (compilation, or loading
    the numba cache) reported apart from the timed steps;
 5. bytes per particle: every array the model owns, divided by its capacity;
@@ -58,10 +61,11 @@ TERMS = {
 }
 
 
-def build(n_fluid, drop=None, all_off=False):
+def build(n_fluid, drop=None, all_off=False, terms=None):
     dx = A * np.sqrt(2.0 / n_fluid)
     dx = 4.0 * A / round(4.0 * A / dx)  # whole columns
     kw = {} if all_off else {k: f() for k, f in TERMS.items() if k != drop}
+    kw.update({k: f() for k, f in (terms or {}).items()})
     t0 = time.perf_counter()
     m = WCSPH2D(0.0, 4.0 * A, dx, surface=lambda x: np.where(x < A, 2.0 * A, -1.0), top=3.0 * A,
                 wall_viscosity=False, **kw)
@@ -176,6 +180,21 @@ def main():
         label = "no optional term" if drop == "none" else f"without {drop}"
         print(f"  {label:36s}: {best / 1e6:6.2f} M/s (all terms: {base[2] / 1e6:.2f})")
         del mm
+
+    from cases.nearfield import NUMERICS_DEFAULTS as D
+    defaults = {"viscosity": lambda: ViscosityArtificial(D["viscosity"]["alpha"]),
+                "density_diffusion": lambda: DensityDiffusionFourtakas(D["density_diffusion"]["delta"]),
+                "kernel_gradient_correction":
+                    lambda: KernelGradientCorrection(D["kernel_gradient_correction"]["det_min"])}
+    print("\nthe default numerics against the bare WCSPH step at 20k (2 threads, interleaved):")
+    bare, dflt = [], []
+    for _ in range(repeats):
+        for rates, terms in ((bare, {}), (dflt, defaults)):
+            mm, _, _ = build(20_000, all_off=True, terms=terms)
+            rates.append(measure(mm, target, 1)[0])
+            del mm
+    print(f"  bare: {max(bare) / 1e6:6.2f} M/s, defaults ({', '.join(D)}): {max(dflt) / 1e6:6.2f} M/s: "
+          f"the defaults add {max(bare) / max(dflt) - 1:+.1%} to a step")
 
 
 if __name__ == "__main__":

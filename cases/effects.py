@@ -202,27 +202,6 @@ def _froude(scene, model):
 NU_WATER = 1.0e-6  # kinematic viscosity of water at 20 C (m^2/s)
 
 
-def _nearfield_speed(scene, nearfield, depth, g):
-    """Largest speed the near field should expect (m/s) and what sets it.
-
-    Candidates: free fall over the deepest water, sqrt(2 g H) (dam breaks, the
-    swash of a breaking wave); the speed of a shallow-water bore of the
-    incoming wave, sqrt(g (h + a)) (1 + a/h) (a solitary wave's crest
-    particle speed u = c a/(h + a) reaches c at breaking); the inflow
-    speeds of open sides.
-    """
-    cand = [(math.sqrt(2 * g * depth) if depth > 0 else 0.0, "free fall sqrt(2 g H)")]
-    sol = scene.initial.solitary
-    if sol is not None and depth > 0:
-        a = sol.amplitude
-        cand.append((math.sqrt(g * (depth + a)), "the wave's phase speed sqrt(g (H + a))"))
-    for side in ("left", "right"):
-        b = nearfield.get(side, {})
-        if isinstance(b, dict) and b.get("type") == "discharge" and depth > 0:
-            cand.append((abs(float(b.get("q", 0.0))) / max(depth, 1e-9), f"the {side} inflow q/H"))
-    return max(cand)
-
-
 def report_nearfield(scene, model):
     """The near field's numbers: Mach number, resolution of the depth, Reynolds numbers, bed friction.
 
@@ -244,16 +223,17 @@ def report_nearfield(scene, model):
         lev = scene.initial.level
     depth = float(np.max(np.maximum(lev - zb(xs), 0.0)))
     nearfield = scene.nearfield if isinstance(scene.nearfield, dict) else {}
-    from .nearfield import numerics_warnings, validate_nearfield
+    from .nearfield import (MACH_FACTOR, expected_speed, numerics_warnings, sound_speed,
+                            validate_nearfield)
     spec = validate_nearfield(nearfield)
-    u_max, what = _nearfield_speed(scene, nearfield, depth, g)
+    u_max, what = expected_speed(scene, spec)
     c0 = d["sound_speed"]
     lines = ["effects this scene calls for (near field):"]
     lines.append(f"  deepest water {depth:.3g} m = {depth / d['dx']:.3g} particle spacings "
                  f"({'coarse: fewer than 10 across the depth' if depth < 10 * d['dx'] else 'resolved'})")
     if u_max > 0:
         mach = u_max / c0
-        ok = c0 >= 10 * u_max
+        ok = c0 >= MACH_FACTOR * u_max * (1 - 1e-12)
         lines.append(f"  largest expected speed {u_max:.3g} m/s ({what}); c0 = {c0:.3g} m/s = "
                      f"{c0 / u_max:.3g} u_max: " + (
                          "weakly compressible (>= 10)" if ok else
@@ -262,7 +242,7 @@ def report_nearfield(scene, model):
         lines.append(f"  Mach number {mach:.3g} (density varies by about Ma^2 = {100 * mach ** 2:.2g} %)")
         re_phys = u_max * depth / NU_WATER
         lines.append(f"  Reynolds number U H / nu_water = {re_phys:.3g}: "
-                     + ("turbulent (breaking, bores): SPH resolves the large eddies only"
+                     + ("turbulent at this speed: SPH resolves the large eddies only"
                         if re_phys > 1e4 else "laminar to transitional"))
         visc = spec["viscosity"] or {}
         slip = nearfield.get("slip", "no-slip")
@@ -315,9 +295,14 @@ def report_nearfield(scene, model):
             lines.append(f"  {what}: {_table(spec[key])}" + (
                 " (the default; set nearfield." + key + " to choose, \"none\" to turn off)"
                 if src == "default" else " (the scene's)"))
-    lines.append(f"  sound speed: {d['sound_speed']:.4g} m/s (" + (
-        "the scene's" if spec["sound_speed"] is not None else
-        "derived: 10 sqrt(2 g H_max), H_max the largest initial depth") + ")")
+    src = sound_speed(scene, spec)[1]
+    lines.append(f"  sound speed: {d['sound_speed']:.4g} m/s (" + ("the scene's" if src == "scene" else src)
+                 + "; set nearfield.sound_speed to choose)")
+    lines.append(f"  smoothing length: h = {d['h']:.4g} m ({spec['smoothing_ratio']:g} dx, Wendland C2, "
+                 f"support 2h; nearfield.smoothing_ratio)")
+    lines.append(f"  time step: dt <= {spec['cfl']:g} h / (c0 + max |v|) = "
+                 f"{spec['cfl'] * d['h'] / d['sound_speed']:.3g} s at rest (acoustic Courant "
+                 f"condition, nearfield.cfl), and 0.25 sqrt(h / max |a|)")
     for w in numerics_warnings(spec):
         lines.append(f"  WARNING: {w}")
     lines.append("  surface tension: not needed (Weber number >> 1 at these scales; not modelled)")

@@ -31,12 +31,12 @@ Keys this project adds (all optional):
 | --- | --- |
 | ``smoothing_ratio`` | h / dx of the Wendland C2 kernel (support 2h), default 1.3, allowed [1, 3] |
 | ``kernel_gradient_correction`` | ``{}`` or ``{det_min = 0.3}``: Bonet & Lok (1999) correction of the pressure gradient; removes the +2.5 % hydrostatic bias of h = 1.3 dx; on with ``det_min = 0.3`` when the scene names none, ``"none"`` turns it off (with a warning) |
-| ``sound_speed`` | c0 (m/s); default 10 sqrt(2 g H_max), H_max the largest initial depth |
+| ``sound_speed`` | c0 (m/s); default 10 x the largest speed the scene implies (``expected_speed``: sqrt(g H) over the deepest water, a dam's free fall, inflow and critical speeds, a wave's phase speed); a value under 5 x that speed is refused |
 | ``cfl`` | Courant number of dt <= cfl h / (c0 + max abs v), default 0.2, allowed (0, 0.3] (the leapfrog's acoustic limit is about 0.25) |
 | ``layers`` | rows of boundary particles behind walls and under the bed, default ceil(2h/dx) |
 | ``buffer_layers`` | columns (of dx) of an open or coupled side's buffer zone, allowed 1-40; default ``layers``, or ceil(8h/dx) (11 at h = 1.3 dx) where a side is coupled (``farfield``): under waves the buffer's particles swing with the flow, and a buffer one kernel support wide let the fluid lag its velocity by 7 % (``sph.WCSPH2D``) |
 | ``perturbation`` | ``{jitter = 1e-6, seed = 0}``: moves every fluid particle of the initial lattice by a uniform random offset of at most ``jitter`` dx in x and z (jitter in (0, 0.1], seed an integer >= 0): one member of an ensemble (``wavecouple study SCENE --ensemble N``); absent: the lattice as it is |
-| ``slip`` | ``"no-slip"`` (default: walls at rest in the viscous term) or ``"free-slip"`` |
+| ``slip`` | ``"free-slip"`` (default: the walls take no part in the viscous term) or ``"no-slip"`` (walls at rest in it: with the artificial viscosity, numerical friction of about alpha c0 h / 8) |
 | ``column_spacing`` | spacing of the surface-sampling columns ``xs`` in ``nearfield.nc`` (m), default dx |
 | ``settle`` | seconds of settling before t = 0 (``WCSPH2D.settle``: velocities damped, open and coupled sides held at the still state; the clock, counters and ledger then restart), default 0; the released lattice otherwise sloshes by a fraction of a millimetre, which an open or coupled side sends out as waves; still water only (no dam, no initial velocity, no SPH solitary wave, no ``wave`` side) |
 
@@ -152,11 +152,136 @@ NUMERICS_OFF_WARNING = {
 }
 
 
-def numerics_summary(spec, model):
+# weak compressibility: c0 >= MACH_FACTOR x the largest expected speed and x sqrt(g H), so that the
+# density varies by about 1 % (Monaghan 1994; Morris, Fox & Zhu 1997, eq. 2.9 with delta = 0.01)
+MACH_FACTOR = 10.0
+# below this multiple of the expected speed (Mach > 0.2: density errors above 4 %, the
+# pressure field's noise of the same order) a scene's own sound speed is refused
+MACH_REFUSE = 5.0
+BREAKING_RATIO = 0.8  # eta / h at breaking: the far field's default criterion (Kennedy et al. 2000)
+
+
+def expected_speed(scene, spec):
+    """The largest speed the near field should expect, from the scene alone: (u, what).
+
+    Candidates, each from the scene's own numbers (the largest wins):
+    - sqrt(2 g H) over the deepest initial water H of the region: Morris, Fox
+      & Zhu (1997)'s body-force condition c0^2 >= g H / delta with delta =
+      0.5 %, the hydrostatic compression g H / c0^2 at c0 = 10 sqrt(2 g H)
+      (at delta = 1 %, c0 = 10 sqrt(g H), the shipped still tank's bed
+      pressure read 1.1 % above hydrostatic, at 0.5 % 0.49 %); it is also
+      the free-fall speed over that depth, at least the shallow-water wave
+      speed sqrt(g H) of any disturbance of the water;
+    - a dam in the region: free fall of its water, sqrt(2 g dH), dH its upper
+      level above the lower level (or above the bed where that side is dry);
+    - an initial velocity |u0|;
+    - a discharge side: its inflow q / h and the critical speed (g q)^(1/3)
+      that a flow over an obstacle reaches at its crest;
+    - a wave (a near-field wave side, an SPH solitary wave, the far field's
+      solitary wave or wave sides): its phase speed sqrt(g (d + a)); one that
+      starts deeper than the region's deepest water H enters it at
+      sqrt(g (H + a_H)), its amplitude shoaled by Green's law
+      a_H = a (d / H)^(1/4) up to the breaking limit 0.8 H (the far field's
+      default breaking criterion). A crest's particle speed reaches the phase
+      speed at breaking (u = c a / (d + a) for a solitary wave, u / c -> 1);
+      where the region holds a shoreline, the swash of that wave's bore
+      collapsing on it, 2 sqrt(g a) (Shen & Meyer 1963; its ballistic runup
+      u^2 / 2g = 2 a bounds a solitary wave's runup on a beach).
+    """
+    g = scene.gravity
+    x0, x1 = spec["x"]
+    xs = np.linspace(x0, x1, 801)
+    still = _still_surface(scene)
+    depth = float(np.max(np.maximum(still(xs) - scene.bed(xs), 0.0)))
+    cand = [(math.sqrt(2.0 * g * depth), f"the hydrostatic bound sqrt(2 g H) over the deepest water "
+                                          f"H = {depth:.3g} m")]
+    ini = scene.initial
+    dam = ini.dam
+    if dam is not None and x0 < dam.x < x1:
+        zb = float(scene.bed(np.array([dam.x]))[0])
+        hi, lo = max(dam.left_level, dam.right_level), min(dam.left_level, dam.right_level)
+        fall = hi - max(lo, zb)
+        if fall > 0:
+            cand.append((math.sqrt(2.0 * g * fall), f"free fall of the dam's water over {fall:.3g} m, "
+                                                     f"sqrt(2 g dH)"))
+    if float(ini.velocity) != 0.0:
+        cand.append((abs(float(ini.velocity)), "the initial velocity"))
+
+    def still_depth(x):
+        return float(still(np.array([x]))[0] - scene.bed(np.array([x]))[0])
+
+    waves = []
+    for side in ("left", "right"):
+        b = spec[side]
+        if b == "wall":
+            continue
+        xb = x0 if side == "left" else x1
+        hb = still_depth(xb)
+        if b["type"] == "discharge" and b["q"]:
+            q = abs(float(b["q"]))
+            if hb > 0:
+                cand.append((q / hb, f"the {side} inflow q / h"))
+            cand.append(((g * q) ** (1.0 / 3.0), f"the critical speed (g q)^(1/3) of the {side} inflow"))
+        elif b["type"] == "wave":
+            waves.append((float(b["wave"]["amplitude"]), hb, f"the {side} side's wave"))
+    if ini.solitary is not None:
+        waves.append((ini.solitary.amplitude, still_depth(ini.solitary.crest), "the solitary wave"))
+    far = scene.farfield
+    if far is not None:
+        for side, xb in (("left", far.x[0]), ("right", far.x[1])):
+            bs = getattr(far, side)
+            if bs.type == "wave" and bs.wave is not None:
+                waves.append((float(bs.wave["amplitude"]), still_depth(xb), f"the far field's {side} wave"))
+    wet = still(xs) > scene.bed(xs)
+    shore = bool(np.any(wet) and not np.all(wet))
+    for a, d, what in waves:
+        if d > depth > 0:
+            # shoaled to the region's deepest water by Green's law, at most the breaking limit
+            a_h = min(a * (d / depth) ** 0.25, BREAKING_RATIO * depth)
+            cand.append((math.sqrt(g * (depth + a_h)),
+                         f"{what}'s phase speed sqrt(g (H + a_H)) where it enters, a = {a:.3g} m from "
+                         f"d = {d:.3g} m shoaled to a_H = {a_h:.3g} m (Green's law, at most "
+                         f"{BREAKING_RATIO:g} H)"))
+        elif d > 0:
+            cand.append((math.sqrt(g * (d + a)), f"{what}'s phase speed sqrt(g (d + a)), "
+                                                 f"d = {d:.3g} m, a = {a:.3g} m"))
+        else:
+            continue
+        if shore:
+            a_s = a_h if d > depth > 0 else a
+            cand.append((2.0 * math.sqrt(g * a_s),
+                         f"{what}'s swash: a bore of its height {a_s:.3g} m collapsing at the "
+                         f"shoreline, 2 sqrt(g a) (Shen & Meyer 1963)"))
+    return max(cand, key=lambda c: c[0])
+
+
+def sound_speed(scene, spec):
+    """(c0, source): the scene's ``sound_speed``, or MACH_FACTOR x its expected speed."""
+    u, what = expected_speed(scene, spec)
+    if spec["sound_speed"] is not None:
+        return float(spec["sound_speed"]), "scene"
+    return MACH_FACTOR * u, f"derived: {MACH_FACTOR:g} x {u:.3g} m/s, {what}"
+
+
+def sound_speed_problem(scene, spec):
+    """A one-line refusal where the scene's own sound speed is too low for its speeds, else None."""
+    if spec["sound_speed"] is None:
+        return None
+    u, what = expected_speed(scene, spec)
+    c0 = float(spec["sound_speed"])
+    if c0 < MACH_REFUSE * u:
+        return (f"nearfield.sound_speed = {c0:g}: under {MACH_REFUSE:g} x the largest expected speed "
+                f"{u:.3g} m/s ({what}; Mach {u / c0:.2g}); set nearfield.sound_speed >= "
+                f"{MACH_FACTOR * u:.3g} or remove it (derived: {MACH_FACTOR:g} x that speed)")
+    return None
+
+
+def numerics_summary(spec, model, scene=None):
     """{key: {"value", "source"}} of the near field's numerics: what ran and who chose it."""
     out = {k: {"value": spec[k], "source": src} for k, src in spec["numerics"].items()}
-    out["sound_speed"] = {"value": model.c0, "source": "scene" if spec["sound_speed"] is not None
-                          else "derived: 10 sqrt(2 g H_max), H_max the largest initial depth"}
+    out["sound_speed"] = {"value": model.c0, "source": (sound_speed(scene, spec)[1] if scene is not None
+                                                         else "scene" if spec["sound_speed"] is not None
+                                                         else "derived")}
     out["smoothing_length"] = {"value": model.h, "source": f"smoothing_ratio {spec['smoothing_ratio']:g} dx"}
     out["cfl"] = {"value": spec["cfl"], "source": "scene or default 0.2"}
     return out
@@ -263,7 +388,10 @@ def validate_nearfield(d):
         "viscosity": None,
         "density_diffusion": None,
         "kernel_gradient_correction": None,
-        "slip": "no-slip",
+        # free-slip: at laboratory scales the bed's viscous boundary layer, sqrt(nu t) ~ 1 mm over
+        # seconds, is thinner than a particle spacing, and a no-slip wall in the artificial viscosity
+        # (nu ~ alpha c0 h / 8, about 100 nu_water) would be numerical bed friction
+        "slip": "free-slip",
     }
     spec["perturbation"] = None
     if "perturbation" in d:
@@ -520,6 +648,10 @@ def build_nearfield(scene):
     if n_est == 0 and spec["sound_speed"] is None:
         raise SceneError("nearfield: no water in the region at t = 0 (check initial.level / initial.dam "
                          "against the bed); give nearfield.sound_speed to run a dry tank")
+    problem = sound_speed_problem(scene, spec)
+    if problem:
+        raise SceneError(problem)
+    c0, _ = sound_speed(scene, spec)
     if n_est > MAX_PARTICLES:
         raise SceneError(f"nearfield.dx = {dx:g}: about {n_est:,} fluid particles; at most "
                          f"{MAX_PARTICLES:,} are supported")
@@ -611,7 +743,7 @@ def build_nearfield(scene):
                 raise SceneError(f"nearfield.settle = {spec['settle']:g}: not with a wave side "
                                  f"(nearfield.{side}), which generates its wave from t = 0")
     model = WCSPH2D(x0, x1, dx, bed=scene.bed, left=sides[0], right=sides[1], surface=surface, velocity=velocity,
-                   gravity=scene.gravity, density=spec["density"], sound_speed=spec["sound_speed"],
+                   gravity=scene.gravity, density=spec["density"], sound_speed=c0,
                    smoothing_ratio=spec["smoothing_ratio"], cfl=spec["cfl"], viscosity=visc,
                    density_diffusion=diff, kernel_gradient_correction=kgc, top=spec["top"],
                    layers=spec["layers"], wall_viscosity=spec["slip"] == "no-slip",

@@ -32,6 +32,7 @@ says what it was taken from.
 import json
 import math
 import os
+import re
 import sys
 import tempfile
 import time as wallclock
@@ -253,7 +254,8 @@ def _ensemble_sigma(name, values):
     rec = load_record("flagship_ensemble")
     if rec is None:
         return None
-    f = rec["figures"].get(f"{name}_std_dx5.0mm")
+    rule = re.sub(r"_d\d+cm_\d+ppd$", "", name)  # flagship_depths: R_over_d{rule}_d15cm_30ppd
+    f = rec["figures"].get(f"{rule}_std_dx5.0mm")
     return None if f is None else 3.0 * f["value"]
 
 
@@ -335,6 +337,18 @@ CASES = [
           for d in ("10.0", "7.5", "5.0") for rule in ("", "_pair", "_film")
           for stat in ("mean", "std")],
          _ensemble, runs_scene=False, reads_study=True, cost="about 30 minutes on 2 cores"),
+    Case("flagship_depths", "full", "the flagship's wave and beach at d = 0.15 and 0.20 m, Froude-scaled, "
+         "the near field's default numerics, 20 and 30 particles per depth: R/d against the laboratory",
+         "flagship_solitary_breaking",
+         [Figure(f"R_over_d{rule}_d{round(d * 100)}cm_{ppd}ppd",
+                 LAB_RUNUP if not rule else Reference("relative", 0.10, 0.5353,
+                                                      LAB_RUNUP.source + f"; {rule[1:]} rule"),
+                 rtol=0.0, atol=0.06, tolerance_source=_SPH, spread=_ensemble_sigma)
+          for d, ppd in ((0.15, 20), (0.15, 30), (0.20, 20), (0.20, 30)) for rule in ("", "_pair", "_film")],
+         _analysis("cases.analyses.coupled:flagship_depths", tuple(
+             f"R_over_d{rule}_d{round(d * 100)}cm_{ppd}ppd" for d, ppd in
+             ((0.15, 20), (0.15, 30), (0.20, 20), (0.20, 30)) for rule in ("", "_pair", "_film"))),
+         runs_scene=False, cost="about 12 minutes on one core"),
     Case("coupled_runup_nonbreaking", "full", "the same beach at H/d = 0.0185: runup against the "
          "analytic value", "coupled_runup_nonbreaking",
          [Figure(f"runup_relative_error{rule}", Reference(
@@ -360,10 +374,15 @@ CASES = [
          "pressure and spurious speed", "sph_still_tank",
          [Figure("bed_pressure_over_hydrostatic_minus_1", Reference("max", 0.01, source="hydrostatic"),
                  rtol=0.0, atol=5e-4, tolerance_source="SPH at rest: a tenth of a percent's half"),
-          Figure("speed_p99_over_sqrt_gH", Reference("max", 0.01, source="at rest: 1 % of sqrt(g H)"),
+          Figure("speed_p99_over_sqrt_gH", Reference("max", 0.01, source="at rest: 1 % of sqrt(g H), "
+                 "its largest after the first second"),
+                 rtol=0.2, atol=0.0, tolerance_source="SPH noise: 20 % of its level"),
+          Figure("speed_p99_last_second_over_sqrt_gH", Reference("max", 0.01, source="at rest: 1 % of "
+                 "sqrt(g H) over the last second"),
                  rtol=0.2, atol=0.0, tolerance_source="SPH noise: 20 % of its level")],
          _analysis("cases.analyses.sph_tank:still_tank",
-                   ("bed_pressure_over_hydrostatic_minus_1", "speed_p99_over_sqrt_gH")),
+                   ("bed_pressure_over_hydrostatic_minus_1", "speed_p99_over_sqrt_gH",
+                    "speed_p99_last_second_over_sqrt_gH")),
          runs_scene=False, cost="about 4 minutes on 2 cores"),
     Case("sph_dam_break", "full", "SPH dam break (a = 1 m, dx = a/100): surge front against "
          "Koshizuka & Oka's MPS and Martin & Moyce", "sph_dam_break",
@@ -551,6 +570,11 @@ def table(rows):
     return "\n".join(lines)
 
 
+def prov_commit(prov):
+    """The commit a record written now would name: the run folder's, else this checkout's."""
+    return prov["commit"] if prov is not None else commit()[0]
+
+
 def validate(cases, out=None, write=False, run_dir=None, records_dir=None, log=sys.stderr):
     """Rerun ``cases``; return (rows, failures). Writes records with ``write``."""
     rows, failures = [], []
@@ -578,6 +602,16 @@ def validate(cases, out=None, write=False, run_dir=None, records_dir=None, log=s
             now = json.dumps(make_record(case, values, wall, prov), indent=1) + "\n"
             (out / f"{case.name}.now.json").write_text(now)
             if write:
+                if record is not None and record.get("commit") != prov_commit(prov):
+                    # the record it replaces, kept as "previous": the docs show what the rewrite moved
+                    fresh = json.loads(now)
+                    fresh["previous"] = {"commit": record.get("commit"), "written": record.get("written"),
+                                         "figures": {k: f["value"] for k, f in record["figures"].items()}}
+                    now = json.dumps(fresh, indent=1) + "\n"
+                elif record is not None and "previous" in record:
+                    fresh = json.loads(now)
+                    fresh["previous"] = record["previous"]
+                    now = json.dumps(fresh, indent=1) + "\n"
                 p = record_path(case.name, records_dir)
                 p.parent.mkdir(parents=True, exist_ok=True)
                 p.write_text(now)
@@ -633,6 +667,11 @@ def docs_page(records):
            "written by `wavecouple validate --case NAME --write`, which reruns its case. A rerun",
            "(`wavecouple validate --tier fast|full`) fails where a figure leaves its tolerance.",
            "Do not edit this page by hand.", ""]
+    changes = changes_table(records)
+    if changes:
+        out += ["## What the last rewrite of each record moved", "",
+                "Where a record was rewritten (`--write`) at another commit, the figures of the record it",
+                "replaced beside its own (the record's git log says why it moved).", "", changes, ""]
     for case, r in records:
         m = r["machine"]
         out += [f"## {case.name}", "", r["description"], "",
@@ -651,6 +690,20 @@ def docs_page(records):
                        f"{f['reference']['source']} | {f['tolerance_source']} |")
         out.append("")
     return "\n".join(out)
+
+
+def changes_table(records):
+    """Each rewritten record's figures before and after its last rewrite (the record it replaced)."""
+    lines = ["| case | figure | before | after | before's commit | after's commit |",
+             "|---|---|---|---|---|---|"]
+    for case, r in records:
+        prev = r.get("previous")
+        if not prev:
+            continue
+        for name, f in r["figures"].items():
+            lines.append(f"| {case.name} | {name} | {_fmt(prev['figures'].get(name))} | {_fmt(f['value'])} | "
+                         f"{(prev['commit'] or 'unknown')[:10]} | {(r['commit'] or 'unknown')[:10]} |")
+    return "\n".join(lines) if len(lines) > 2 else ""
 
 
 def write_docs(root=None, records_dir=None):

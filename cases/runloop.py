@@ -71,7 +71,7 @@ def _numerics(scene, model):
         return {}
     from .nearfield import numerics_summary, validate_nearfield
     near = _components(model).get("nearfield", model)
-    return {"nearfield_numerics": numerics_summary(validate_nearfield(scene.nearfield), near)}
+    return {"nearfield_numerics": numerics_summary(validate_nearfield(scene.nearfield), near, scene)}
 
 
 def provenance():
@@ -307,6 +307,10 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
         if len(parts) > 1:
             for name in parts:
                 summary["ledger"][name] = ledger(diag0[name], diag1[name])
+        near = next((m for m in parts.values() if hasattr(m, "speed_max")), None)
+        if near is not None:
+            summary["nearfield_speed"] = {"max": near.speed_max, "sound_speed": near.c0,
+                                          "mach_max": near.speed_max / near.c0}
         regimes = {name: m.regimes() for name, m in parts.items() if hasattr(m, "regimes")}
         if regimes:
             summary["boundary_regimes"] = regimes

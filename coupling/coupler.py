@@ -282,7 +282,10 @@ class Coupler:
         # outer boundaries: the far field's other side and the near field's other side
         outer_far = df[f"inflow_{side_name[1 - self.far_side]}"]
         other = side_name[1 - self.near_side]
-        outer_near = dn.get(f"boundary_flux_{other}", dn[f"inflow_{other}"])
+        # the near field's other side: its boundary-state flux, less what its bounded account wrote
+        # off there (booked, never carried by particles), as at the interface
+        outer_near = (dn.get(f"boundary_flux_{other}", dn[f"inflow_{other}"])
+                      - dn.get(f"buffer_account_clipped_{other}", 0.0))
         left, right = (outer_far, outer_near) if self.far_side == 1 else (outer_near, outer_far)
         return {
             # written off by the near field, not yet placed in the far field (see reflux)

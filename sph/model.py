@@ -412,6 +412,8 @@ class WCSPH2D:
         self._dt_prev = None
         self._since_euler = 0
         self._vmax = float(np.max(np.abs(vel_fn(fx)))) if fx.size else 0.0
+        # the largest particle speed of the run (its Mach number against c0 checks the sound speed)
+        self.speed_max = self._vmax
         self._amax = self.g
         self._sort_from_state()
         if self.kgc is not None:
@@ -909,6 +911,7 @@ class WCSPH2D:
         self._sort(P.n_used)
         self._update_numax()
         self._vmax, self._amax = K.max_stats(self._stats, self.n_fluid)
+        self.speed_max = max(self.speed_max, self._vmax)
         self._since_euler = 0 if euler else self._since_euler + 1
         self._dt_prev = dt
         self.time += dt
@@ -980,7 +983,7 @@ class WCSPH2D:
                 "open_counts": np.concatenate([self._regime, self._regime_counts.ravel(), self._n_in,
                                                self._n_out]),
                 "scalars": np.array([self.time, np.nan if self._dt_prev is None else self._dt_prev,
-                                     self._vmax, self._amax])}
+                                     self._vmax, self._amax, self.speed_max])}
 
     def _update_numax(self):
         """The largest particle viscosity of the mixing-length model (its step limit)."""
@@ -1010,8 +1013,10 @@ class WCSPH2D:
         P.n_free_ids = nf
         P.n_used, P.created, P.deleted = n, created, deleted
         self.steps, self._since_euler = steps, since
-        t, dtp, vmax, amax = (float(v) for v in state["scalars"])
+        sc = [float(v) for v in state["scalars"]]
+        t, dtp, vmax, amax = sc[:4]
         self.time, self._vmax, self._amax = t, vmax, amax
+        self.speed_max = sc[4] if len(sc) > 4 else vmax
         self._update_numax()
         self._dt_prev = None if math.isnan(dtp) else dtp
         if "open" in state:

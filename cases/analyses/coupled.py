@@ -28,6 +28,11 @@ Cases (``python benchmarks/coupled_validation.py CASE [options]``, or ``python -
   ``wavecouple run`` and prints runup against the laboratory, the ledger, the
   coupling overhead and the subcycling ratio, and the runup and wall time
   against the full-SPH reference.
+- ``flagship_depths``: the flagship's wave (H/d = 0.3) and beach at still
+  depths d = 0.15 and 0.20 m (Synolakis' laboratory ran both), scaled by
+  Froude similarity from the shipped scene (``flagship_at_depth``), with the
+  near field's default numerics, at 20 and 30 particles per depth (dx = d /
+  ppd in both models): R/d by each runup rule against the laboratory's.
 - ``breaking_slope RUN_DIR [--periods N]``: reads a run folder of
   ``coupled_breaking_slope`` (Hansen & Svendsen 1979, test 031041) and prints
   the wave height and setup at the gauges on the data's x over the last N
@@ -173,6 +178,50 @@ def flagship(run_dir, full_dir=None):
         print(f"  full SPH ({f['status']}): runup {rf:.5g} m vs coupled {s['runup_max']:.5g} m: "
               f"{100 * (s['runup_max'] / rf - 1):+.1f} %; wall {f['wall_seconds']['total']:.0f} s = "
               f"{f['wall_seconds']['total'] / s['wall_seconds']['total']:.1f}x the coupled run")
+
+
+FLAGSHIP_DEPTHS = ((0.15, 20), (0.15, 30), (0.20, 20), (0.20, 30))
+
+
+def flagship_at_depth(d, ppd, extra=()):
+    """The flagship (solitary wave H/d = 0.3 on a 1:19.85 beach) at still depth d, dx = d / ppd in both
+    models: its lengths scaled by d / 0.15 m (whole cells), its duration by sqrt(d / 0.15 m)."""
+    from cases.scene import load_scene
+    s = d / 0.15
+    dx = d / ppd
+    xi = -1.5 * s
+    x0 = xi - round((xi + 8.0 * s) / dx) * dx
+    x1 = xi + round((2.5 * s - xi) / dx) * dx
+    return load_scene("flagship_solitary_breaking", [
+        ("nearfield.dx", dx), ("farfield.dx", dx),
+        ("bed.points", [[x0, -d], [-2.9775 * s, -d], [5.0 * s, 0.2518891688 * s]]),
+        ("initial.solitary", {"amplitude": 0.3 * d, "crest": -3.66633 * s}),
+        ("farfield.x", [x0, xi]), ("nearfield.x", [xi, x1]), ("nearfield.top", 0.2 * s),
+        ("output.gauges", []), ("duration", 6.0 * math.sqrt(s)), *extra])
+
+
+def flagship_depths(cases=FLAGSHIP_DEPTHS, workdir=None):
+    """R/d by each rule of ``flagship_at_depth`` runs: {"R_over_d{rule}_d{cm}cm_{ppd}ppd": value}."""
+    import tempfile
+    from pathlib import Path
+    from cases.runloop import run_scene
+    out = {}
+    with tempfile.TemporaryDirectory(prefix="flagship-depths-") as tmp:
+        for d, ppd in cases:
+            scene = flagship_at_depth(d, ppd)
+            run = Path(workdir or tmp) / f"d{round(d * 100)}cm_{ppd}ppd"
+            s = run_scene(scene, run, progress=False)
+            if s["status"] != "completed":
+                raise RuntimeError(f"flagship at d = {d} m, {ppd} per depth: {s['status']}: {s.get('reason')}")
+            err = s["error"]
+            for rule in ("", "_pair", "_film"):
+                key = f"R_over_d{rule}_d{round(d * 100)}cm_{ppd}ppd"
+                out[key] = float(err[f"R_over_d{rule}"])
+            print(f"d = {d} m, {ppd} per depth: R/d {err['R_over_d']:.4f} (depth rule), pair "
+                  f"{err['R_over_d_pair']:.4f}, film {err['R_over_d_film']:.4f}; laboratory "
+                  f"{err['R_over_d_lab']:.4f}; Mach {s['nearfield_speed']['mach_max']:.3g}, "
+                  f"{s['wall_seconds']['total']:.0f} s", flush=True)
+    return out
 
 
 def breaking_slope(run_dir, periods=10, period=3.33, surf_from=9.3, still=0.2):
@@ -520,7 +569,7 @@ def _overrides(args, names):
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("case", choices=("solitary", "regular", "flagship", "breaking_slope"))
+    p.add_argument("case", choices=("solitary", "regular", "flagship", "flagship_depths", "breaking_slope"))
     p.add_argument("dirs", nargs="*")
     p.add_argument("--dx", type=float, default=None)
     p.add_argument("--profile", choices=("uniform", "dispersive"), default=None,
@@ -550,6 +599,8 @@ def main(argv=None):
                                             "buffer_layers")) + sets, save=a.save)
     elif a.case == "regular":
         regular(extra=_overrides(a, ("filter_time", "profile", "surface_offset", "buffer_layers")) + sets)
+    elif a.case == "flagship_depths":
+        flagship_depths(workdir=a.dirs[0] if a.dirs else None)
     elif a.case == "breaking_slope":
         if not a.dirs:
             sys.exit("breaking_slope: give the run folder of coupled_breaking_slope")

@@ -2,7 +2,8 @@
 
 ``still_tank()``: the shipped ``sph_still_tank`` (H = 0.5 m, dx = H/50) run 5 s:
 the near-bed pressure over hydrostatic (last second), the 99th-percentile
-speed over sqrt(g H) (after the first second), the surface's flatness in dx
+speed over sqrt(g H) (its largest after the first second, and in the last
+second), the surface's flatness in dx
 and the fluid particle count's change.
 
 ``dam_break_front()``: the shipped ``sph_dam_break`` (a = 1 m, dx = a/100) to
@@ -17,6 +18,7 @@ import math
 
 import numpy as np
 
+from cases.build import prepare
 from cases.nearfield import build_nearfield
 from cases.references import load_koshizuka_oka, load_martin_moyce
 from cases.scene import load_scene
@@ -25,11 +27,11 @@ from sph import kernels as K
 
 def still_tank(duration=5.0, extra=()):
     scene = load_scene("sph_still_tank", list(extra))
-    m = build_nearfield(scene)
+    m = prepare(build_nearfield(scene), scene)
     g = scene.gravity
     H = float(scene.initial.level - scene.bed(np.array([0.5]))[0])
     n0 = m.particles.count(K.FLUID)
-    ratios, u99, flat = [], [], []
+    ratios, u99, u99_last, flat = [], [], [], []
     x0, x1 = scene.nearfield["x"]
     xs = m.xs[(m.xs > x0 + 2 * m.h) & (m.xs < x1 - 2 * m.h)]
     while m.time < duration - 1e-12:
@@ -45,11 +47,14 @@ def still_tank(duration=5.0, extra=()):
             ratios.append(S[K.P, f][sel].sum() / (m.rho0 * g * (H - z[sel])).sum())
         if m.time > 1.0:
             u99.append(np.percentile(np.hypot(S[K.U, f], S[K.W, f]), 99))
+            if m.time > duration - 1.0:
+                u99_last.append(u99[-1])
             if m.steps % 500 == 0:
                 eta = m.columns(xs).eta
                 flat.append(eta.max() - eta.min())
     return {"bed_pressure_over_hydrostatic_minus_1": float(np.mean(ratios) - 1.0),
             "speed_p99_over_sqrt_gH": float(max(u99) / math.sqrt(g * H)),
+            "speed_p99_last_second_over_sqrt_gH": float(max(u99_last) / math.sqrt(g * H)),
             "surface_range_over_dx": float(max(flat) / m.dx),
             "fluid_count_change": int(m.particles.count(K.FLUID) - n0)}
 

@@ -14,7 +14,7 @@ import pytest
 from cases import references as ref
 from cases.build import build
 from cases.runloop import run_scene
-from cases.scene import load_scene, shipped_scenes
+from cases.scene import SceneError, load_scene, shipped_scenes
 
 
 def run(tmp_path, name, **overrides):
@@ -244,13 +244,17 @@ def test_nearfield_effects_report_checks_sound_speed_and_viscosity():
     text = "\n".join(report(scene, build(scene)))
     # Then the report names the largest expected speed, the c0 ratio (the scene's
     # c0 is exactly 10 u_max), and the numerical viscosity alpha c0 h / 8 against
-    # water's (alpha = 0.02, c0 = 62.6, h = 1.3 dx = 0.13: 0.0204 m^2/s)
+    # water's (alpha = 0.01, the default, c0 = 62.6, h = 1.3 dx = 0.13: 0.0102 m^2/s)
     assert "6.26 m/s" in text and "weakly compressible" in text
-    assert "alpha c0 h / 8 = 0.0204" in text
+    assert "alpha c0 h / 8 = 0.0102" in text
     # and a sound speed below 10 u_max is called too low, with the value to set
-    scene = load_scene("sph_dam_break", [("nearfield.dx", 0.1), ("nearfield.sound_speed", 30.0)])
+    scene = load_scene("sph_dam_break", [("nearfield.dx", 0.1), ("nearfield.sound_speed", 40.0)])
     text = "\n".join(report(scene, build(scene)))
     assert "TOO LOW" in text and "sound_speed >= 62.6" in text
+    # and one under 5 u_max (Mach > 0.2) is refused before anything is built, naming the key
+    scene = load_scene("sph_dam_break", [("nearfield.dx", 0.1), ("nearfield.sound_speed", 30.0)])
+    with pytest.raises(SceneError, match=r"nearfield.sound_speed = 30: under 5 x .* 6.26 m/s"):
+        build(scene)
 
 
 def test_hansen_svendsen_far_field_brings_the_laboratory_wave_to_the_interface():
