@@ -166,6 +166,29 @@ def _report_farfield(scene, model):
     else:
         lines.append("  breaking: no switch" + (" (plain shallow water breaks as a bore by itself)"
                                                  if breaks else " (no wave breaks)"))
+    return lines + _farfield_numerics(scene)
+
+
+def _farfield_numerics(scene):
+    """The far field's numerics, each with who chose it (the scene or the default) and why."""
+    far = scene.farfield
+    given = set((scene.raw or {}).get("farfield", {}))
+
+    def src(key):
+        return "the scene's" if key in given else f"the default; farfield.{key}"
+    limiter = far.limiter or "vanleer"
+    rk = {1: "forward Euler", 2: "SSP-RK2", 3: "SSP-RK3"}[far.order]
+    lines = ["numerics (far field; the defaults are the same for every scene):",
+             f"  CFL {far.cfl:g} ({src('cfl')}): dt = CFL dx / max(|u| + sqrt(g h)); the hydrostatic "
+             f"reconstruction keeps depths positive up to 0.5",
+             f"  reconstruction: MUSCL, {limiter} limiter ({src('limiter')}), second order in smooth "
+             f"flow, no new extrema at fronts; hydrostatic reconstruction at the bed (Audusse et al. "
+             f"2004: well-balanced, lake at rest to round-off)",
+             f"  flux: {far.flux} ({src('flux')}); time: {rk}, order {far.order} ({src('order')})",
+             f"  dry depth {far.dry_depth:g} m ({src('dry_depth')}): below it a cell is dry"]
+    if far.dispersion is not None:
+        lines.append(f"  dispersion solver: {far.dispersion.get('solver', 'banded')} (the elliptic "
+                     f"step of the SGN terms)")
     return lines
 
 
