@@ -17,7 +17,9 @@ status: 0 success, 1 a run that failed or was interrupted, 2 invalid input
 """
 import argparse
 import json
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from .scene import UNSET, SceneError, load_scene, parse_override, shipped_scenes, SCENES_DIR
@@ -38,12 +40,12 @@ def _load(args):
 
 
 def cmd_run(args):
-    from .runloop import resume_run, run_scene
+    from .runloop import prepare_run_folder, resume_run, run_scene
     progress = False if args.no_progress else None
     if args.resume:
-        if args.scene or args.set or args.unset:
+        if args.scene or args.set or args.unset or args.overwrite:
             raise SceneError("--resume DIR continues a run folder as it was: give no SCENE, "
-                             "--set or --unset with it")
+                             "--set, --unset or --overwrite with it")
         out = Path(args.resume)
         summary = resume_run(out, progress=progress)
         scene_name, duration = summary["name"], summary["duration"]
@@ -57,6 +59,7 @@ def cmd_run(args):
             for w in numerics_warnings(validate_nearfield(scene.nearfield)):
                 print(f"wavecouple: warning: {w}", file=sys.stderr)
         out = Path(args.out) if args.out else Path("runs") / scene.name
+        prepare_run_folder(out, overwrite=args.overwrite)
         summary = run_scene(scene, out, progress=progress)
         scene_name, duration = scene.name, scene.duration
     status = summary["status"]
@@ -222,6 +225,8 @@ def parser():
                    help="override a scene key, e.g. --set farfield.cells=1000")
     r.add_argument("--unset", action="append", metavar="KEY",
                    help="remove a scene key, e.g. --unset farfield.dispersion")
+    r.add_argument("--overwrite", action="store_true",
+                   help="replace the run a folder already holds (its files and checkpoint)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.set_defaults(func=cmd_run)
     c = sub.add_parser("check", help="validate a scene and print what would run, without running")
@@ -287,16 +292,36 @@ def parser():
     return p
 
 
+class Stopped(Exception):
+    """SIGTERM outside a run's time loop (which stops at its next step and writes why)."""
+
+
+def _on_term(signum, frame):
+    raise Stopped(signal.Signals(signum).name)
+
+
 def main(argv=None):
     args = parser().parse_args(argv)
+    old = None
+    if threading.current_thread() is threading.main_thread():
+        old = signal.signal(signal.SIGTERM, _on_term)
     try:
         return args.func(args)
+    except (KeyboardInterrupt, Stopped) as e:
+        # outside the time loop (start-up, the settle, the build): nothing half-written to keep
+        name = e.args[0] if isinstance(e, Stopped) and e.args else "SIGINT"
+        print(f"wavecouple: stopped by {name} before the time loop started or after it ended; "
+              f"a run folder keeps what was written", file=sys.stderr)
+        return 130
     except SceneError as e:
         print(f"wavecouple: error: {e}", file=sys.stderr)
         return 2
     except FileNotFoundError as e:
         print(f"wavecouple: error: {e}", file=sys.stderr)
         return 2
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGTERM, old)
 
 
 if __name__ == "__main__":

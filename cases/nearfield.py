@@ -652,6 +652,11 @@ def build_nearfield(scene):
     if problem:
         raise SceneError(problem)
     c0, _ = sound_speed(scene, spec)
+    if not c0 <= 1e4:
+        u, what = expected_speed(scene, spec)
+        raise SceneError(f"nearfield: the largest speed this scene implies, {u:.3g} m/s ({what}), needs "
+                         f"a sound speed of {c0:.3g} m/s; at most 1e4 m/s is supported (check the "
+                         f"scene's velocities, discharges and waves)")
     if n_est > MAX_PARTICLES:
         raise SceneError(f"nearfield.dx = {dx:g}: about {n_est:,} fluid particles; at most "
                          f"{MAX_PARTICLES:,} are supported")

@@ -63,6 +63,47 @@ def _has_shoreline(model, scene):
 
 CHECKPOINT = "checkpoint.npz"
 SCENE_COPY = "scene.json"
+# the files a run writes in its folder (and the plots of it): what --overwrite replaces
+RUN_FILES = ("summary.json", SCENE_COPY, CHECKPOINT, "farfield.nc", "nearfield.nc", "coupled.nc",
+             "gauges.nc")
+
+
+def prepare_run_folder(out, overwrite=False):
+    """Refuse a run folder that cannot take a new run; with ``overwrite``, clear the old run's files.
+
+    A path that is a file, or under one, and a folder that cannot be written are refused; so is a
+    folder that holds another run (its summary.json or checkpoint) unless ``overwrite``: a new run
+    would mix its files with the old ones, or delete the old run's checkpoint.
+    """
+    from .scene import SceneError
+    out = Path(out)
+    for p in [out, *out.parents]:
+        if p.exists() and not p.is_dir():
+            raise SceneError(f"--out {out}: {p} is a file, not a folder; give a folder")
+    held = [f for f in ("summary.json", CHECKPOINT) if (out / f).exists()]
+    if held and not overwrite:
+        status = ""
+        try:
+            status = f", status {json.loads((out / 'summary.json').read_text()).get('status')!r}"
+        except (OSError, ValueError, AttributeError):
+            pass
+        hint = (f", or --resume {out} to continue it from its checkpoint"
+                if (out / CHECKPOINT).exists() else "")
+        raise SceneError(f"--out {out}: holds a run ({', '.join(held)}{status}); give --overwrite to "
+                         f"replace it{hint}, or another folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".wavecouple-write-test"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as e:
+        raise SceneError(f"--out {out}: cannot write there ({e.strerror or e})") from None
+    if overwrite:
+        for f in RUN_FILES:
+            (out / f).unlink(missing_ok=True)
+        for f in out.glob("*.png"):
+            f.unlink()
+    return out
 
 
 def _numerics(scene, model):
@@ -330,7 +371,7 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
                 series = (gauges.xs,) + gauges.series(scene.output.gauge_every)
             try:
                 summary["error"] = evaluate(scene, model, summary, series, out)
-            except (OSError, ValueError) as e:  # reference data missing or not applicable
+            except Exception as e:  # noqa: BLE001 - reference data missing or unreadable: the run stands
                 summary["error"] = {"unavailable": f"{type(e).__name__}: {e}"}
         if status == "completed":
             (out / CHECKPOINT).unlink(missing_ok=True)

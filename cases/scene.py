@@ -56,6 +56,12 @@ class SceneError(ValueError):
 # and the products the models and ``wavecouple check`` form (depth^3, omega^2, ...)
 # stay finite and non-zero.
 MAX_ABS = 1e15
+# size guards, checked before anything is allocated
+MAX_CELLS = 5_000_000        # far-field cells (about CELL_BYTES each: state, stages, fluxes, terms)
+CELL_BYTES = 160
+MAX_SNAPSHOTS = 100_000      # output.every: snapshots of a run
+MAX_GAUGES = 1_000
+MAX_GAUGE_VALUES = 50_000_000  # gauges x samples (8 bytes each: 400 MB)
 MIN_POSITIVE = 1e-12
 
 
@@ -402,9 +408,9 @@ def _farfield(d):
             raise SceneError(f"farfield.dx = {dx:g}: does not divide the length {x[1] - x[0]:g} m "
                              f"into whole cells (nearest: {(x[1] - x[0]) / cells:g} m)")
     given = "cells" if "cells" in d else "dx"
-    if cells > 50_000_000:
-        raise SceneError(f"farfield.{given} = {d[given]!r}: gives {cells} cells; more than "
-                         f"50,000,000 cells is not supported")
+    if cells > MAX_CELLS:
+        raise SceneError(f"farfield.{given} = {d[given]!r}: gives {cells:,} cells (about "
+                         f"{cells * CELL_BYTES / 1e9:.3g} GB); at most {MAX_CELLS:,} are supported")
     if not (x[1] - x[0]) / cells >= MIN_POSITIVE:
         raise SceneError(f"farfield.{given} = {d[given]!r}: cells of {(x[1] - x[0]) / cells:g} m over "
                          f"farfield.x = {list(x)}; a cell must be at least {MIN_POSITIVE:g} m")
@@ -466,8 +472,18 @@ def _output(d, duration, extent):
                                  f"[{extent[0]:g}, {extent[1]:g}]")
     if len(set(gauges)) != len(gauges):
         raise SceneError(f"output.gauges = {gauges!r}: positions must be distinct")
+    if duration / every > MAX_SNAPSHOTS:
+        raise SceneError(f"output.every = {every:g}: {duration / every:.3g} snapshots over {duration:g} s; "
+                         f"at most {MAX_SNAPSHOTS:,} (set output.every >= {duration / MAX_SNAPSHOTS:.3g})")
+    if len(gauges) > MAX_GAUGES:
+        raise SceneError(f"output.gauges: {len(gauges):,} gauges; at most {MAX_GAUGES:,}")
+    gauge_every = _number(d, "gauge_every", "output.", positive=True)
+    if gauge_every is not None and max(len(gauges), 1) * duration / gauge_every > MAX_GAUGE_VALUES:
+        raise SceneError(f"output.gauge_every = {gauge_every:g}: {duration / gauge_every:.3g} samples of "
+                         f"{len(gauges)} gauges; at most {MAX_GAUGE_VALUES:,} values (set "
+                         f"output.gauge_every >= {max(len(gauges), 1) * duration / MAX_GAUGE_VALUES:.3g})")
     return Output(every=every, gauges=[float(g) for g in gauges],
-                  gauge_every=_number(d, "gauge_every", "output.", positive=True),
+                  gauge_every=gauge_every,
                   wet_depth=_number(d, "wet_depth", "output.", default=0.001, positive=True))
 
 
@@ -486,6 +502,9 @@ def _reference(d):
     return out
 
 
+NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]{0,99}")
+
+
 def validate(raw, name="scene", source=None):
     """Validate a scene given as a dict (as read from TOML); return a ``Scene``."""
     if not isinstance(raw, dict):
@@ -494,6 +513,10 @@ def validate(raw, name="scene", source=None):
     nm = raw.get("name", name)
     if not isinstance(nm, str) or not nm.strip():
         raise SceneError(f"name = {nm!r}: must be a non-empty string")
+    if not NAME_RE.fullmatch(nm) or ".." in nm:
+        raise SceneError(f"name = {nm[:120]!r}: must be a plain name (it names the default run folder "
+                         f"runs/NAME): 1 to 100 letters, digits, '_', '-', '.' or '+', starting with a "
+                         f"letter or digit, no '..'")
     desc = raw.get("description", "")
     if not isinstance(desc, str):
         raise SceneError(f"description = {desc!r}: must be a string")
@@ -524,9 +547,15 @@ def validate(raw, name="scene", source=None):
         _check_boundary_data(far, bed, initial, near, gravity)
     if far is not None and near is not None:
         _check_coupling(far, near)
-    return Scene(name=nm, description=desc, duration=duration, gravity=gravity, bed=bed,
-                 initial=initial, farfield=far, nearfield=near, output=output,
-                 reference=_reference(raw.get("reference")), source=source, raw=raw)
+    scene = Scene(name=nm, description=desc, duration=duration, gravity=gravity, bed=bed,
+                  initial=initial, farfield=far, nearfield=near, output=output,
+                  reference=_reference(raw.get("reference")), source=source, raw=raw)
+    if scene.reference is not None:
+        from .validation import reference_problem  # here: validation reads scenes
+        problem = reference_problem(scene)
+        if problem:
+            raise SceneError(problem)
+    return scene
 
 
 def _check_boundary_data(far, bed, initial, near=None, gravity=9.81):

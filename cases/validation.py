@@ -58,6 +58,70 @@ def bump_reference(scene, x):
                            half_width=b.half_width, height=b.height, x_end=far.x[1]), q, h_out, b
 
 
+def reference_problem(scene):
+    """Why the scene's [reference] cannot be scored on it (one line naming the key), or None.
+
+    Checked when the scene is read, before anything runs: each reference needs the model it
+    scores, the initial state and sides it is the solution of, and its gauges where it reads them.
+    """
+    r = scene.reference
+    kind = r.get("analytic") or r.get("data")
+    key = f"reference.{'analytic' if 'analytic' in r else 'data'} = {kind!r}"
+    far, near, ini = scene.farfield, scene.nearfield, scene.initial
+    dam = ini.dam
+
+    def dry_right():
+        return dam.right_level <= float(scene.bed(np.array([dam.x]))[0])
+
+    def shoreline():
+        xs = np.linspace(min(e[0] for e in _extents(scene)), max(e[1] for e in _extents(scene)), 2001)
+        wet = ini.level - scene.bed(xs) > 0 if dam is None else None
+        return wet is not None and bool(np.any(wet) and not np.all(wet))
+
+    needs_far = kind in ("bump", "ritter", "stoker", "lake_at_rest", "solitary", "airy",
+                         "beji_battjes_1993")
+    if needs_far and far is None:
+        return f"{key}: scores the far field, and this scene has no [farfield]"
+    if kind in ("ritter", "stoker") and dam is None:
+        return f"{key}: the dam-break solution needs initial.dam"
+    if kind == "ritter" and not dry_right():
+        return (f"{key}: Ritter's solution is the dry-bed dam break; initial.dam.right_level = "
+                f"{dam.right_level:g} leaves water downstream (use analytic = \"stoker\")")
+    if kind == "stoker" and dry_right():
+        return (f"{key}: Stoker's solution is the wet-bed dam break; the downstream side is dry "
+                f"(use analytic = \"ritter\")")
+    if kind == "bump":
+        if len(scene.bed.bumps) != 1:
+            return f"{key}: needs exactly one bed bump (bed.bumps), found {len(scene.bed.bumps)}"
+        if "discharge" not in (far.left.type, far.right.type):
+            return f"{key}: needs a discharge side in [farfield] (the steady state's q)"
+    if kind in ("solitary", "runup_synolakis", "synolakis_1987_runup") and ini.solitary is None:
+        return f"{key}: needs initial.solitary (the wave it scores)"
+    if kind in ("runup_synolakis", "synolakis_1987_runup") and not shoreline():
+        return f"{key}: scores a runup, and the still water meets no beach in the scene"
+    if kind == "airy":
+        if "wave" not in (far.left.type, far.right.type) or \
+                (far.left.wave or far.right.wave or {}).get("kind") != "sine":
+            return f"{key}: needs a sine wave side in [farfield]"
+        if len(scene.output.gauges) < 2:
+            return f"{key}: reads the phase speed between two gauges; output.gauges has " \
+                   f"{len(scene.output.gauges)}"
+    if kind == "koshizuka_oka_1996":
+        if near is None or dam is None or not near["x"][0] < dam.x < near["x"][1] or not dry_right():
+            return f"{key}: scores the surge front of a dam break on a dry bed inside [nearfield]"
+    if kind == "beji_battjes_1993":
+        if "wave" not in (far.left.type, far.right.type):
+            return f"{key}: needs the wave side of the flume in [farfield]"
+        data = ref.load_beji_battjes()
+        gx = np.asarray(scene.output.gauges, float)
+        for n in sorted(data, key=lambda n: data[n]["x"]):
+            x = data[n]["x"]
+            if gx.size == 0 or np.min(np.abs(gx - x)) > far.dx:
+                return (f"output.gauges: {key} reads gauge {n} at x = {x:g} m, and no gauge stands "
+                        f"within a cell ({far.dx:g} m) of it; add {x:g}")
+    return None
+
+
 def evaluate(scene, model, summary, series=None, out_dir=None):
     """Error against the scene's reference; ``series`` = (xs, t, eta) of the gauges or None.
 

@@ -296,3 +296,142 @@ def test_python_m_cases_run_and_invalid_scene(tmp_path):
     assert "farfield.cells" in ko.stderr
     assert "Traceback" not in ko.stderr
     assert ko.stderr.count("\n") == 1
+
+
+# ---------------------------------------------------------------------------
+# run folders: a name is a name, a folder holding a run is not overwritten silently
+# ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("name", ["../../../escaped", "/abs/path", "..", "a/b", "x" * 101, "nul\x00",
+                                  " spaced"])
+def test_a_scene_name_that_is_a_path_is_refused(tmp_path, capsys, name):
+    # Given a scene whose name would put the default run folder runs/NAME elsewhere
+    p = tmp_path / "s.toml"
+    p.write_text(f"name = {json.dumps(name)}\n" + TINY.format(gauges=""))
+    # When it is run without --out, Then it is refused naming the key, and nothing is written
+    assert main(["run", str(p), "--no-progress"]) == 2
+    assert_clean_error(capsys.readouterr(), "name = ", "plain name")
+    assert not (tmp_path / "runs").exists()
+
+
+def test_out_that_is_a_file_or_under_one_is_refused(tmp_path, capsys):
+    f = tmp_path / "afile"
+    f.write_text("x")
+    for out in (f, f / "sub"):
+        assert main(["run", str(write_scene(tmp_path)), "--out", str(out), "--no-progress"]) == 2
+        assert_clean_error(capsys.readouterr(), "--out", "is a file")
+    assert f.read_text() == "x"
+
+
+def test_a_folder_holding_a_run_is_refused_unless_overwrite(tmp_path, capsys):
+    # Given a run folder of a completed run
+    out = tmp_path / "run"
+    assert main(["run", str(write_scene(tmp_path)), "--out", str(out), "--no-progress"]) == 0
+    stamp = (out / "summary.json").read_text()
+    (out / "extra.png").write_text("old plot")
+    capsys.readouterr()
+    # When another run is pointed at it, Then it is refused, naming the folder and --overwrite,
+    # and the old run is untouched
+    assert main(["run", str(write_scene(tmp_path)), "--out", str(out), "--no-progress"]) == 2
+    assert_clean_error(capsys.readouterr(), str(out), "--overwrite", "status 'completed'")
+    assert (out / "summary.json").read_text() == stamp
+    # and with --overwrite the old run's files (plots included) are replaced
+    assert main(["run", str(write_scene(tmp_path)), "--out", str(out), "--no-progress",
+                 "--overwrite"]) == 0
+    assert not (out / "extra.png").exists()
+    assert json.loads((out / "summary.json").read_text())["status"] == "completed"
+
+
+def test_an_interrupted_run_keeps_its_checkpoint_when_a_new_run_is_refused(tmp_path, capsys):
+    # Given a run folder holding a checkpoint (an interrupted run)
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "checkpoint.npz").write_bytes(b"ckpt")
+    (out / "summary.json").write_text(json.dumps({"status": "interrupted"}))
+    # When a new run is pointed at it, Then it is refused, pointing at --resume, checkpoint kept
+    assert main(["run", str(write_scene(tmp_path)), "--out", str(out), "--no-progress"]) == 2
+    assert_clean_error(capsys.readouterr(), "--resume", "checkpoint")
+    assert (out / "checkpoint.npz").read_bytes() == b"ckpt"
+
+
+def test_a_folder_that_cannot_be_written_is_refused(tmp_path, capsys):
+    # a read-only folder (as a user; root writes into it), or /sys (no one creates folders there)
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    targets = [ro / "run"] if os.geteuid() != 0 else []
+    targets.append("/sys/wavecouple-run-test")
+    try:
+        for out in targets:
+            assert main(["run", str(write_scene(tmp_path)), "--out", str(out), "--no-progress"]) == 2
+            assert_clean_error(capsys.readouterr(), "--out", "cannot write there")
+    finally:
+        ro.chmod(0o700)
+
+
+@pytest.mark.parametrize("edit, fragments", [
+    (("every = 0.1", "every = 1e-9"), ("output.every = 1e-09", "at most 100,000")),
+    (("every = 0.1", "every = 0.1\ngauge_every = 1e-12\ngauges = [1.0]"),
+     ("output.gauge_every = 1e-12", "at most 50,000,000")),
+    (("cells = 100", "cells = 50000000"), ("farfield.cells = 50000000", "GB", "at most 5,000,000")),
+    (("every = 0.1", "every = 0.1\ngauges = [" + ", ".join(f"{0.001 * k:.3f}" for k in range(1, 2001)) + "]"),
+     ("output.gauges: 2,000 gauges", "at most 1,000")),
+])
+def test_sizes_are_refused_before_anything_is_allocated(tmp_path, capsys, edit, fragments):
+    # Given a scene whose output or grid would need gigabytes
+    p = tmp_path / "big.toml"
+    p.write_text(TINY.format(gauges="").replace(*edit))
+    # Then check refuses it at once, naming the key, the size and the limit
+    assert main(["check", str(p)]) == 2
+    assert_clean_error(capsys.readouterr(), *fragments)
+
+
+@pytest.mark.parametrize("reference, fragments", [
+    ('analytic = "solitary"', ("reference.analytic = 'solitary'", "initial.solitary")),
+    ('analytic = "ritter"', ("Ritter", "right_level = 0.5", "stoker")),
+    ('analytic = "airy"', ("reference.analytic = 'airy'", "sine wave side")),
+    ('data = "koshizuka_oka_1996"', ("koshizuka_oka_1996", "[nearfield]")),
+    ('data = "synolakis_1987_runup"', ("synolakis_1987_runup", "initial.solitary")),
+])
+def test_a_reference_that_does_not_fit_the_scene_is_refused_up_front(tmp_path, capsys, reference,
+                                                                      fragments):
+    # Given the tiny wet-bed dam break with a reference it is not the case of
+    p = tmp_path / "ref.toml"
+    p.write_text(TINY.format(gauges="") + f"\n[reference]\n{reference}\n")
+    # Then check refuses it before anything runs, naming the key and what is missing
+    assert main(["check", str(p)]) == 2
+    assert_clean_error(capsys.readouterr(), *fragments)
+
+
+def test_a_reference_reads_its_gauges_where_its_data_stands(capsys):
+    # Given the Beji & Battjes bar with one gauge at 3 m, far from the laboratory's WG4-WG11
+    assert main(["check", "bar_beji_battjes", "--set", "output.gauges=[3.0]"]) == 2
+    # Then it is refused (not scored from the nearest gauge, however far), naming the gauge to add
+    assert_clean_error(capsys.readouterr(), "output.gauges", "no gauge stands within a cell")
+
+
+@pytest.mark.parametrize("how", ["SIGTERM", "SIGINT"])
+def test_a_signal_before_the_time_loop_ends_cleanly(tmp_path, capsys, monkeypatch, how):
+    # Given a run whose start-up (the near field's settle, here the far field's prepare) receives
+    # a real SIGTERM, or the KeyboardInterrupt of a SIGINT, before the time loop starts
+    import signal as sig
+
+    def prepare(model, scene):
+        if how == "SIGTERM":
+            os.kill(os.getpid(), sig.SIGTERM)
+        raise KeyboardInterrupt
+    monkeypatch.setattr(cases.runloop, "prepare", prepare)
+    rc = main(["run", str(write_scene(tmp_path)), "--out", str(tmp_path / "run"), "--no-progress"])
+    # Then the command ends with status 130 and one line saying what stopped it, no traceback
+    err = capsys.readouterr().err
+    assert rc == 130 and f"stopped by {how}" in err and "Traceback" not in err
+    # and SIGTERM's own handler is back as it was
+    assert sig.getsignal(sig.SIGTERM) in (sig.SIG_DFL, sig.SIG_IGN, None) or \
+        getattr(sig.getsignal(sig.SIGTERM), "__name__", "") != "_on_term"
+
+
+def test_a_speed_beyond_any_sound_speed_is_refused(capsys):
+    # Given the SPH bump started at 500 km/s (a fuzzed value): the derived c0 would be 5e6 m/s
+    assert main(["check", "sph_bump_subcritical", "--set", "initial.velocity=5e5"]) == 2
+    # Then it is refused naming the speed and where it came from, not a model's ValueError
+    assert_clean_error(capsys.readouterr(), "5e+05 m/s (the initial velocity)", "at most 1e4")
