@@ -148,9 +148,47 @@ def resume_run(out_dir, progress=None):
     if not (out / CHECKPOINT).exists() or not (out / SCENE_COPY).exists():
         raise SceneError(f"--resume {out}: no checkpoint in this folder (a run folder written "
                          f"by `wavecouple run` holds {CHECKPOINT} and {SCENE_COPY})")
-    saved = json.loads((out / SCENE_COPY).read_text())
-    scene = validate(saved["raw"], name=saved["name"], source=saved["source"])
+    try:
+        saved = json.loads((out / SCENE_COPY).read_text())
+        raw, name, source = saved["raw"], saved["name"], saved["source"]
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise SceneError(f"--resume {out}: {SCENE_COPY} is damaged ({type(e).__name__}: {e}); the "
+                         f"run cannot be continued, run the scene again") from None
+    try:
+        scene = validate(raw, name=name, source=source)
+    except SceneError as e:
+        raise SceneError(f"--resume {out}: {SCENE_COPY} holds a scene this version refuses: {e}") from None
+    for f, check in ((CHECKPOINT, _read_checkpoint), ("summary.json", _read_summary_dict)):
+        try:
+            check(out) if f == CHECKPOINT else check(out / f)
+        except Exception as e:  # noqa: BLE001 - any damage: name the file, no traceback
+            raise SceneError(f"--resume {out}: {f} is damaged ({type(e).__name__}: {e}); the run "
+                             f"cannot be continued, run the scene again") from None
+    for name in _read_summary_dict(out / "summary.json").get("models", {}):
+        _check_series(out, f"{name}.nc")
     return run_scene(scene, out, progress=progress, resume=True)
+
+
+def _check_series(out, f):
+    """Refuse a run folder whose snapshot file is missing or unreadable (it would be appended to)."""
+    from .scene import SceneError
+    import netCDF4
+    path = out / f
+    if not path.is_file():
+        raise SceneError(f"--resume {out}: {f} is missing; the run cannot be continued, run the scene again")
+    try:
+        with netCDF4.Dataset(path) as ds:
+            ds.variables["time"][:]
+    except Exception as e:  # noqa: BLE001 - any damage: name the file
+        raise SceneError(f"--resume {out}: {f} is damaged ({type(e).__name__}: {e}); the run cannot "
+                         f"be continued, run the scene again") from None
+
+
+def _read_summary_dict(path):
+    s = json.loads(Path(path).read_text())
+    if not isinstance(s, dict) or "status" not in s:
+        raise ValueError("not a run's summary (no status)")
+    return s
 
 
 def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_after=None):
@@ -182,17 +220,22 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
     shoreline = _has_shoreline(model, scene)
     wet_depth = scene.output.wet_depth
     if resume:
-        loop, model_state, gauge_state = _read_checkpoint(out)
-        model.load_state(model_state)
-        if gauges is not None:
-            gauges.load_state(gauge_state)
-        summary = json.loads((out / "summary.json").read_text())
+        try:
+            loop, model_state, gauge_state = _read_checkpoint(out)
+            model.load_state(model_state)
+            if gauges is not None:
+                gauges.load_state(gauge_state)
+            summary = _read_summary_dict(out / "summary.json")
+            diag0 = loop["diag0"]
+            shoreline = loop["shoreline"]
+            writers = {name: SeriesWriter.reopen(out / f"{name}.nc", loop["snapshots"])
+                       for name in _components(model)}
+        except Exception as e:  # noqa: BLE001 - a damaged folder: name it, no traceback
+            from .scene import SceneError
+            raise SceneError(f"--resume {out}: the folder does not match its checkpoint "
+                             f"({type(e).__name__}: {e}); run the scene again") from None
         summary["status"], summary["reason"] = "running", None
         summary["resumed"] = summary.get("resumed", 0) + 1
-        diag0 = loop["diag0"]
-        shoreline = loop["shoreline"]
-        writers = {name: SeriesWriter.reopen(out / f"{name}.nc", loop["snapshots"])
-                   for name in _components(model)}
     else:
         summary = {
             "name": scene.name,

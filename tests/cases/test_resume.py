@@ -55,3 +55,49 @@ def test_cli_resume(tmp_path, capsys):
     assert "no checkpoint" in capsys.readouterr().err
     # and --resume with a scene is refused
     assert main(["run", "dam_break_stoker", "--resume", str(tmp_path / "r")]) == 2
+
+
+def _damage(out, how):
+    if how == "scene.json truncated":
+        (out / "scene.json").write_text((out / "scene.json").read_text()[:40])
+    elif how == "scene.json not a run's":
+        (out / "scene.json").write_text(json.dumps({"hello": 1}))
+    elif how == "scene.json refused":
+        d = json.loads((out / "scene.json").read_text())
+        d["raw"]["duration"] = -1.0
+        (out / "scene.json").write_text(json.dumps(d))
+    elif how == "checkpoint truncated":
+        b = (out / CHECKPOINT).read_bytes()
+        (out / CHECKPOINT).write_bytes(b[: len(b) // 2])
+    elif how == "checkpoint garbage":
+        (out / CHECKPOINT).write_bytes(b"\x00garbage" * 100)
+    elif how == "summary.json missing":
+        (out / "summary.json").unlink()
+    elif how == "summary.json garbage":
+        (out / "summary.json").write_text("[1, 2")
+    elif how == "farfield.nc missing":
+        (out / "farfield.nc").unlink()
+    elif how == "farfield.nc garbage":
+        (out / "farfield.nc").write_bytes(b"CDF\x01" + b"\x00" * 64)
+    elif how == "checkpoint of another scene":
+        other = run_scene(load_scene("dam_break_ritter"), out.parent / "other", progress=False,
+                          _stop_after=20)
+        assert other["status"] == "interrupted"
+        (out / CHECKPOINT).write_bytes((out.parent / "other" / CHECKPOINT).read_bytes())
+
+
+@pytest.mark.parametrize("how", ["scene.json truncated", "scene.json not a run's", "scene.json refused",
+                                 "checkpoint truncated", "checkpoint garbage", "summary.json missing",
+                                 "summary.json garbage", "farfield.nc missing", "farfield.nc garbage",
+                                 "checkpoint of another scene"])
+def test_resume_names_what_is_damaged(tmp_path, capsys, how):
+    # Given an interrupted run folder, damaged one way
+    out = tmp_path / "r"
+    run_scene(load_scene("dam_break_stoker", [("farfield.cells", 64)]), out, progress=False,
+              _stop_after=30)
+    _damage(out, how)
+    # When it is resumed, Then exit status 2 with one line naming the folder and what is wrong
+    assert main(["run", "--resume", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("wavecouple: error: --resume") and "Traceback" not in err, err
+    assert str(out) in err
