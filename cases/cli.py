@@ -139,6 +139,18 @@ def cmd_plot(args):
     return 0
 
 
+def cmd_export(args):
+    from .export import export_vtk
+    try:
+        import meshio  # noqa: F401
+    except ImportError:
+        raise SceneError("export --vtk needs meshio: pip install meshio (or the test extra)") from None
+    pvd = export_vtk(args.dir, args.out)
+    print(f"written: {pvd} (open it in ParaView) and its {len(list(pvd.parent.glob('particles_*.vtu')))} "
+          f".vtu files")
+    return 0
+
+
 def cmd_scenes(args):
     import tomllib
     for name in shipped_scenes():
@@ -237,6 +249,12 @@ def parser():
     pl = sub.add_parser("plot", help="write PNGs of a run folder")
     pl.add_argument("dir")
     pl.set_defaults(func=cmd_plot)
+    ex = sub.add_parser("export", help="write a run folder's particles as a VTK series (ParaView)")
+    ex.add_argument("dir", help="run folder holding nearfield.nc")
+    ex.add_argument("--vtk", action="store_true", required=True,
+                    help="a .pvd collection of .vtu files, one per snapshot (needs meshio)")
+    ex.add_argument("--out", help="folder of the files (default DIR/vtk)")
+    ex.set_defaults(func=cmd_export)
     s = sub.add_parser("scenes", help="list the scenes shipped in cases/scenes/")
     s.set_defaults(func=cmd_scenes)
     st = sub.add_parser("study", help="run a scene over variants: error against wall time",

@@ -11,6 +11,7 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import cases.runloop
@@ -435,3 +436,38 @@ def test_a_speed_beyond_any_sound_speed_is_refused(capsys):
     assert main(["check", "sph_bump_subcritical", "--set", "initial.velocity=5e5"]) == 2
     # Then it is refused naming the speed and where it came from, not a model's ValueError
     assert_clean_error(capsys.readouterr(), "5e+05 m/s (the initial velocity)", "at most 1e4")
+
+
+def test_export_vtk_writes_a_series_that_reads_back(tmp_path, capsys):
+    # Given a near-field run folder (a tiny SPH still tank, 3 snapshots)
+    meshio = pytest.importorskip("meshio")
+    import xml.etree.ElementTree as ET
+    import netCDF4
+    p = tmp_path / "tank.toml"
+    p.write_text('name = "tank"\nduration = 0.02\n[bed]\npoints = [[0.0, 0.0], [0.2, 0.0]]\n'
+                 '[initial]\nlevel = 0.1\n[nearfield]\nx = [0.0, 0.2]\ndx = 0.02\n'
+                 'left = {type = "wall"}\nright = {type = "wall"}\n[output]\nevery = 0.01\n')
+    out = tmp_path / "run"
+    assert main(["run", str(p), "--out", str(out), "--no-progress"]) == 0
+    # When it is exported
+    assert main(["export", str(out), "--vtk"]) == 0
+    # Then the .pvd lists one .vtu per snapshot with its time, and each reads back (meshio) with
+    # the snapshot's particles, positions in the x-z plane and their pressure
+    pvd = ET.parse(out / "vtk" / "particles.pvd").getroot()
+    sets = pvd.find("Collection").findall("DataSet")
+    with netCDF4.Dataset(out / "nearfield.nc") as ds:
+        t = ds["time"][:]
+        assert [float(d.get("timestep")) for d in sets] == pytest.approx(list(t))
+        for k, d in enumerate(sets):
+            m = meshio.read(out / "vtk" / d.get("file"))
+            keep = np.isfinite(ds["px"][k])
+            np.testing.assert_allclose(m.points[:, 0], ds["px"][k][keep])
+            np.testing.assert_allclose(m.points[:, 2], ds["pz"][k][keep])
+            np.testing.assert_allclose(m.point_data["pressure"], ds["pp"][k][keep])
+            assert set(np.unique(m.point_data["kind"])) <= {0, 1, 2}
+    # and a folder without a near field is refused by name
+    far = tmp_path / "far"
+    assert main(["run", str(write_scene(tmp_path)), "--out", str(far), "--no-progress"]) == 0
+    capsys.readouterr()
+    assert main(["export", str(far), "--vtk"]) == 2
+    assert_clean_error(capsys.readouterr(), "no nearfield.nc")
