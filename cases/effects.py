@@ -140,6 +140,10 @@ def _report_farfield(scene, model):
                 breaks = breaks or xi < 2.3
                 lines.append(f"    beach 1:{slope:.4g}: surf similarity {xi:.3g} "
                              f"({'breaks' if xi < 2.3 else 'surges without breaking'}, Battjes 1974)")
+    dam = scene.initial.dam
+    if dam is not None and dam.left_level != dam.right_level:
+        breaks = True
+        lines.append(f"  dam break at x = {dam.x:g} m: a bore forms (a breaking front)")
     fr = _froude(scene, model)
     if fr is not None:
         lines.append(f"  imposed flow: Froude number {fr:.3g} at the boundary "
@@ -161,8 +165,9 @@ def _report_farfield(scene, model):
         lines.append("  breaking: switch present" + ("" if breaks else
                      " but no wave breaks here: it could be dropped"))
     elif has_disp and breaks:
-        lines.append("  breaking: LACKING - the wave breaks and the dispersive terms will keep "
-                     "acting in the breaker; add [farfield.breaking]")
+        lines.append("  breaking: LACKING - the wave breaks (or a bore forms) and the dispersive terms "
+                     "will keep acting in it, with spikes and energy gain at the front; add "
+                     "[farfield.breaking]")
     else:
         lines.append("  breaking: no switch" + (" (plain shallow water breaks as a bore by itself)"
                                                  if breaks else " (no wave breaks)"))

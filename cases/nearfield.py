@@ -664,6 +664,11 @@ def build_nearfield(scene):
     zb = scene.bed(np.concatenate([xc, [x0, x1]]))
     layers = spec["layers"] or math.ceil(2.0 * spec["smoothing_ratio"])
     top = spec["top"] if spec["top"] is not None else 2.0 * float(np.max(depth)) + 8.0 * dx
+    water_top = float(np.max(np.where(depth > 0, surface(xc), -np.inf))) if np.any(depth > 0) else None
+    if spec["top"] is not None and water_top is not None and not water_top < float(np.max(zb)) + top:
+        raise SceneError(f"nearfield.top = {top:g}: the ceiling ({float(np.max(zb)) + top:g} m) is at or "
+                         f"below the initial water surface ({water_top:g} m); set nearfield.top > "
+                         f"{water_top - float(np.max(zb)):.3g} (the walls must hold the water)")
     n_wall = 2.0 * layers * (float(np.max(zb) - np.min(zb)) + top) / dx
     if not n_wall <= MAX_PARTICLES:
         raise SceneError(f"nearfield.top = {top:g}: side walls of about {n_wall:.3g} particles "

@@ -576,6 +576,15 @@ def _check_boundary_data(far, bed, initial, near=None, gravity=9.81):
             if spec.wave["amplitude"] > 2.0 * h0:
                 raise SceneError(f"{path}wave.amplitude = {spec.wave['amplitude']:g}: more than twice "
                                  f"the still depth {h0:g} m at the boundary")
+            if spec.wave["kind"] in ("sine", "cnoidal"):
+                # the wavelength is at most T sqrt(g h) (the phase speed never exceeds sqrt(g h)):
+                # under 4 cells the grid cannot carry the forcing at all
+                lam_max = spec.wave["period"] * math.sqrt(gravity * h0)
+                if lam_max < 4.0 * far.dx:
+                    raise SceneError(f"{path}wave.period = {spec.wave['period']:g}: its wavelength is at "
+                                     f"most {lam_max:.3g} m, under 4 cells of {far.dx:g} m; the grid "
+                                     f"cannot carry it (period >= {4.0 * far.dx / math.sqrt(gravity * h0):.3g} s "
+                                     f"or a finer farfield.dx)")
             if spec.wave["kind"] == "cnoidal":
                 from waves1d.terms import cnoidal_series
                 try:

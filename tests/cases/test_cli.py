@@ -471,3 +471,25 @@ def test_export_vtk_writes_a_series_that_reads_back(tmp_path, capsys):
     capsys.readouterr()
     assert main(["export", str(far), "--vtk"]) == 2
     assert_clean_error(capsys.readouterr(), "no nearfield.nc")
+
+
+@pytest.mark.parametrize("scene, sets, fragments", [
+    ("bar_beji_battjes", ["farfield.left.wave.period=1e-12"],
+     ("farfield.left.wave.period = 1e-12", "under 4 cells", "period >=")),
+    ("sph_still_tank", ["nearfield.top=0.3"], ("nearfield.top = 0.3", "below the initial water surface")),
+])
+def test_physics_that_cannot_hold_is_refused(capsys, scene, sets, fragments):
+    args = ["check", scene]
+    for s in sets:
+        args += ["--set", s]
+    assert main(args) == 2
+    assert_clean_error(capsys.readouterr(), *fragments)
+
+
+def test_check_warns_of_dispersion_without_breaking_in_a_bore(capsys):
+    # Given the Ritter dam break with the SGN terms and no breaking switch: the bore would carry
+    # the dispersive terms (spikes, energy gain)
+    assert main(["check", "dam_break_ritter", "--set", 'farfield.dispersion={model = "sgn"}']) == 0
+    out = capsys.readouterr().out
+    # Then check says a bore forms and the switch is lacking
+    assert "a bore forms" in out and "breaking: LACKING" in out
