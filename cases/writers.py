@@ -17,6 +17,12 @@ TIME_ATTRS = {"units": "s", "long_name": "time since the start of the run",
               "standard_name": "time", "axis": "T"}
 
 
+def _history():
+    """CF's history attribute: when and by what the file was written."""
+    from datetime import datetime, timezone
+    return f"{datetime.now(timezone.utc).isoformat(timespec='seconds')} written by wavecouple"
+
+
 class SeriesWriter:
     """A netCDF file of snapshots: coordinates from the first dataset, one record per append."""
 
@@ -26,6 +32,7 @@ class SeriesWriter:
         self.nc.Conventions = "CF-1.8"
         self.nc.title = title
         self.nc.source = "wavecouple"
+        self.nc.history = _history()
         for k, v in (attrs or {}).items():
             setattr(self.nc, k, v)
         self.nc.createDimension("time", None)
@@ -196,6 +203,7 @@ def write_gauges(path, recorder, every=None, model_of_gauge=None):
         nc.Conventions = "CF-1.8"
         nc.title = "wavecouple surface-elevation gauges"
         nc.source = "wavecouple"
+        nc.history = _history()
         nc.createDimension("time", t.size)
         nc.createDimension("gauge", recorder.xs.size)
         v = nc.createVariable("time", "f8", ("time",))

@@ -1328,7 +1328,8 @@ class WCSPH2D:
                 "pw": ("particle", per_particle(K.W), {"units": "m s-1", "long_name": "particle z velocity"}),
                 "pp": ("particle", per_particle(K.P), {"units": "Pa", "long_name": "particle pressure"}),
                 "pkind": ("particle", kind, {"units": "1", "long_name": "particle kind",
-                                             "flag_values": "0 1 2", "flag_meanings": "fluid wall buffer"}),
+                                             "flag_values": np.array([0.0, 1.0, 2.0]),
+                                             "flag_meanings": "fluid wall buffer"}),
                 **self._boundary_vars(),
                 **({"pnu": ("particle", per_particle(K.NUT), {
                     "units": "m2 s-1", "long_name": "particle kinematic viscosity (mixing-length model)"})}
@@ -1348,7 +1349,8 @@ class WCSPH2D:
                 continue
             out[f"regime_{side}"] = ((), float(self._regime[s_]), {
                 "units": "1", "long_name": f"boundary regime at the {side} side",
-                "flag_values": "0 1 2 3", "flag_meanings": "subcritical_inflow subcritical_outflow "
+                "flag_values": np.array([0.0, 1.0, 2.0, 3.0]),
+                "flag_meanings": "subcritical_inflow subcritical_outflow "
                                                            "supercritical_inflow supercritical_outflow"})
             out[f"h_b_{side}"] = ((), float(self._hb[s_]), {"units": "m", "long_name":
                                   f"boundary depth imposed in the {side} buffer"})
