@@ -86,7 +86,7 @@ def test_measuring_lines_default_to_5h_inside_a_coupled_side_and_2h_inside_an_op
     nb = m.near
     assert nb._ob_xm[0] == pytest.approx(nb.x_start + 5.0 * nb.h)
     assert nb._ob_xm[1] == pytest.approx(nb.x_end - 2.0 * nb.h)
-    nb = build(small()).near  # the scene's coupled side reads by volume: 2h
+    nb = build(small([("nearfield.left", {"type": "farfield", "measure": "volume"})])).near  # by volume: 2h
     assert nb._ob_xm[0] == pytest.approx(nb.x_start + 2.0 * nb.h)
     m = build(small([("nearfield.left", {"type": "farfield", "measure_distance": 0.03})]))
     assert m.near._ob_xm[0] == pytest.approx(m.near.x_start + 0.03)
