@@ -172,8 +172,11 @@ def expected_speed(scene, spec):
       pressure read 1.1 % above hydrostatic, at 0.5 % 0.49 %); it is also
       the free-fall speed over that depth, at least the shallow-water wave
       speed sqrt(g H) of any disturbance of the water;
-    - a dam in the region: free fall of its water, sqrt(2 g dH), dH its upper
-      level above the lower level (or above the bed where that side is dry);
+    - a dam in the region: on a dry bed, the front speed of Ritter's solution,
+      2 sqrt(g H) (H the upper level above the bed: the shallow-water front is
+      the fastest water; the fastest particle of the stability matrix's dam
+      break at 20 per depth reached 1.55 times it); on a wet bed, free fall of
+      its water, sqrt(2 g dH), dH its upper level above the lower;
     - an initial velocity |u0|;
     - a discharge side: its inflow q / h and the critical speed (g q)^(1/3)
       that a flow over an obstacle reaches at its crest;
@@ -201,7 +204,11 @@ def expected_speed(scene, spec):
         zb = float(scene.bed(np.array([dam.x]))[0])
         hi, lo = max(dam.left_level, dam.right_level), min(dam.left_level, dam.right_level)
         fall = hi - max(lo, zb)
-        if fall > 0:
+        if fall > 0 and lo <= zb:
+            # a dry bed downstream: the front runs at Ritter's 2 sqrt(g H) (faster than free fall)
+            cand.append((2.0 * math.sqrt(g * fall), f"the dam-break front on a dry bed, 2 sqrt(g H) over "
+                                                    f"H = {fall:.3g} m (Ritter 1892)"))
+        elif fall > 0:
             cand.append((math.sqrt(2.0 * g * fall), f"free fall of the dam's water over {fall:.3g} m, "
                                                      f"sqrt(2 g dH)"))
     if float(ini.velocity) != 0.0:

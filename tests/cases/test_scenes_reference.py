@@ -238,22 +238,22 @@ def test_sph_dam_break_front_against_koshizuka_oka(tmp_path):
 
 
 def test_nearfield_effects_report_checks_sound_speed_and_viscosity():
-    # Given the SPH dam break (column 2 m high: free fall sqrt(2 g H) = 6.26 m/s)
+    # Given the SPH dam break (column 2 m high on a dry bed: Ritter's front 2 sqrt(g H) = 8.86 m/s)
     from cases.effects import report
     scene = load_scene("sph_dam_break", [("nearfield.dx", 0.1)])
     text = "\n".join(report(scene, build(scene)))
-    # Then the report names the largest expected speed, the c0 ratio (the scene's
-    # c0 is exactly 10 u_max), and the numerical viscosity alpha c0 h / 8 against
-    # water's (alpha = 0.01, the default, c0 = 62.6, h = 1.3 dx = 0.13: 0.0102 m^2/s)
-    assert "6.26 m/s" in text and "weakly compressible" in text
-    assert "alpha c0 h / 8 = 0.0102" in text
+    # Then the report names the largest expected speed, the c0 ratio (the derived c0 is exactly
+    # 10 u_max), and the numerical viscosity alpha c0 h / 8 against water's (alpha = 0.01, the
+    # default, c0 = 88.6, h = 1.3 dx = 0.13: 0.0144 m^2/s)
+    assert "8.86 m/s" in text and "weakly compressible" in text
+    assert "alpha c0 h / 8 = 0.0144" in text
     # and a sound speed below 10 u_max is called too low, with the value to set
-    scene = load_scene("sph_dam_break", [("nearfield.dx", 0.1), ("nearfield.sound_speed", 40.0)])
+    scene = load_scene("sph_dam_break", [("nearfield.dx", 0.1), ("nearfield.sound_speed", 60.0)])
     text = "\n".join(report(scene, build(scene)))
-    assert "TOO LOW" in text and "sound_speed >= 62.6" in text
+    assert "TOO LOW" in text and "sound_speed >= 88.6" in text
     # and one under 5 u_max (Mach > 0.2) is refused before anything is built, naming the key
-    scene = load_scene("sph_dam_break", [("nearfield.dx", 0.1), ("nearfield.sound_speed", 30.0)])
-    with pytest.raises(SceneError, match=r"nearfield.sound_speed = 30: under 5 x .* 6.26 m/s"):
+    scene = load_scene("sph_dam_break", [("nearfield.dx", 0.1), ("nearfield.sound_speed", 40.0)])
+    with pytest.raises(SceneError, match=r"nearfield.sound_speed = 40: under 5 x .* 8.86 m/s"):
         build(scene)
 
 
