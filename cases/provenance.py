@@ -46,7 +46,10 @@ def commit():
                               text=True, timeout=10)
         if head.returncode != 0:
             return None, None
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+        # local changes to the code; not to the files the validations write (the records and
+        # the docs' tables generated from them), which change while a tier is rewritten
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no",
+                                "--", ".", ":!cases/records", ":!docs/validation.md", ":!README.md"],
                                capture_output=True, text=True, timeout=10)
         return head.stdout.strip(), bool(dirty.stdout.strip())
     except (OSError, subprocess.SubprocessError):

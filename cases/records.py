@@ -235,10 +235,9 @@ def _study_provenance(study_dir):
     if not provs or any(p is None for p in provs):
         raise ValidationError(f"--run-dir {study_dir}: its runs do not all say which commit and "
                               f"machine ran them")
-    if any(p["commit"] != provs[0]["commit"] or p["dirty"] for p in provs):
-        raise ValidationError(f"--run-dir {study_dir}: its runs come from different or modified "
-                              f"checkouts")
-    return provs[0]
+    if any(p["commit"] != provs[0]["commit"] or p["dirty"] != provs[0]["dirty"] for p in provs):
+        raise ValidationError(f"--run-dir {study_dir}: its runs come from different checkouts")
+    return provs[0]  # a checkout with local changes is carried into the record as such
 
 
 LAB_RUNUP = Reference("relative", 0.10, 0.5353,
