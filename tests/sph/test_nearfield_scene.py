@@ -9,7 +9,7 @@ import pytest
 from cases.nearfield import build_nearfield, validate_nearfield
 from cases.build import prepare
 from cases.runloop import run_scene
-from cases.scene import SceneError, load_scene, validate
+from cases.scene import UNSET, SceneError, load_scene, validate
 from sph import WCSPH2D
 from sph import kernels as K
 
@@ -178,8 +178,9 @@ def test_an_interrupted_and_resumed_run_ends_bit_for_bit_like_an_uninterrupted_o
 
 def test_an_sph_solitary_wave_starts_with_its_sgn_kinematics_and_keeps_its_height():
     # Given the full-SPH flagship's wave (H/d = 0.3 on d = 0.15 m) in a 3 m flat tank, dx = 1 cm
+    # (no beach in it: its runup reference is removed, which the scene would otherwise refuse)
     sc = load_scene("flagship_full_sph", [("nearfield.x", [-5.5, -2.5]), ("nearfield.dx", 0.01),
-                                          ("output.gauges", [-3.0])])
+                                          ("output.gauges", [-3.0]), ("reference", UNSET)])
     m = build_nearfield(sc)
     S, f = m.particles.S, m.fluid()
     x, z, w = S[K.X, f], S[K.Z, f], S[K.W, f]
