@@ -120,6 +120,10 @@ def cmd_check(args):
         sub = parts["farfield"].max_dt() / parts["nearfield"].max_dt()
         print(f"  coupled at x = {scene.farfield.x[1] if model.far_side == 1 else scene.farfield.x[0]:g} m: "
               f"about {sub:.3g} SPH substeps per far-field step")
+    mem, out_bytes = _sizes(scene, parts)
+    n_snap = int(scene.duration / scene.output.every + 1e-9) + 1
+    print(f"  memory: about {mem / 1e6:,.3g} MB in the models; output at most {out_bytes / 1e6:,.3g} MB "
+          f"over {n_snap:,} snapshots (before the netCDF files' compression)")
     if scene.output.gauges:
         print(f"  gauges at x = {', '.join(f'{g:g}' for g in scene.output.gauges)} m")
     if scene.reference:
@@ -129,6 +133,23 @@ def cmd_check(args):
     for line in report(scene, model):
         print(line)
     return 0
+
+
+def _sizes(scene, parts):
+    """(bytes the models hold, bytes the run folder's snapshots will take), estimated before running."""
+    from .scene import CELL_BYTES
+    mem = out = 0
+    n_snap = int(scene.duration / scene.output.every + 1e-9) + 1
+    for name, m in parts.items():
+        if name == "farfield":
+            cells = m.describe()["cells"]
+            mem += cells * CELL_BYTES
+            out += n_snap * cells * 3 * 8  # h, u, eta per snapshot
+        else:
+            P = m.particles
+            mem += P.nbytes()
+            out += n_snap * (P.capacity * 6 * 8 + len(m.xs) * 3 * 8)  # particles' rows, columns
+    return mem, out
 
 
 def cmd_plot(args):

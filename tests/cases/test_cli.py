@@ -493,3 +493,12 @@ def test_check_warns_of_dispersion_without_breaking_in_a_bore(capsys):
     out = capsys.readouterr().out
     # Then check says a bore forms and the switch is lacking
     assert "a bore forms" in out and "breaking: LACKING" in out
+
+
+def test_check_prints_the_memory_and_output_estimate(tmp_path, capsys):
+    # Given the tiny far-field scene: 100 cells, 4 snapshots (every 0.1 s over 0.3 s)
+    assert main(["check", str(write_scene(tmp_path))]) == 0
+    out = capsys.readouterr().out
+    # Then check states the models' memory and the snapshots' size: 100 cells x 160 B = 0.016 MB,
+    # 4 snapshots x 100 cells x 3 variables x 8 B = 0.0096 MB
+    assert "memory: about 0.016 MB in the models; output at most 0.0096 MB over 4 snapshots" in out
