@@ -262,25 +262,29 @@ def expected_speed(scene, spec):
     return max(cand, key=lambda c: c[0])
 
 
-def sound_speed(scene, spec):
-    """(c0, source): the scene's ``sound_speed``, or MACH_FACTOR x its expected speed."""
-    u, what = expected_speed(scene, spec)
+def sound_speed(scene, spec, speed=None):
+    """(c0, source): the scene's ``sound_speed``, or MACH_FACTOR x its expected speed
+    (``speed``: the (u, what) of ``expected_speed``, when already computed)."""
+    u, what = speed or expected_speed(scene, spec)
     if spec["sound_speed"] is not None:
         return float(spec["sound_speed"]), "scene"
     return MACH_FACTOR * u, f"derived: {MACH_FACTOR:g} x {u:.3g} m/s, {what}"
 
 
-def sound_speed_problem(scene, spec):
-    """A one-line refusal where the scene's own sound speed is too low for its speeds, else None."""
-    if spec["sound_speed"] is None:
-        return None
+def checked_sound_speed(scene, spec):
+    """The sound speed a run uses; SceneError where the scene's own is too low for its speeds
+    (under MACH_REFUSE x) or the derived one beyond what the equation of state holds (1e4 m/s)."""
     u, what = expected_speed(scene, spec)
-    c0 = float(spec["sound_speed"])
-    if c0 < MACH_REFUSE * u:
-        return (f"nearfield.sound_speed = {c0:g}: under {MACH_REFUSE:g} x the largest expected speed "
-                f"{u:.3g} m/s ({what}; Mach {u / c0:.2g}); set nearfield.sound_speed >= "
-                f"{MACH_FACTOR * u:.3g} or remove it (derived: {MACH_FACTOR:g} x that speed)")
-    return None
+    c0, _ = sound_speed(scene, spec, (u, what))
+    if spec["sound_speed"] is not None and c0 < MACH_REFUSE * u:
+        raise SceneError(f"nearfield.sound_speed = {c0:g}: under {MACH_REFUSE:g} x the largest expected "
+                         f"speed {u:.3g} m/s ({what}; Mach {u / c0:.2g}); set nearfield.sound_speed >= "
+                         f"{MACH_FACTOR * u:.3g} or remove it (derived: {MACH_FACTOR:g} x that speed)")
+    if not c0 <= 1e4:
+        raise SceneError(f"nearfield: the largest speed this scene implies, {u:.3g} m/s ({what}), needs "
+                         f"a sound speed of {c0:.3g} m/s; at most 1e4 m/s is supported (check the "
+                         f"scene's velocities, discharges and waves)")
+    return c0
 
 
 def numerics_summary(spec, model, scene=None):
@@ -655,15 +659,7 @@ def build_nearfield(scene):
     if n_est == 0 and spec["sound_speed"] is None:
         raise SceneError("nearfield: no water in the region at t = 0 (check initial.level / initial.dam "
                          "against the bed); give nearfield.sound_speed to run a dry tank")
-    problem = sound_speed_problem(scene, spec)
-    if problem:
-        raise SceneError(problem)
-    c0, _ = sound_speed(scene, spec)
-    if not c0 <= 1e4:
-        u, what = expected_speed(scene, spec)
-        raise SceneError(f"nearfield: the largest speed this scene implies, {u:.3g} m/s ({what}), needs "
-                         f"a sound speed of {c0:.3g} m/s; at most 1e4 m/s is supported (check the "
-                         f"scene's velocities, discharges and waves)")
+    c0 = checked_sound_speed(scene, spec)
     if n_est > MAX_PARTICLES:
         raise SceneError(f"nearfield.dx = {dx:g}: about {n_est:,} fluid particles; at most "
                          f"{MAX_PARTICLES:,} are supported")

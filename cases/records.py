@@ -601,16 +601,14 @@ def validate(cases, out=None, write=False, run_dir=None, records_dir=None, log=s
             now = json.dumps(make_record(case, values, wall, prov), indent=1) + "\n"
             (out / f"{case.name}.now.json").write_text(now)
             if write:
-                if record is not None and record.get("commit") != prov_commit(prov):
-                    # the record it replaces, kept as "previous": the docs show what the rewrite moved
-                    fresh = json.loads(now)
-                    fresh["previous"] = {"commit": record.get("commit"), "written": record.get("written"),
-                                         "figures": {k: f["value"] for k, f in record["figures"].items()}}
-                    now = json.dumps(fresh, indent=1) + "\n"
-                elif record is not None and "previous" in record:
-                    fresh = json.loads(now)
-                    fresh["previous"] = record["previous"]
-                    now = json.dumps(fresh, indent=1) + "\n"
+                # the record it replaces (from another commit), kept as "previous": the docs show what
+                # the rewrite moved; a rewrite at the same commit keeps the previous it had
+                previous = None if record is None else (
+                    {"commit": record.get("commit"), "written": record.get("written"),
+                     "figures": {k: f["value"] for k, f in record["figures"].items()}}
+                    if record.get("commit") != prov_commit(prov) else record.get("previous"))
+                if previous:
+                    now = json.dumps({**json.loads(now), "previous": previous}, indent=1) + "\n"
                 p = record_path(case.name, records_dir)
                 p.parent.mkdir(parents=True, exist_ok=True)
                 p.write_text(now)

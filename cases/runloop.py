@@ -158,13 +158,15 @@ def resume_run(out_dir, progress=None):
         scene = validate(raw, name=name, source=source)
     except SceneError as e:
         raise SceneError(f"--resume {out}: {SCENE_COPY} holds a scene this version refuses: {e}") from None
-    for f, check in ((CHECKPOINT, _read_checkpoint), ("summary.json", _read_summary_dict)):
+    read = {}
+    for f, reader in ((CHECKPOINT, lambda: _read_checkpoint(out)),
+                      ("summary.json", lambda: _read_summary_dict(out / "summary.json"))):
         try:
-            check(out) if f == CHECKPOINT else check(out / f)
+            read[f] = reader()
         except Exception as e:  # noqa: BLE001 - any damage: name the file, no traceback
             raise SceneError(f"--resume {out}: {f} is damaged ({type(e).__name__}: {e}); the run "
                              f"cannot be continued, run the scene again") from None
-    for name in _read_summary_dict(out / "summary.json").get("models", {}):
+    for name in read["summary.json"].get("models", {}):
         _check_series(out, f"{name}.nc")
     return run_scene(scene, out, progress=progress, resume=True)
 

@@ -114,14 +114,18 @@ def _run(scene, tmp_path):
     summary = run_scene(scene, tmp_path)
     assert summary["status"] == "completed", (summary["status"], summary.get("reason"))
     near = summary["ledger"].get("nearfield", summary["ledger"].get(scene.name))
-    if "nearfield" in summary["ledger"]:
-        near = summary["ledger"]["nearfield"]
     assert abs(near["defect_relative"]) <= 1e-9, near
     speed = summary["nearfield_speed"]
     print(f"\n{scene.name}: c0 {speed['sound_speed']:.3g} m/s, fastest particle "
           f"{speed['max']:.3g} m/s, Mach {speed['mach_max']:.3g}")
     assert speed["mach_max"] <= 0.2, speed
     return summary
+
+
+def _assert_coupled_ledger(summary):
+    # the coupled ledger within 0.5 % of what crossed the interface
+    led = summary["ledger"]["coupled"]
+    assert abs(led["defect"]) <= 0.005 * led["interface_throughput"], led
 
 
 FAST = dict(marks=())
@@ -173,15 +177,10 @@ def test_pulse_through_a_side(tmp_path, H, ppd, side):
 @pytest.mark.parametrize("H, ppd", _grid([(0.1, 10, FAST), (0.1, 20, SLOW), (0.15, 10, SLOW),
                                           (0.15, 20, SLOW)]))
 def test_coupled_solitary(tmp_path, H, ppd):
-    s = _run(coupled_solitary(H, ppd), tmp_path)
-    led = s["ledger"]["coupled"]
-    # the coupled ledger within 0.5 % of what crossed the interface
-    assert abs(led["defect"]) <= 0.005 * led["interface_throughput"], led
+    _assert_coupled_ledger(_run(coupled_solitary(H, ppd), tmp_path))
 
 
 @pytest.mark.parametrize("d, ppd", _grid([(0.15, 10, SLOW), (0.15, 20, SLOW), (0.1, 10, SLOW),
                                           (0.1, 20, SLOW)]))
 def test_coupled_breaking(tmp_path, d, ppd):
-    s = _run(flagship_at_depth(d, ppd), tmp_path)
-    led = s["ledger"]["coupled"]
-    assert abs(led["defect"]) <= 0.005 * led["interface_throughput"], led
+    _assert_coupled_ledger(_run(flagship_at_depth(d, ppd), tmp_path))
