@@ -177,6 +177,73 @@ def bump_subcritical(dx=0.025, duration=30.0, steady_start=1.0, t_avg=5.0, alpha
             "ledger": led, "wall_s": wall, "steps": m.steps}
 
 
+# the from-rest pairs (q m^2/s, outlet m): the founding talk's, one within 5 cm of head above
+# critical over the crest (q = 0.2, outlet 0.45: E - E_c = 2.0 cm) and one far from it
+# (q = 0.15, outlet 0.5: 10.7 cm); ``bump_head_margin`` prints each margin
+BUMP_PAIRS = ((0.25, 0.5), (0.2, 0.45), (0.15, 0.5))
+BUMP = {"center": 5.0, "half_width": 2.0, "height": 0.2, "x_end": 10.0}
+
+
+def bump_head_margin(q, outlet):
+    """Specific head at the outlet less the critical head over the crest (m); > 0: subcritical."""
+    hc = (q * q / G) ** (1.0 / 3.0)
+    return outlet + q * q / (2.0 * G * outlet ** 2) - (1.5 * hc + BUMP["height"])
+
+
+def seiche_period(q, outlet, n=2001):
+    """Round trip of the channel's quarter-wave mode on the analytic steady state (s).
+
+    The discharge inlet reflects a long wave with +1, the level outlet with -1:
+    the fundamental's period is two round trips, 2 * int_0^L [1/(c+u) + 1/(c-u)] dx,
+    and its overtones are odd multiples of its frequency, so a mean over this
+    period removes the whole seiche whatever its amplitude.
+    """
+    x = np.linspace(0.0, BUMP["x_end"], n)
+    h = bump_steady(x, q, outlet, G, regime="subcritical", **BUMP)
+    c, u = np.sqrt(G * h), q / h
+    f = 1.0 / (c + u) + 1.0 / (c - u)
+    return float(2.0 * np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(x)))
+
+
+def bump_from_rest(q=0.25, outlet=0.5, dx=0.025):
+    """The talk's bump from still water at the outlet level, no term named: the time-mean surface.
+
+    The shipped scene with only the pair changed (``left.q``, ``right.level``,
+    ``initial.level`` = outlet, ``initial.velocity`` = 0) and the near field's
+    default numerics. The inflow's first surge crosses the channel and reflects
+    (two one-way transits, upstream and back, ``seiche_period`` / 2); the mean
+    is then taken over one whole ``seiche_period``, which removes the
+    undamped seiche. Error: (h - h_ref) / h_ref away from the buffers (4 h).
+    """
+    T = seiche_period(q, outlet)
+    duration = 0.5 * T + T
+    extra = [("nearfield.left", {"type": "discharge", "q": float(q)}),
+             ("nearfield.right", {"type": "level", "level": float(outlet)}),
+             ("initial.level", float(outlet)), ("initial.velocity", 0.0)]
+    m, xs, eta, h, qm, led, wall = _steady("sph_bump_subcritical", dx, duration, T, None, extra)
+    ref = bump_steady(xs, q, outlet, G, regime="subcritical", **BUMP)
+    away = (xs > 4 * m.h) & (xs < BUMP["x_end"] - 4 * m.h)
+    err = (h - ref)[away] / ref[away]
+    return {"case": "bump_from_rest", "q": q, "outlet": outlet, "dx": m.dx,
+            "head_margin_m": bump_head_margin(q, outlet), "seiche_period_s": T, "duration": duration,
+            "sound_speed": m.c0, "max_rel_depth_error": float(np.max(np.abs(err))),
+            "mean_rel_depth_error": float(np.mean(err)),
+            "x_of_max_error": float(xs[away][np.argmax(np.abs(err))]),
+            "crest_rel_depth_error": float(np.interp(BUMP["center"], xs[away], err)),
+            "q_mean_over_q": float(np.mean(qm[away]) / q), "ledger_defect": led["defect"],
+            "wall_s": wall, "steps": m.steps}
+
+
+def bump_pairs(dx=0.025, pairs=BUMP_PAIRS):
+    """``bump_from_rest`` at each pair: {max_rel_depth_error_q<q>_h<outlet>: ...} and the runs."""
+    out = {"runs": []}
+    for q, outlet in pairs:
+        r = bump_from_rest(q, outlet, dx)
+        out["runs"].append(r)
+        out[f"max_rel_depth_error_q{round(100 * q)}_h{round(100 * outlet)}"] = r["max_rel_depth_error"]
+    return out
+
+
 def jump_positions(xs, eta):
     """(steepest rise, mid-height crossing) of a hydraulic jump in x in (5.2, 9.5) m.
 
@@ -360,7 +427,8 @@ def throughput(dx=0.02, steps=600):
     return out
 
 
-CASES = {"uniform": uniform, "bump_subcritical": bump_subcritical,
+CASES = {"uniform": uniform, "bump_subcritical": bump_subcritical, "bump_from_rest": bump_from_rest,
+         "bump_pairs": bump_pairs,
          "bump_shock": lambda *a: bump_shock(*a, save=True), "throughput": throughput}
 CASES["pulse_wall"] = lambda *a: pulse("wall", "riemann", *a)
 CASES["pulse_sgn_level"] = lambda *a: pulse_sgn("level", *map(int, a))
