@@ -21,7 +21,7 @@ def plot_run(run_dir, max_curves=8):
     written = []
     far = run / "farfield.nc"
     if far.exists():
-        with xr.open_dataset(far) as ds:
+        with xr.open_dataset(far, decode_times=False) as ds:
             x = ds["x"].values
             zb = ds["zb"].values
             eta = ds["eta"].values
@@ -67,7 +67,7 @@ def plot_run(run_dir, max_curves=8):
         written.append(_plot_coupled(far, near, run, name, summary, max_curves))
     gauges = run / "gauges.nc"
     if gauges.exists():
-        with xr.open_dataset(gauges) as ds:
+        with xr.open_dataset(gauges, decode_times=False) as ds:
             fig, ax = plt.subplots(figsize=(10, 4))
             for k in range(ds.sizes["gauge"]):
                 ax.plot(ds["time"].values, ds["eta"].values[:, k], lw=1,
@@ -91,7 +91,7 @@ def _plot_nearfield(path, run, name, max_curves):
     import matplotlib.pyplot as plt
     import xarray as xr
     written = []
-    with xr.open_dataset(path) as ds:
+    with xr.open_dataset(path, decode_times=False) as ds:
         t = ds["time"].values
         xs = ds["xs"].values
         n = t.size
@@ -148,7 +148,7 @@ def _plot_coupled(far_path, near_path, run, name, summary, max_curves):
     """Both models' surfaces on one axis at the same snapshot times, the interface marked, the runup."""
     import matplotlib.pyplot as plt
     import xarray as xr
-    with xr.open_dataset(far_path) as f, xr.open_dataset(near_path) as nf:
+    with xr.open_dataset(far_path, decode_times=False) as f, xr.open_dataset(near_path, decode_times=False) as nf:
         t = f["time"].values
         n = min(t.size, nf["time"].size)
         pick = np.unique(np.linspace(0, n - 1, min(max_curves, n)).round().astype(int))

@@ -141,8 +141,11 @@ def _read_checkpoint(out):
     return loop, model_state, gauge_state
 
 
-def resume_run(out_dir, progress=None):
-    """Continue the interrupted run in out_dir from its last checkpoint (``--resume``)."""
+def resume_run(out_dir, progress=None, _stop_after=None):
+    """Continue the interrupted run in out_dir from its last checkpoint (``--resume``).
+
+    ``_stop_after`` (tests only): as in ``run_scene``.
+    """
     from .scene import SceneError, validate
     out = Path(out_dir)
     if not (out / CHECKPOINT).exists() or not (out / SCENE_COPY).exists():
@@ -168,7 +171,7 @@ def resume_run(out_dir, progress=None):
                              f"cannot be continued, run the scene again") from None
     for name in read["summary.json"].get("models", {}):
         _check_series(out, f"{name}.nc")
-    return run_scene(scene, out, progress=progress, resume=True)
+    return run_scene(scene, out, progress=progress, resume=True, _stop_after=_stop_after)
 
 
 def _check_series(out, f):
@@ -253,12 +256,14 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
         }
         diag0 = model.diagnostics()
         (out / SCENE_COPY).write_text(json.dumps(
-            {"name": scene.name, "source": scene.source, "raw": scene.raw}, indent=1))
+            {"name": scene.name, "source": scene.source, "raw": scene.raw}, indent=1,
+            default=str))  # a TOML date-time (output.time_origin) as its ISO text
         (out / CHECKPOINT).unlink(missing_ok=True)
         write_summary(out / "summary.json", summary)
         writers = {name: SeriesWriter(out / f"{name}.nc", ds,
                                       title=f"wavecouple {name}: {scene.name}",
-                                      attrs={"scene": scene.name})
+                                      attrs={"scene": scene.name},
+                                      time_origin=scene.output.time_origin)
                    for name, ds in _datasets(model).items()}
         loop = {"next_snap": 0, "runup": {}, "diag0": diag0,
                 "shoreline": shoreline, "snapshots": 0, "step_seconds": 0.0, "wall": 0.0}
@@ -368,7 +373,8 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
         for w in writers.values():
             w.close()
         if gauges is not None:
-            write_gauges(out / "gauges.nc", gauges, scene.output.gauge_every)
+            write_gauges(out / "gauges.nc", gauges, scene.output.gauge_every,
+                         time_origin=scene.output.time_origin)
         diag1 = model.diagnostics()
         summary["status"] = status
         summary["reason"] = reason

@@ -245,6 +245,7 @@ class Output:
     gauges: list
     gauge_every: float = None
     wet_depth: float = 0.001
+    time_origin: str = "1970-01-01 00:00:00"
 
 
 @dataclass
@@ -458,7 +459,7 @@ def _farfield(d):
 
 def _output(d, duration, extent):
     d = {} if d is None else d
-    _table(d, "output.", {"every", "gauges", "gauge_every", "wet_depth"}, "output")
+    _table(d, "output.", {"every", "gauges", "gauge_every", "wet_depth", "time_origin"}, "output")
     every = _number(d, "every", "output.", default=duration / 100.0, positive=True)
     if every > duration:
         every = duration
@@ -484,7 +485,28 @@ def _output(d, duration, extent):
                          f"output.gauge_every >= {max(len(gauges), 1) * duration / MAX_GAUGE_VALUES:.3g})")
     return Output(every=every, gauges=[float(g) for g in gauges],
                   gauge_every=gauge_every,
-                  wet_depth=_number(d, "wet_depth", "output.", default=0.001, positive=True))
+                  wet_depth=_number(d, "wet_depth", "output.", default=0.001, positive=True),
+                  time_origin=_time_origin(d.get("time_origin", Output.time_origin)))
+
+
+def _time_origin(v):
+    """output.time_origin: the date and time of t = 0, as 'YYYY-MM-DD HH:MM:SS' (UTC)."""
+    from datetime import date, datetime, timezone
+    if isinstance(v, datetime):
+        t = v
+    elif isinstance(v, date):
+        t = datetime(v.year, v.month, v.day)
+    else:
+        try:
+            t = datetime.fromisoformat(str(v)) if isinstance(v, str) else None
+        except ValueError:
+            t = None
+    if t is None:
+        raise SceneError(f"output.time_origin = {v!r}: must be an ISO 8601 date or date and time, "
+                         "e.g. \"2024-01-15T06:00:00\" (UTC unless an offset is given)")
+    if t.tzinfo is not None:
+        t = t.astimezone(timezone.utc).replace(tzinfo=None)
+    return t.strftime("%Y-%m-%d %H:%M:%S")
 
 
 def _reference(d):

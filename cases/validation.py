@@ -259,7 +259,7 @@ def surge_front(scene, out_dir):
     import xarray as xr
     x0 = scene.nearfield["x"][0]
     a = scene.initial.dam.x - x0
-    with xr.open_dataset(Path(out_dir) / "nearfield.nc") as ds:
+    with xr.open_dataset(Path(out_dir) / "nearfield.nc", decode_times=False) as ds:
         t = ds["time"].values
         fluid = ds["pkind"].values == 0
         front = np.nanmax(np.where(fluid, ds["px"].values, np.nan), axis=1)

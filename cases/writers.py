@@ -13,8 +13,17 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 
-TIME_ATTRS = {"units": "s", "long_name": "time since the start of the run",
-              "standard_name": "time", "axis": "T"}
+def time_attrs(origin="1970-01-01 00:00:00"):
+    """CF attributes of ``time``: seconds since ``origin`` (``output.time_origin``, UTC), t = 0 at the start.
+
+    CF 1.8 (section 4.4) wants a time coordinate's units as "<unit> since
+    <date>"; a simulated experiment has no date of its own, so its origin is the
+    scene's (default the Unix epoch). xarray decodes such a coordinate to dates;
+    ``xarray.open_dataset(path, decode_times=False)`` keeps the seconds.
+    """
+    return {"units": f"seconds since {origin}", "calendar": "proleptic_gregorian",
+            "long_name": "simulated time from the start of the run", "standard_name": "time",
+            "axis": "T"}
 
 
 def _history():
@@ -26,7 +35,7 @@ def _history():
 class SeriesWriter:
     """A netCDF file of snapshots: coordinates from the first dataset, one record per append."""
 
-    def __init__(self, path, first, title, attrs=None):
+    def __init__(self, path, first, title, attrs=None, time_origin="1970-01-01 00:00:00"):
         self.path = Path(path)
         self.nc = netCDF4.Dataset(self.path, "w", format="NETCDF4")
         self.nc.Conventions = "CF-1.8"
@@ -37,7 +46,7 @@ class SeriesWriter:
             setattr(self.nc, k, v)
         self.nc.createDimension("time", None)
         t = self.nc.createVariable("time", "f8", ("time",))
-        t.setncatts(TIME_ATTRS)
+        t.setncatts(time_attrs(time_origin))
         for name, coord in first.coords.items():
             if name == "time" or coord.ndim != 1:
                 continue
@@ -197,7 +206,7 @@ class GaugeRecorder:
         return times, out
 
 
-def write_gauges(path, recorder, every=None, model_of_gauge=None):
+def write_gauges(path, recorder, every=None, model_of_gauge=None, time_origin="1970-01-01 00:00:00"):
     t, eta = recorder.series(every)
     with netCDF4.Dataset(path, "w", format="NETCDF4") as nc:
         nc.Conventions = "CF-1.8"
@@ -207,7 +216,7 @@ def write_gauges(path, recorder, every=None, model_of_gauge=None):
         nc.createDimension("time", t.size)
         nc.createDimension("gauge", recorder.xs.size)
         v = nc.createVariable("time", "f8", ("time",))
-        v.setncatts(TIME_ATTRS)
+        v.setncatts(time_attrs(time_origin))
         v[:] = t
         v = nc.createVariable("gauge", "i4", ("gauge",))
         v.setncatts({"long_name": "gauge number"})

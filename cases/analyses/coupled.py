@@ -240,7 +240,7 @@ def breaking_slope(run_dir, periods=10, period=3.33, surf_from=9.3, still=0.2):
     import xarray as xr
     from cases.references import load_hansen_svendsen
     xd, Hd, Sd = load_hansen_svendsen()
-    with xr.open_dataset(Path(run_dir) / "gauges.nc") as ds:
+    with xr.open_dataset(Path(run_dir) / "gauges.nc", decode_times=False) as ds:
         t = ds.time.values
         readings = {"": ds.eta.values}
         if "eta_volume" in ds:
@@ -383,7 +383,7 @@ def _near_snapshots(near_nc):
     import xarray as xr
     if not Path(near_nc).exists():
         return None
-    with xr.open_dataset(near_nc) as ds:
+    with xr.open_dataset(near_nc, decode_times=False) as ds:
         return {"t": ds.time.values, "px": ds.px.values, "kind": ds.pkind.values,
                 "pz": ds.pz.values if "pz" in ds else None,
                 "eta": ds.eta.values, "xs": ds.xs.values}
@@ -491,7 +491,7 @@ def flume_budget(run_dir, scene, out, t_from, surf_from=9.3):
     run's validated scene.
     """
     import xarray as xr
-    with xr.open_dataset(Path(run_dir) / "farfield.nc") as ds:
+    with xr.open_dataset(Path(run_dir) / "farfield.nc", decode_times=False) as ds:
         t, h, x = ds.time.values, ds.h.values, ds.x.values
     late = t >= t_from
     if not np.any(late) or "water_budget" not in out or "gain" not in out["water_budget"]:

@@ -18,7 +18,7 @@ def test_resume_continues_bit_for_bit(tmp_path, name, stop):
     cut = run_scene(scene, tmp_path / "cut", progress=False, _stop_after=stop)
     assert cut["status"] == "interrupted" and "--resume" in cut["reason"]
     # Then the interrupted folder opens with xarray, holds finite snapshots so far
-    with xr.open_dataset(tmp_path / "cut" / "farfield.nc") as ds:
+    with xr.open_dataset(tmp_path / "cut" / "farfield.nc", decode_times=False) as ds:
         n_cut = ds.sizes["time"]
         assert 1 <= n_cut < full["snapshots"]
         assert np.all(np.isfinite(ds["h"].values))
@@ -29,14 +29,14 @@ def test_resume_continues_bit_for_bit(tmp_path, name, stop):
     # (same steps, same time-step sequence: the checkpoint holds the full state)
     assert done["status"] == "completed" and done["resumed"] == 1
     assert done["steps"] == full["steps"]
-    with xr.open_dataset(tmp_path / "full" / "farfield.nc") as a, \
-            xr.open_dataset(tmp_path / "cut" / "farfield.nc") as b:
+    with xr.open_dataset(tmp_path / "full" / "farfield.nc", decode_times=False) as a, \
+            xr.open_dataset(tmp_path / "cut" / "farfield.nc", decode_times=False) as b:
         assert a.sizes["time"] == b.sizes["time"]
         np.testing.assert_array_equal(a["h"].values, b["h"].values)
         np.testing.assert_array_equal(a["u"].values, b["u"].values)
         np.testing.assert_array_equal(a["time"].values, b["time"].values)
-    with xr.open_dataset(tmp_path / "full" / "gauges.nc") as a, \
-            xr.open_dataset(tmp_path / "cut" / "gauges.nc") as b:
+    with xr.open_dataset(tmp_path / "full" / "gauges.nc", decode_times=False) as a, \
+            xr.open_dataset(tmp_path / "cut" / "gauges.nc", decode_times=False) as b:
         np.testing.assert_array_equal(a["eta"].values, b["eta"].values)
     assert done["ledger"] == full["ledger"]
     assert done.get("runup_max") == full.get("runup_max")

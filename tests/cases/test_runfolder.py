@@ -80,7 +80,7 @@ def test_farfield_nc_has_the_contract_variables(basin):
     # Given the run folder of a far-field scene
     scene, out, _ = basin
     # When farfield.nc is opened with xarray
-    with xr.open_dataset(out / "farfield.nc") as ds:
+    with xr.open_dataset(out / "farfield.nc", decode_times=False) as ds:
         # Then it has coords time and x, h/u/eta(time, x) and zb(x)
         assert set(ds.coords) >= {"time", "x"}
         for name in ("h", "u", "eta"):
@@ -91,7 +91,7 @@ def test_farfield_nc_has_the_contract_variables(basin):
             attrs = ds[name].attrs
             assert attrs.get("units"), f"{name} has no units"
             assert attrs.get("long_name"), f"{name} has no long_name"
-        assert ds["time"].attrs["units"] == "s"
+        assert ds["time"].attrs["units"] == "seconds since 1970-01-01 00:00:00"
         assert ds["x"].attrs["units"] == "m"
         assert ds.attrs.get("Conventions", "").startswith("CF")
 
@@ -99,7 +99,7 @@ def test_farfield_nc_has_the_contract_variables(basin):
 def test_farfield_nc_holds_the_state_at_the_cell_centres(basin):
     # Given the run folder of the dam break
     scene, out, _ = basin
-    with xr.open_dataset(out / "farfield.nc") as ds:
+    with xr.open_dataset(out / "farfield.nc", decode_times=False) as ds:
         x = ds["x"].values
         # Then x are the 100 cell centres, zb the (flat) bed there, eta = h + zb
         np.testing.assert_allclose(x, 0.05 + 0.1 * np.arange(100), rtol=0, atol=1e-12)
@@ -116,7 +116,7 @@ def test_farfield_nc_holds_the_state_at_the_cell_centres(basin):
 def test_snapshots_fall_on_exact_multiples_of_every(basin):
     # Given duration 0.5 s and every 0.1 s
     scene, out, summary = basin
-    with xr.open_dataset(out / "farfield.nc") as ds:
+    with xr.open_dataset(out / "farfield.nc", decode_times=False) as ds:
         t = ds["time"].values
     # Then there are duration / every + 1 = 6 snapshots at k * every exactly
     every = scene.output.every
@@ -133,7 +133,7 @@ def test_a_duration_that_is_not_a_multiple_of_every_ends_with_a_snapshot_at_the_
     # When run
     run_scene(scene, tmp_path / "run", progress=False)
     # Then the snapshots are at 0, 0.1, 0.2 and at the end, 0.25
-    with xr.open_dataset(tmp_path / "run" / "farfield.nc") as ds:
+    with xr.open_dataset(tmp_path / "run" / "farfield.nc", decode_times=False) as ds:
         np.testing.assert_array_equal(ds["time"].values, [0.0, 0.1, 0.2, 0.25])
 
 
@@ -145,7 +145,7 @@ def test_default_every_gives_100_snapshot_intervals(tmp_path):
     scene = load_scene(p)
     # When run, Then there are 101 snapshots on multiples of duration / 100
     run_scene(scene, tmp_path / "run", progress=False)
-    with xr.open_dataset(tmp_path / "run" / "farfield.nc") as ds:
+    with xr.open_dataset(tmp_path / "run" / "farfield.nc", decode_times=False) as ds:
         t = ds["time"].values
     assert t.size == 101
     np.testing.assert_allclose(t, 0.002 * np.arange(101), rtol=0, atol=1e-15)
@@ -158,7 +158,7 @@ def test_default_every_gives_100_snapshot_intervals(tmp_path):
 def test_gauges_nc_has_the_contract_variables(basin):
     # Given the run folder of a scene with two gauges
     scene, out, _ = basin
-    with xr.open_dataset(out / "gauges.nc") as ds:
+    with xr.open_dataset(out / "gauges.nc", decode_times=False) as ds:
         # Then it has coords time and gauge, x(gauge) and eta(time, gauge)
         assert set(ds.coords) >= {"time", "gauge"}
         assert ds["x"].dims == ("gauge",)
@@ -178,7 +178,7 @@ def test_gauges_nc_has_the_contract_variables(basin):
 def test_a_gauge_at_a_cell_centre_reads_eta_there(basin):
     # Given gauges at x = 4.05 (cell 40's centre) and 6.0 (between centres 5.95 and 6.05)
     scene, out, _ = basin
-    with xr.open_dataset(out / "farfield.nc") as far, xr.open_dataset(out / "gauges.nc") as g:
+    with xr.open_dataset(out / "farfield.nc", decode_times=False) as far, xr.open_dataset(out / "gauges.nc", decode_times=False) as g:
         tg = g["time"].values
         for k, ts in enumerate(far["time"].values):
             # When the gauge series is read at each snapshot time (every step is recorded)
@@ -199,7 +199,7 @@ def test_gauge_every_resamples_the_series(tmp_path):
     out = tmp_path / "run"
     # When run
     run_scene(scene, out, progress=False)
-    with xr.open_dataset(out / "gauges.nc") as g, xr.open_dataset(out / "farfield.nc") as far:
+    with xr.open_dataset(out / "gauges.nc", decode_times=False) as g, xr.open_dataset(out / "farfield.nc", decode_times=False) as far:
         t = g["time"].values
         # Then there are 11 rows at multiples of 0.05 s, from 0 to the end
         assert t.size == 11
@@ -220,14 +220,14 @@ def test_a_long_run_writes_at_most_10000_gauge_rows_up_to_the_end(tmp_path):
     summary = run_scene(scene, out, progress=False)
     assert summary["steps"]["farfield"] > 40_000
     # Then gauges.nc has at most 10,000 rows, from t = 0 to the very end
-    with xr.open_dataset(out / "gauges.nc") as g:
+    with xr.open_dataset(out / "gauges.nc", decode_times=False) as g:
         t = g["time"].values
         assert 5_000 <= t.size <= 10_000
         assert t[0] == 0.0
         assert t[-1] == pytest.approx(scene.duration, abs=1e-9)
         assert np.all(np.diff(t) > 0) and np.all(np.isfinite(g["eta"].values))
     # and the snapshots are on the multiples of every
-    with xr.open_dataset(out / "farfield.nc") as ds:
+    with xr.open_dataset(out / "farfield.nc", decode_times=False) as ds:
         np.testing.assert_array_equal(ds["time"].values, [0.0, 500.0, 1000.0, 1500.0])
 
 
@@ -408,7 +408,7 @@ def check_interrupted_folder(out, signame, min_snapshots):
     assert s["status"] == "interrupted"
     assert signame in s["reason"] and "t = " in s["reason"]
     assert 0.0 < s["time_reached"] < LONG["duration"]
-    with xr.open_dataset(out / "farfield.nc") as ds:
+    with xr.open_dataset(out / "farfield.nc", decode_times=False) as ds:
         t = ds["time"].values
         h = ds["h"].values
         assert t.size >= min_snapshots
@@ -416,7 +416,7 @@ def check_interrupted_folder(out, signame, min_snapshots):
         np.testing.assert_array_equal(t, LONG["every"] * np.arange(t.size))
         assert np.all(np.isfinite(h)) and np.all(h >= 0.0)
         assert np.all(np.isfinite(ds["u"].values)) and np.all(np.isfinite(ds["eta"].values))
-    with xr.open_dataset(out / "gauges.nc") as g:
+    with xr.open_dataset(out / "gauges.nc", decode_times=False) as g:
         assert np.all(np.isfinite(g["eta"].values))
         assert g["time"].values[-1] == pytest.approx(s["time_reached"], abs=1e-9)
     # the ledger still balances for what was run
@@ -482,7 +482,7 @@ def test_keyboard_interrupt_inside_a_step_is_an_interruption(tmp_path):
     # Then it is interrupted, the reason gives the time, and the snapshots are valid
     assert s["status"] == "interrupted" and "t = " in s["reason"]
     assert read_summary(tmp_path / "run" / "summary.json")["status"] == "interrupted"
-    with xr.open_dataset(tmp_path / "run" / "farfield.nc") as ds:
+    with xr.open_dataset(tmp_path / "run" / "farfield.nc", decode_times=False) as ds:
         assert ds.sizes["time"] >= 2 and np.all(np.isfinite(ds["h"].values))
 
 
@@ -522,12 +522,12 @@ def test_a_blow_up_fails_naming_time_place_and_quantity(tmp_path, row, quantity)
     on_disk = read_summary(out / "summary.json")
     assert on_disk["status"] == "failed" and on_disk["reason"] == s["reason"]
     # and the files hold the snapshots before the failure, all finite
-    with xr.open_dataset(out / "farfield.nc") as ds:
+    with xr.open_dataset(out / "farfield.nc", decode_times=False) as ds:
         t = ds["time"].values
         assert t.size >= 3 and t.size == s["snapshots"]
         assert t[-1] < t_fail
         for name in ("h", "u", "eta"):
             assert np.all(np.isfinite(ds[name].values)), name
-    with xr.open_dataset(out / "gauges.nc") as g:
+    with xr.open_dataset(out / "gauges.nc", decode_times=False) as g:
         assert np.all(np.isfinite(g["eta"].values))
         assert g["time"].values[-1] < t_fail

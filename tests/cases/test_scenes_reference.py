@@ -60,7 +60,7 @@ def test_talk_bump_subcritical_surface_dip(tmp_path):
     scene, s = run(tmp_path, "bump_talk_subcritical")
     # Then the surface over the crest is about 0.469 m (the talk's figure, Bernoulli)
     import xarray as xr
-    with xr.open_dataset(tmp_path / "bump_talk_subcritical" / "farfield.nc") as ds:
+    with xr.open_dataset(tmp_path / "bump_talk_subcritical" / "farfield.nc", decode_times=False) as ds:
         eta = ds["eta"].isel(time=-1).interp(x=5.0).item()
     exact = float(ref.bump_steady(np.array([5.0]), 0.25, 0.5, center=5.0, x_end=10.0)[0]) + 0.2
     assert abs(exact - 0.469) < 1e-3
@@ -123,7 +123,7 @@ def test_bp1_profiles_against_analytic(tmp_path):
     scene = load_scene("solitary_runup_bp1", [("output.every", 5 * tau), ("duration", 70 * tau)])
     s = run_scene(scene, tmp_path / "bp1", progress=False)
     import xarray as xr
-    with xr.open_dataset(tmp_path / "bp1" / "farfield.nc") as ds:
+    with xr.open_dataset(tmp_path / "bp1" / "farfield.nc", decode_times=False) as ds:
         errs = []
         for k, tt in enumerate(prof["t_over_tau"]):
             snap = ds.isel(time=int(round(tt / 5)))
@@ -200,7 +200,7 @@ def test_breaking_solitary_runup_is_stable(tmp_path):
     assert led["most_negative_stage_depth"] >= -1e-12
     assert abs(led["defect_relative"]) <= 1e-10
     import xarray as xr
-    with xr.open_dataset(tmp_path / "solitary_runup_breaking" / "farfield.nc") as ds:
+    with xr.open_dataset(tmp_path / "solitary_runup_breaking" / "farfield.nc", decode_times=False) as ds:
         assert np.all(np.isfinite(ds["h"].values)) and float(ds["h"].min()) >= 0.0
     # and with the scene's Manning n = 0.01 the maximum runup is near the
     # laboratory R/d (0.535 for the three nearest runs; measured 0.526 with the

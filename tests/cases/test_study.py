@@ -117,7 +117,7 @@ def test_a_ritter_study_writes_the_table_and_the_errors_fall_with_dx(tmp_path, c
         assert summary["error"]["L1_h"] == pytest.approx(float(r["error"]))
     # and study.nc holds the same rows, the plot is a PNG
     import xarray as xr
-    with xr.open_dataset(out / "study.nc") as ds:
+    with xr.open_dataset(out / "study.nc", decode_times=False) as ds:
         assert ds.sizes["variant"] == 3
         assert list(ds["farfield.cells"].values) == ["40", "80", "160"]
         np.testing.assert_allclose(ds["error"].values, err)

@@ -100,7 +100,7 @@ def test_coupled_run_through_the_run_loop(tmp_path):
     # and the summary has a ledger per model and one across the interface
     assert s["status"] == "completed", s["reason"]
     assert (tmp_path / "a" / "farfield.nc").exists() and (tmp_path / "a" / "nearfield.nc").exists()
-    with xr.open_dataset(tmp_path / "a" / "gauges.nc") as g:
+    with xr.open_dataset(tmp_path / "a" / "gauges.nc", decode_times=False) as g:
         assert float(g["eta"].sel(gauge=1).max()) > 0.5 * A  # the wave reached x = 150 m
     led = s["ledger"]
     assert set(led) >= {"coupled", "farfield", "nearfield"}
@@ -113,8 +113,8 @@ def test_coupled_run_through_the_run_loop(tmp_path):
     assert cut["status"] == "interrupted"
     from cases import runloop
     done = runloop.run_scene(scene, tmp_path / "b", progress=False, model=make(), resume=True)
-    with xr.open_dataset(tmp_path / "a" / "nearfield.nc") as a, \
-            xr.open_dataset(tmp_path / "b" / "nearfield.nc") as b:
+    with xr.open_dataset(tmp_path / "a" / "nearfield.nc", decode_times=False) as a, \
+            xr.open_dataset(tmp_path / "b" / "nearfield.nc", decode_times=False) as b:
         np.testing.assert_array_equal(a["h"].values, b["h"].values)
 
 

@@ -97,14 +97,14 @@ def test_gauges_nc_holds_both_readings_of_a_near_field_and_one_of_a_far_field(tm
     assert s["status"] == "completed", s["reason"]
     # Then gauges.nc has eta and eta_volume; still water reads 0.1 m both ways
     # (the volume: 5 whole rows exactly at rest, within 1 mm as the lattice settles)
-    with xr.open_dataset(tmp_path / "sph" / "gauges.nc") as ds:
+    with xr.open_dataset(tmp_path / "sph" / "gauges.nc", decode_times=False) as ds:
         assert ds.eta_volume.dims == ("time", "gauge") and ds.eta_volume.units == "m"
         assert np.all(np.abs(ds.eta_volume.values - 0.1) < 1e-3)
         assert np.all(np.abs(ds.eta.values - 0.1) < 0.01)
     # and a far-field scene's gauges.nc has eta only (the depth-averaged model has one reading)
     far = load_scene("dam_break_ritter")
     run_scene(far, tmp_path / "far", progress=False)
-    with xr.open_dataset(tmp_path / "far" / "gauges.nc") as ds:
+    with xr.open_dataset(tmp_path / "far" / "gauges.nc", decode_times=False) as ds:
         assert "eta" in ds and "eta_volume" not in ds
 
 

@@ -39,7 +39,7 @@ def assert_stable(s, tmp_path, energy_tolerance=1e-9):
     scale = max(abs(led["energy_start"]), abs(led["energy_end"]), 1e-300)
     assert led["energy_end"] - led["energy_start"] - led["energy_in"] <= energy_tolerance * scale
     import xarray as xr
-    with xr.open_dataset(tmp_path / "farfield.nc") as ds:
+    with xr.open_dataset(tmp_path / "farfield.nc", decode_times=False) as ds:
         h = ds["h"].values
         assert np.all(np.isfinite(h)) and np.all(np.isfinite(ds["u"].values))
         assert h.min() >= 0.0
