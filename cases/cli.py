@@ -358,6 +358,10 @@ def main(argv=None):
     except FileNotFoundError as e:
         print(f"wavecouple: error: {e}", file=sys.stderr)
         return 2
+    except OSError as e:  # a full or read-only disk before or after the time loop
+        where = f": {e.filename}" if getattr(e, "filename", None) else ""
+        print(f"wavecouple: error: could not write{where} ({e.strerror or e})", file=sys.stderr)
+        return 1
     finally:
         if old is not None:
             signal.signal(signal.SIGTERM, old)

@@ -27,7 +27,7 @@ import numpy as np
 
 from .build import build, prepare
 from .provenance import commit, machine
-from .writers import GaugeRecorder, SeriesWriter, write_gauges, write_summary
+from .writers import GaugeRecorder, SeriesWriter, write_gauges, write_summary, write_summary_in_place
 
 
 class Interrupted(Exception):
@@ -128,8 +128,12 @@ def _write_checkpoint(out, model, loop, gauges):
         arrays.update({f"gauges.{k}": np.asarray(v) for k, v in gauges.state_dict().items()})
     arrays["loop"] = np.array(json.dumps(loop))
     tmp = out / (CHECKPOINT + ".tmp.npz")
-    np.savez(tmp, **arrays)
-    os.replace(tmp, out / CHECKPOINT)
+    try:
+        np.savez(tmp, **arrays)
+        os.replace(tmp, out / CHECKPOINT)
+    except BaseException:
+        tmp.unlink(missing_ok=True)  # a full disk: no half checkpoint left behind
+        raise
 
 
 def _read_checkpoint(out):
@@ -255,16 +259,28 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
             "steps": {},
         }
         diag0 = model.diagnostics()
-        (out / SCENE_COPY).write_text(json.dumps(
-            {"name": scene.name, "source": scene.source, "raw": scene.raw}, indent=1,
-            default=str))  # a TOML date-time (output.time_origin) as its ISO text
-        (out / CHECKPOINT).unlink(missing_ok=True)
-        write_summary(out / "summary.json", summary)
-        writers = {name: SeriesWriter(out / f"{name}.nc", ds,
-                                      title=f"wavecouple {name}: {scene.name}",
-                                      attrs={"scene": scene.name},
-                                      time_origin=scene.output.time_origin)
-                   for name, ds in _datasets(model).items()}
+        writers, writing = {}, SCENE_COPY
+        try:
+            (out / SCENE_COPY).write_text(json.dumps(
+                {"name": scene.name, "source": scene.source, "raw": scene.raw}, indent=1,
+                default=str))  # a TOML date-time (output.time_origin) as its ISO text
+            (out / CHECKPOINT).unlink(missing_ok=True)
+            writing = "summary.json"
+            write_summary(out / "summary.json", summary)
+            for name, ds in _datasets(model).items():
+                writing = f"{name}.nc"
+                writers[name] = SeriesWriter(out / writing, ds, title=f"wavecouple {name}: {scene.name}",
+                                             attrs={"scene": scene.name},
+                                             time_origin=scene.output.time_origin)
+        except OSError as e:  # a full or read-only disk before the first step: no run to keep
+            for w in writers.values():
+                try:
+                    w.close()
+                except OSError:
+                    pass
+            for f in RUN_FILES:
+                (out / f).unlink(missing_ok=True)
+            raise OSError(e.errno, f"{e.strerror or e}; the run did not start", str(out / writing)) from None
         loop = {"next_snap": 0, "runup": {}, "diag0": diag0,
                 "shoreline": shoreline, "snapshots": 0, "step_seconds": 0.0, "wall": 0.0}
     # the shoreline's highest bed by each of the model's rules (runup_rules, the primary first):
@@ -358,6 +374,10 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
         status, reason = "interrupted", str(e) + "; continue with wavecouple run --resume DIR"
     except KeyboardInterrupt:
         status, reason = "interrupted", f"interrupted at t = {model.time:.6g} s"
+    except OSError as e:  # a full or read-only disk: the files hold the run up to the last snapshot
+        status = "failed"
+        reason = (f"OSError: the run folder could not be written ({e.strerror or e}); its files hold "
+                  f"the run up to the snapshot at t = {snap_times[max(loop['next_snap'] - 1, 0)]:.6g} s")
     except Exception as e:  # a blow-up or any other failure: keep what was written
         status, reason = "failed", f"{type(e).__name__}: {e}"
         for attr in ("time", "x", "quantity"):
@@ -370,11 +390,25 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
             signal.signal(s, h)
         if bar is not None:
             bar.close()
-        for w in writers.values():
-            w.close()
+        # the files' last writes: one that fails (a full or read-only disk) is named in the reason,
+        # the others are still written, and a gauge file never stays half written
+        unwritten = []
+        for name, w in writers.items():
+            try:
+                w.close()
+            except OSError as e:
+                unwritten.append(f"{name}.nc not closed ({e.strerror or e})")
         if gauges is not None:
-            write_gauges(out / "gauges.nc", gauges, scene.output.gauge_every,
-                         time_origin=scene.output.time_origin)
+            try:
+                write_gauges(out / "gauges.nc", gauges, scene.output.gauge_every,
+                             time_origin=scene.output.time_origin)
+            except OSError as e:
+                (out / "gauges.nc").unlink(missing_ok=True)
+                unwritten.append(f"gauges.nc not written ({e.strerror or e})")
+        if unwritten:
+            if status == "completed":
+                status = "failed"
+            reason = "; ".join(([reason] if reason else []) + unwritten)
         diag1 = model.diagnostics()
         summary["status"] = status
         summary["reason"] = reason
@@ -426,7 +460,11 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
                 summary["error"] = {"unavailable": f"{type(e).__name__}: {e}"}
         if status == "completed":
             (out / CHECKPOINT).unlink(missing_ok=True)
-        write_summary(out / "summary.json", summary)
+        try:
+            write_summary(out / "summary.json", summary)
+        except OSError as e:
+            summary["reason"] = f"{summary['reason']}; summary.json: only the status could be written ({e.strerror or e})"
+            write_summary_in_place(out / "summary.json", summary)
     return summary
 
 

@@ -258,5 +258,27 @@ def write_summary(path, summary):
     """Write summary.json atomically (a reader never sees half a file)."""
     path = Path(path)
     tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(_clean(summary), indent=2) + "\n")
-    os.replace(tmp, path)
+    try:
+        tmp.write_text(json.dumps(_clean(summary), indent=2) + "\n")
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def write_summary_in_place(path, summary):
+    """On a full disk: the status, reason and time reached over the summary written at the start.
+
+    The start's summary.json holds more than these keys, so rewriting its own
+    bytes needs no new space on the disk. Raises OSError when even that fails.
+    """
+    keep = {k: summary.get(k) for k in ("name", "scene", "status", "reason", "time_reached",
+                                          "duration", "snapshots")}
+    text = json.dumps(_clean(keep), indent=1) + "\n"
+    with open(path, "r+") as f:
+        if len(text) > os.fstat(f.fileno()).st_size:
+            keep["reason"] = str(keep["reason"])[:200]
+            text = json.dumps(_clean(keep)) + "\n"
+        f.seek(0)
+        f.write(text)
+        f.truncate()
