@@ -341,6 +341,8 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
             target = snap_times[next_snap]
             dt = model.max_dt()
             remaining = target - model.time
+            if dt == math.inf:
+                dt = remaining  # nothing moves (no wave speed anywhere): on to the snapshot
             if not dt > 0.0 or not math.isfinite(dt):
                 raise FloatingPointError(f"time step {dt!r} at t = {model.time:.6g} s")
             last = dt >= remaining * (1.0 - 1e-12)

@@ -567,6 +567,7 @@ def validate(raw, name="scene", source=None):
     output = _output(raw.get("output"), duration, extent)
     if far is not None:
         _check_boundary_data(far, bed, initial, near, gravity)
+        _check_some_water(far, bed, initial, near)
     if far is not None and near is not None:
         _check_coupling(far, near)
     scene = Scene(name=nm, description=desc, duration=duration, gravity=gravity, bed=bed,
@@ -578,6 +579,21 @@ def validate(raw, name="scene", source=None):
         if problem:
             raise SceneError(problem)
     return scene
+
+
+def _check_some_water(far, bed, initial, near):
+    """Refuse a far field with no water at t = 0 that no side fills: nothing would ever move."""
+    feeds = {"discharge", "level", "wave", "nearfield"}
+    if far.left.type in feeds or far.right.type in feeds or initial.solitary is not None:
+        return
+    xs = far.x[0] + (np.arange(far.cells) + 0.5) * far.dx
+    zb = bed(xs)
+    wet = np.array([initial.level_at(x) for x in xs]) - zb > far.dry_depth
+    if not wet.any():
+        key = "initial.dam" if initial.dam is not None else "initial.level"
+        raise SceneError(f"{key}: the far field is dry everywhere at t = 0 (bed {zb.min():.4g} to "
+                         f"{zb.max():.4g} m) and no side brings water in (discharge, level or wave); "
+                         f"nothing would move: raise the level or give an inflow side")
 
 
 def _check_boundary_data(far, bed, initial, near=None, gravity=9.81):

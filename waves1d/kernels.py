@@ -357,9 +357,13 @@ def fill_ghosts(h, hu, zb, kinds, params, t, g, h_dry, regimes):
 
 @njit(cache=True)
 def max_wave_speed(h, hu, h_dry):
-    """max(|u| + sqrt(g h)) / sqrt(g) over interior cells, without the factor sqrt(g)."""
+    """max(|u| + sqrt(g h)) / sqrt(g) over the cells and the ghosts, without the factor sqrt(g).
+
+    The ghosts hold the boundary states, whose waves cross the first faces: a
+    discharge entering a dry channel moves at the inflow's speed from the first step.
+    """
     s = 0.0
-    for i in range(NG, h.shape[0] - NG):
+    for i in range(h.shape[0]):
         hi = h[i]
         if hi > h_dry:
             v = abs(hu[i] / hi) + math.sqrt(hi)
