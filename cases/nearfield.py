@@ -10,7 +10,7 @@ Keys of the contract (../shared/CASE_FORMAT.md):
 | ``density`` | optional reference density rho0, default 1000 kg/m^3 |
 | ``viscosity`` | default ``{model = "artificial", alpha = 0.01}`` when the scene names none; ``"none"`` turns it off (with a warning); otherwise ``{model = "artificial", alpha = 0.01}`` (Monaghan 1992; the default model; ``beta``, default 0: its quadratic term beta mu^2, which acts where neighbours approach fast, as at a breaker's jet and bore front, and hardly in smooth flow) or ``{model = "laminar", nu = 1e-6}`` (Morris et al. 1997, m^2/s) or ``{model = "mixing_length", length, alpha = 0, nu = 1e-6, rate = "strain"}`` (an eddy viscosity nu + length^2 abs(S) from each particle's strain rate, Prandtl's mixing length / Smagorinsky 1963 with length in m, or with ``rate = "vorticity"`` nu + length^2 abs(omega) from its vorticity (Baldwin & Lomax 1978: none in irrotational wave motion), plus the artificial term at alpha: ``sph.ViscosityMixingLength``) or ``{model = "breaking", alpha = 0.02, alpha_broken, onset = 1.0, memory = 1.0}`` (the artificial term at alpha, at alpha_broken on water that has broken: a particle whose speed reaches onset sqrt(g d), d the still depth under it, carries a breaker marker that fades over ``memory`` seconds: ``sph.ViscosityBreaking``); absent: no viscous term |
 | ``density_diffusion`` | default ``{model = "fourtakas", delta = 0.1}`` when the scene names none; ``"none"`` turns it off (with a warning); otherwise ``{model = "fourtakas", delta = 0.1}`` (delta-SPH without its hydrostatic part, Fourtakas et al. 2019; the default model), ``{model = "antuono", delta = 0.1}`` (without the pair's renormalised density gradients, Antuono et al. 2010: no packing under the kernel-gradient correction) or ``{model = "molteni", delta = 0.1}`` (Molteni & Colagrossi 2009); absent: none |
-| ``left``, ``right`` | ``{type = "wall"}``, ``{type = "open"}``, ``{type = "discharge", q, level}``, ``{type = "level", level}``, ``{type = "wave", wave = {kind = "solitary", amplitude, crest} or {kind = "sine", amplitude, period}}``: the far field's tables; an open side has a buffer zone of particles outside the region (issue 5) |
+| ``left``, ``right`` | ``{type = "wall"}``, ``{type = "open"}``, ``{type = "discharge", q, level}``, ``{type = "level", level}``, ``{type = "wave", wave = {kind = "solitary", amplitude, crest} or {kind = "sine" or "cnoidal", amplitude, period}, ramp}``: the far field's tables; an open side has a buffer zone of particles outside the region |
 
 Keys an open side adds (optional): ``method = "riemann"`` (default: the founding
 talk's Riemann-invariant boundary state) or ``"imposed"`` (fixed velocity at a
@@ -90,7 +90,7 @@ _OPEN_KEYS = {"type", "method", "filter_time", "mass_time", "measure_distance"}
 SIDE_KEYS = {"wall": {"type"}, "open": _OPEN_KEYS,
              "discharge": _OPEN_KEYS | {"q", "level"},
              "level": _OPEN_KEYS | {"level"},
-             "wave": _OPEN_KEYS | {"wave"},
+             "wave": _OPEN_KEYS | {"wave", "ramp"},
              "farfield": _OPEN_KEYS | {"profile", "measure", "datum", "surface_offset"}}
 MAX_PARTICLES = 5_000_000
 # a coupled side's choices: the allowed values (the first is the default) and what each does
@@ -549,11 +549,12 @@ def _side(b, path, kind):
         wp = f"{path}.wave"
         if not isinstance(w, dict):
             raise SceneError(f"{wp}: required, {{kind = \"solitary\", amplitude, crest}} or "
-                             f"{{kind = \"sine\", amplitude, period}}")
+                             f"{{kind = \"sine\" or \"cnoidal\", amplitude, period}}")
         wk = w.get("kind")
-        keys = {"solitary": {"kind", "amplitude", "crest"}, "sine": {"kind", "amplitude", "period"}}
+        keys = {"solitary": {"kind", "amplitude", "crest"}, "sine": {"kind", "amplitude", "period"},
+                "cnoidal": {"kind", "amplitude", "period"}}
         if not isinstance(wk, str) or wk not in keys:
-            raise SceneError(f"{wp}.kind = {wk!r}: allowed 'solitary', 'sine'")
+            raise SceneError(f"{wp}.kind = {wk!r}: allowed 'solitary', 'sine', 'cnoidal'")
         extra = sorted(set(w) - keys[wk])
         if extra:
             raise SceneError(f"{wp}.{_key(extra[0])}: unknown key; allowed: {', '.join(sorted(keys[wk]))}")
@@ -562,6 +563,12 @@ def _side(b, path, kind):
             wave["crest"] = _side_number(w, wp, "crest", required=True)
         else:
             wave["period"] = _side_number(w, wp, "period", required=True, positive=True)
+        if "ramp" in b:
+            r = _side_number(b, path, "ramp")
+            if not r >= 0.0 or (r > 0.0 and wk == "solitary"):
+                raise SceneError(f"{path}.ramp = {r!r}: a start-up time >= 0 (s), for a periodic wave "
+                                 f"(sine or cnoidal) only")
+            wave["ramp"] = r
         out["wave"] = wave
     return out
 
@@ -723,6 +730,13 @@ def build_nearfield(scene):
         if b["type"] in ("level", "wave") and not (h_b > 0 or b["type"] == "level"):
             raise SceneError(f"nearfield.{side}: the boundary at x = {xb:g} is dry at t = 0; a wave "
                              f"side needs its still depth")
+        if b["type"] == "wave" and b["wave"]["kind"] == "cnoidal":
+            from waves1d.terms import cnoidal_series
+            try:
+                cnoidal_series(2.0 * b["wave"]["amplitude"], b["wave"]["period"], h_b, scene.gravity)
+            except ValueError as e:
+                raise SceneError(f"nearfield.{side}.wave: {e}; use kind = \"sine\" or a longer "
+                                 f"period") from None
         if b["type"] == "level" and not b["level"] > float(scene.bed(np.array([xb]))[0]):
             raise SceneError(f"nearfield.{side}.level = {b['level']:g}: at or below the bed at "
                              f"x = {xb:g}; an imposed level must leave water at the boundary")

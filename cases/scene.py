@@ -339,7 +339,7 @@ def _boundary(d, path, model):
     allowed = {"wall": {"type"}, "open": {"type"}, "discharge": {"type", "q", "level"},
                "level": {"type", "level"},
                "wave": ({"type", "wave", "zero_mean_flux", "ramp", "level"} if model == "farfield"
-                        else {"type", "wave"}),
+                        else {"type", "wave", "ramp"}),
                "farfield": {"type"}, "nearfield": {"type"}}[kind]
     _table(d, path, allowed, path.rstrip("."))
     spec = BoundarySpec(type=kind)
@@ -353,10 +353,8 @@ def _boundary(d, path, model):
         wp = path + "wave."
         if not isinstance(w, dict):
             raise SceneError(f"{wp.rstrip('.')}: required, {{kind = \"solitary\", amplitude, crest}} "
-                             f"or {{kind = \"sine\", amplitude, period}}"
-                             + (" or {kind = \"cnoidal\", amplitude, period}" if model == "farfield" else ""))
-        wk = _choice(w, "kind", wp, ("solitary", "sine", "cnoidal") if model == "farfield"
-                     else ("solitary", "sine"))
+                             f"or {{kind = \"sine\", amplitude, period}} or {{kind = \"cnoidal\", amplitude, period}}")
+        wk = _choice(w, "kind", wp, ("solitary", "sine", "cnoidal"))
         if wk == "solitary":
             _table(w, wp, {"kind", "amplitude", "crest"}, wp.rstrip("."))
             spec.wave = {"kind": wk, "amplitude": _number(w, "amplitude", wp, required=True, positive=True),

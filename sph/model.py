@@ -29,6 +29,7 @@ import numpy as np
 from . import kernels as K
 from .particles import Particles
 from . import openbc as OB
+from waves1d import terms as far_terms
 from .terms import (DensityDiffusionAntuono, DensityDiffusionFourtakas, DensityDiffusionMolteni,
                     KernelGradientCorrection,
                     OpenBoundary, ViscosityArtificial, ViscosityBreaking, ViscosityLaminar,
@@ -460,23 +461,21 @@ class WCSPH2D:
             e_b = float(eta0[0] if s_ == 0 else eta0[-1]) if eta0.size else -np.inf
             h0 = max(e_b - zb_b, 0.0) if np.isfinite(e_b) else 0.0
             u0 = float(vel_fn(np.array([xb]))[0]) if h0 > 0.0 else 0.0
-            p = np.zeros(OB.N_PARAMS)
+            # the far field's boundary data (waves1d.terms): the same parameter vector and
+            # incident waves (solitary, sine, cnoidal, the ramp) as a far-field side
             if b.kind == "open":
-                p[0], p[1] = h0, u0
+                data = far_terms.Open()
             elif b.kind == "discharge":
-                p[0], p[1] = b.q, b.level
+                data = far_terms.Discharge(b.q, b.level)
             elif b.kind == "level":
-                p[0] = b.level
+                data = far_terms.Level(b.level)
             elif b.kind == "external":
-                # until a coupler sets them: the invariant and state of the water at t = 0
-                p[0], p[1], p[2] = -sgn * u0 - 2.0 * math.sqrt(self.g * h0), h0, u0
+                data = far_terms.External()  # until a coupler sets it: the water at t = 0
             else:
                 w = b.wave
-                if w["kind"] == "solitary":
-                    p[0], p[2] = OB.SOLITARY, w["crest"]
-                else:
-                    p[0], p[2] = OB.SINE, w["period"]
-                p[1], p[3], p[4], p[5] = w["amplitude"], h0, xb, -sgn
+                data = far_terms.Wave(w["kind"], w["amplitude"], crest=w.get("crest", math.nan),
+                               period=w.get("period", math.nan), ramp=w.get("ramp", 0.0))
+            p = data.parameters(sgn, xb, zb_b, h0, u0, self.g)
             self._ob_kind[s_] = OB.KIND_CODES[b.kind]
             self._ob_method[s_] = OB.METHODS[b.method]
             self._ob_params[s_] = p

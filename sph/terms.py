@@ -269,8 +269,8 @@ class OpenBoundary:
     ``kind``: "open" (the still state at t = 0 enters: waves leave),
     "discharge" (``q`` m^2/s towards +x; ``level`` m for supercritical inflow),
     "level" (``level`` m), "wave" (``wave`` = {"kind": "solitary", "amplitude",
-    "crest"} or {"kind": "sine", "amplitude", "period"}); the same tables as the
-    far field (CASE_FORMAT.md); "external": the coupled side, whose entering
+    "crest"} or {"kind": "sine" or "cnoidal", "amplitude", "period", "ramp"
+    (s, optional)}: the far field's waves, ``waves1d.terms.Wave``); "external": the coupled side, whose entering
     invariant (and outside state for supercritical inflow) a coupler sets
     through ``WCSPH2D.set_external`` before every step. ``method``: "riemann" (the founding talk's
     table, ``openbc.boundary_state``) or "imposed" (fixed velocity at a
@@ -341,8 +341,9 @@ class OpenBoundary:
             raise ValueError("a discharge side needs a finite q (m^2/s)")
         if kind == "level" and not math.isfinite(level):
             raise ValueError("a level side needs a finite level (m)")
-        if kind == "wave" and (not isinstance(wave, dict) or wave.get("kind") not in ("solitary", "sine")):
-            raise ValueError("a wave side needs wave = {kind = 'solitary'|'sine', ...}")
+        if kind == "wave" and (not isinstance(wave, dict)
+                               or wave.get("kind") not in ("solitary", "sine", "cnoidal")):
+            raise ValueError("a wave side needs wave = {kind = 'solitary'|'sine'|'cnoidal', ...}")
         if filter_time is not None:
             _check("filter_time", filter_time)
         self.kind, self.q, self.level, self.wave = kind, float(q), float(level), wave

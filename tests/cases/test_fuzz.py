@@ -100,6 +100,8 @@ CONTRACT_KEYS = (
     + [f"nearfield.{k}" for k in NEARFIELD_KEYS]
     # what a far-field wave side adds (the mean-flux control, the start-up ramp, its still level)
     + [f"farfield.{s}.{k}" for s in ("left", "right") for k in ("zero_mean_flux", "ramp", "level")]
+    + [f"nearfield.{s}.ramp" for s in ("left", "right")]
+    + ["output.time_origin"]
 )
 KNOWN = set(CONTRACT_KEYS)
 KEY_NAMES = sorted({k.split(".")[-1] for k in CONTRACT_KEYS})

@@ -390,3 +390,28 @@ def test_a_coupled_sides_buffer_is_wide_enough_that_the_fluid_keeps_its_velocity
                    buffer_layers=4).buffer_layers == 4
     with pytest.raises(ValueError, match="buffer_layers = 0"):
         WCSPH2D(0.0, 0.6, 0.03, bed=-h0, surface=0.0, left=OpenBoundary("open"), buffer_layers=0)
+
+
+def test_a_near_field_wave_side_generates_the_far_fields_cnoidal_wave_with_its_ramp():
+    # Given the SPH pulse scene with a cnoidal wave side ramped up over 2 s (kh about 0.3 on
+    # 0.2 m) and the far field's own wave side of the same data
+    from waves1d import kernels as FK
+    from waves1d.terms import Wave
+    wave = {"kind": "cnoidal", "amplitude": 0.01, "period": 3.0}
+    sc = load_scene("sph_pulse_open", [("nearfield.left", {"type": "wave", "wave": wave, "ramp": 2.0}),
+                                       ("nearfield.dx", 0.04), ("duration", 0.2)])
+    m = build_nearfield(sc)
+    far = Wave("cnoidal", 0.01, period=3.0, ramp=2.0).parameters(-1.0, 0.0, 0.0, 0.2, 0.0, G)
+    # Then its parameters are the far field's, so its boundary state is too, at any time
+    assert np.array_equal(m._ob_params[0], far)
+    for t in (0.0, 0.7, 1.9, 2.5, 4.2):
+        near = OB.boundary_state(OB.WAVE, OB.RIEMANN, -1.0, 0.2, 0.0, 0.0, m._ob_params[0], t, G)
+        assert near == FK.boundary_state(FK.WAVE, -1.0, 0.2, 0.0, 0.0, far, t, G)
+    # and the ramp holds the incident wave at zero at t = 0 and at half its height at t = 1 s
+    eta0, _ = FK.incident_wave(far, 0.0, G)
+    eta1, _ = FK.incident_wave(far, 1.0, G)
+    plain = far.copy()
+    plain[FK.P_RAMP] = 0.0
+    assert eta0 == 0.0 and eta1 == pytest.approx(0.5 * FK.incident_wave(plain, 1.0, G)[0], rel=1e-12)
+    # and the model runs with it
+    run_to(m, 0.2)
