@@ -57,6 +57,7 @@ import numpy as np
 def _run(scene, t_end, record):
     from cases.build import build, prepare
     m = prepare(build(scene), scene)
+    m.diag0 = m.diagnostics()
     rec = []
     t0 = time.perf_counter()
     while m.time < t_end - 1e-12:
@@ -114,6 +115,79 @@ def solitary(dx=None, gauge=-1.5, t_end=5.0, extra=(), save=None):
           f"= {(ov['exchange'] + ov['sampling']) / ov['near_steps']:.4f} of the SPH time")
     return {"reflected_raw": raw, "reflected_net": net, "still_noise": noise, "rms": rms,
             "rms_over_dx": rms / m.near.dx, "rms_over_a": rms / a}
+
+
+SOLITARY_CASES = ((0.1, 20), (0.1, 30), (0.3, 20), (0.3, 30))
+
+
+def solitary_into_sph(a_over_h=0.1, ppd=20, depth=0.15, x_gauge=3.0, extra=()):
+    """A solitary wave from the SGN far field 3 m into SPH, defaults only: crest, reflection, ledger.
+
+    The scene ``coupled_solitary`` with its SPH region lengthened to [0, x_gauge + 1.5] m (open at
+    its end), both models at dx = depth / ppd, the wave a_over_h * depth with its crest 3.5 m
+    before the interface. The reference is the far field alone on [-6, x_gauge + 9] m. Figures:
+    the crest's height at x_gauge (the highest SPH surface there, kernel sum and the particles'
+    volume) against the reference's; the reflected amplitude at x = -1.5 m once the incident wave
+    has passed (the coupled surface less the reference's, largest after the reference's surface
+    there has fallen below 1 % of a) over a; the coupled ledger's defect over the interface
+    throughput. Ends three solitary half-widths after the crest passes x_gauge.
+    """
+    from cases.runloop import ledger
+    from cases.scene import UNSET, load_scene
+    g = 9.81
+    a = a_over_h * depth
+    dx = depth / ppd
+    crest0, x_far = -3.5, -1.5
+    x1 = x_gauge + 1.5
+    c = math.sqrt(g * (depth + a))
+    k = math.sqrt(3.0 * a / (4.0 * depth ** 2 * (depth + a)))
+    t_end = (x_gauge - crest0) / c + 3.0 / (k * c)
+    base = [("bed.points", [[-6.0, -depth], [x1, -depth]]),
+            ("initial.solitary", {"amplitude": a, "crest": crest0}),
+            ("farfield.dx", dx), ("output.gauges", []), ("duration", t_end)]
+    sc = load_scene("coupled_solitary", base + [("nearfield.x", [0.0, x1]), ("nearfield.dx", dx)]
+                    + list(extra))
+    xg = np.array([x_gauge])
+    xf = np.array([x_far])
+    m, rec, wall = _run(sc, t_end, lambda mm: (mm.time, float(mm.far.eta_at(xf)[0]),
+                                                float(mm.near.eta_at(xg)[0]),
+                                                float(mm.near.eta_volume_at(xg)[0])))
+    d = m.diagnostics()
+    ref_sc = load_scene("coupled_solitary", base + [
+        ("farfield.x", [-6.0, x_gauge + 9.0]), ("farfield.right", {"type": "open"}), ("nearfield", UNSET),
+        ("bed.points", [[-6.0, -depth], [x_gauge + 9.0, -depth]])])
+    _, r, _ = _run(ref_sc, t_end, lambda mm: (mm.time, float(mm.eta_at(xf)[0]), float(mm.eta_at(xg)[0])))
+    t = rec[:, 0]
+    ref_far = np.interp(t, r[:, 0], r[:, 1])
+    passed = (t > r[np.argmax(r[:, 1]), 0]) & (ref_far < 0.01 * a)
+    reflected = float(np.max(np.abs(rec[passed, 1] - ref_far[passed]))) / a
+    crest_ref = float(np.max(r[:, 2]))
+    led = ledger(m.diag0, d)
+    out = {"a_over_h": a_over_h, "ppd": ppd, "dx": dx, "t_end": t_end,
+           "crest_ref": crest_ref, "crest_kernel": float(np.max(rec[:, 2])),
+           "crest_volume": float(np.max(rec[:, 3])),
+           "crest_error_kernel": float(np.max(rec[:, 2])) / crest_ref - 1.0,
+           "crest_error_volume": float(np.max(rec[:, 3])) / crest_ref - 1.0,
+           "reflected": reflected,
+           "interface_throughput": d["interface_throughput"],
+           "interface_mismatch": d["interface_mismatch"],
+           "mismatch_over_throughput": d["interface_mismatch"] / d["interface_throughput"],
+           "defect": led["defect"], "defect_over_throughput": led["defect"] / d["interface_throughput"],
+           "mach_max": m.near.speed_max / m.near.c0, "fluid_particles": m.near.n_fluid0,
+           "wall_s": wall}
+    print(json.dumps(out), flush=True)
+    return out
+
+
+def solitary_cases(cases=SOLITARY_CASES):
+    """``solitary_into_sph`` at each (a/h, particles per depth): {figure_a<10 a/h>_<ppd>ppd: value}."""
+    out = {}
+    for a_over_h, ppd in cases:
+        r = solitary_into_sph(a_over_h, ppd)
+        tag = f"a{round(10 * a_over_h)}_{ppd}ppd"
+        for f in ("crest_error_kernel", "crest_error_volume", "reflected", "defect_over_throughput"):
+            out[f"{f}_{tag}"] = r[f]
+    return out
 
 
 def regular(window=(9.0, 13.5), extra=()):

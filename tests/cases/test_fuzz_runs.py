@@ -28,7 +28,7 @@ The only acceptable outcomes:
   ``running``.
 
 Default run: 60 scenes in-process and 6 through ``wavecouple run`` (about
-1 minute on 2 cores). ``-m slow``: 1,200 scenes.
+1 minute on 2 cores). ``-m slow``: 3,000 scenes (about 2,000 of them reach the time loop).
 """
 import copy
 import json
@@ -278,7 +278,7 @@ def test_fuzzed_scenes_run_stop_and_resume_without_a_traceback(case, tmp_path_fa
 
 
 @pytest.mark.slow
-@settings(max_examples=1200, **FUZZ_SETTINGS)
+@settings(max_examples=3000, **FUZZ_SETTINGS)
 @given(case=runnable_scenes())
 def test_fuzzed_scenes_run_slow(case, tmp_path_factory):
     _outcome(case, tmp_path_factory)
