@@ -305,6 +305,8 @@ INVALID = [
     ("initial level a string", _set("initial.level", "high"), ["initial.level", "number"]),
     ("gravity negative", _set("gravity", -9.81), ["gravity", "> 0"]),
     ("no model at all", _del("farfield"), ["farfield", "nearfield"]),
+    ("a basin dry everywhere that no side fills", _set("initial.level", -0.5),
+     ["initial.level", "dry everywhere", "no side brings water in"]),
 ]
 
 
