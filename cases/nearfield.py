@@ -37,7 +37,7 @@ Keys this project adds (all optional):
 | ``buffer_layers`` | columns (of dx) of an open or coupled side's buffer zone, allowed 1-40; default ``layers``, or ceil(8h/dx) (11 at h = 1.3 dx) where a side is coupled (``farfield``): under waves the buffer's particles swing with the flow, and a buffer one kernel support wide let the fluid lag its velocity by 7 % (``sph.WCSPH2D``) |
 | ``perturbation`` | ``{jitter = 1e-6, seed = 0}``: moves every fluid particle of the initial lattice by a uniform random offset of at most ``jitter`` dx in x and z (jitter in (0, 0.1], seed an integer >= 0): one member of an ensemble (``wavecouple study SCENE --ensemble N``); absent: the lattice as it is |
 | ``slip`` | ``"free-slip"`` (default: the walls take no part in the viscous term) or ``"no-slip"`` (walls at rest in it: with the artificial viscosity, numerical friction of about alpha c0 h / 8) |
-| ``column_spacing`` | spacing of the surface-sampling columns ``xs`` in ``nearfield.nc`` (m), default dx |
+| ``column_spacing`` | spacing of the surface-sampling columns ``xs`` in ``nearfield.nc`` (m), default dx, at least dx / 4 |
 | ``settle`` | seconds of settling before t = 0 (``WCSPH2D.settle``: velocities damped, open and coupled sides held at the still state; the clock, counters and ledger then restart), default 0; the released lattice otherwise sloshes by a fraction of a millimetre, which an open or coupled side sends out as waves; still water only (no dam, no initial velocity, no SPH solitary wave, no ``wave`` side) |
 
 The scene's ``[bed]`` gives z_b(x), ``[initial]`` the water: ``level`` or a
@@ -394,7 +394,8 @@ def validate_nearfield(d):
         "cfl": _num(d, "cfl", 0.2, positive=True, hi=0.3),
         "layers": _num(d, "layers", integer=True, lo=1, hi=10),
         "buffer_layers": _num(d, "buffer_layers", integer=True, lo=1, hi=40),
-        "column_spacing": _num(d, "column_spacing", positive=True),
+        # at most four columns per particle spacing: finer columns read the same particles
+        "column_spacing": _num(d, "column_spacing", positive=True, lo=0.25 * dx),
         "settle": _num(d, "settle", 0.0, lo=0.0, hi=60.0),
         "viscosity": None,
         "density_diffusion": None,
