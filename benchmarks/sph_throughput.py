@@ -34,6 +34,7 @@ load average printed with it.
 
     python benchmarks/sph_throughput.py            # about 3 minutes
     python benchmarks/sph_throughput.py --quick    # about 40 s
+    python benchmarks/sph_throughput.py --defaults [--threads 1]   # section 3 alone, term by term
 """
 import argparse
 import gc
@@ -134,7 +135,12 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--target", type=float, default=None, help="seconds per measurement")
+    ap.add_argument("--defaults", action="store_true",
+                    help="only the default numerics against the bare step, term by term (section 3)")
+    ap.add_argument("--threads", type=int, default=None, help="--defaults: threads (default all)")
     args = ap.parse_args()
+    if args.defaults:
+        return defaults_only(args.target or 1.0, 5, args.threads)
     target = args.target or (0.5 if args.quick else 2.0)
     repeats = 2 if args.quick else 3
     print(f"sph throughput: numba {numba.__version__}, threading layer after first run, "
@@ -195,6 +201,35 @@ def main():
             del mm
     print(f"  bare: {max(bare) / 1e6:6.2f} M/s, defaults ({', '.join(D)}): {max(dflt) / 1e6:6.2f} M/s: "
           f"the defaults add {max(bare) / max(dflt) - 1:+.1%} to a step")
+
+
+def _default_terms():
+    from cases.nearfield import NUMERICS_DEFAULTS as D
+    return {"viscosity": lambda: ViscosityArtificial(D["viscosity"]["alpha"]),
+            "density_diffusion": lambda: DensityDiffusionFourtakas(D["density_diffusion"]["delta"]),
+            "kernel_gradient_correction":
+                lambda: KernelGradientCorrection(D["kernel_gradient_correction"]["det_min"])}
+
+
+def defaults_only(target, repeats, threads=None):
+    """The default numerics added one by one to the bare step at 20k, interleaved repeats."""
+    if threads:
+        numba.set_num_threads(threads)
+    terms = _default_terms()
+    names = list(terms)
+    steps = [("bare", {})] + [(" + ".join(names[:k + 1]), {n: terms[n] for n in names[:k + 1]})
+                              for k in range(len(names))]
+    models = {label: build(20_000, all_off=True, terms=t)[0] for label, t in steps}
+    rates = {label: [] for label, _ in steps}
+    for _ in range(repeats):
+        for label, _ in steps:
+            rates[label].append(measure(models[label], target, 1)[0])
+    bare = max(rates["bare"])
+    print(f"default numerics at 20k ({numba.get_num_threads()} threads, best of {repeats} interleaved, "
+          f"load {os.getloadavg()[0]:.2f}):")
+    for label, _ in steps:
+        best = max(rates[label])
+        print(f"  {label:60s} {best / 1e6:6.2f} M/s: {bare / best - 1:+.1%} against the bare step")
 
 
 if __name__ == "__main__":
