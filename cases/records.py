@@ -426,6 +426,25 @@ CASES = [
                  rtol=0.0, atol=0.002, tolerance_source="SPH open flow: 0.2 points")],
          _analysis("cases.analyses.sph_open:uniform", ("volume_drift",)),
          runs_scene=False, cost="a few minutes on 2 cores"),
+    Case("coupled_solitary_into_sph", "full", "solitary waves a/h = 0.1 and 0.3 from the SGN far field "
+         "3 m into SPH at 20 and 30 particles per depth, defaults only: crest, reflection, ledger",
+         "coupled_solitary",
+         [Figure(f"{f}_a{a}_{ppd}ppd", Reference("max", bound, source=src), rtol=0.0, atol=tol,
+                 tolerance_source=tsrc)
+          for a in (1, 3) for ppd in (20, 30)
+          for f, bound, src, tol, tsrc in (
+              ("crest_error_kernel", 0.03, "crest 3 m into SPH within 3 % of the far field alone's "
+               "(kernel-sum surface)", 0.005, "SPH, non-breaking: half a point"),
+              ("crest_error_volume", 0.03, "the same from the particles' volume", 0.005,
+               "SPH, non-breaking: half a point"),
+              ("reflected", 0.03, "<= 3 % of the incident amplitude", 0.003,
+               "SPH, non-breaking: 0.3 points"),
+              ("defect_over_throughput", 0.005, "coupled ledger within 0.5 % of the interface "
+               "throughput", 0.001, "SPH: 0.1 points"))],
+         _analysis("cases.analyses.coupled:solitary_cases", tuple(
+             f"{f}_a{a}_{ppd}ppd" for a in (1, 3) for ppd in (20, 30)
+             for f in ("crest_error_kernel", "crest_error_volume", "reflected", "defect_over_throughput"))),
+         runs_scene=False, cost="about 25 minutes on one core"),
     Case("coupled_solitary", "full", "a solitary wave a/h = 0.1 through the interface: reflection "
          "and interface depth agreement", "coupled_solitary",
          [Figure("reflected_raw", Reference("max", 0.03, source="<= 3 % of the incident amplitude "
