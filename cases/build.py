@@ -6,7 +6,11 @@ import numpy as np
 from waves1d import (BreakingEtaOverH, Discharge, DispersionSGN, External, FrictionManning,
                      Level, Open, ShallowWater1D, Wall, Wave)
 
-from .scene import SceneError
+from waves1d.terms import solitary_wave
+
+from .errors import SceneError
+from .nearfield import build_nearfield, validate_nearfield
+from .scene import _check_coupling
 
 
 def initial_depth(scene, x):
@@ -20,19 +24,6 @@ def initial_depth(scene, x):
     h = np.maximum(level - zb, 0.0)
     u = np.where(h > 0.0, ini.velocity, 0.0)
     return h, u
-
-
-def solitary_wave(x, amplitude, depth, crest, g):
-    """Exact Serre-Green-Naghdi solitary wave (eta, u) travelling towards +x (Serre 1953).
-
-    eta = a sech^2(k (x - crest)), k = sqrt(3 a / (4 d^2 (d + a))),
-    c = sqrt(g (d + a)), u = c eta / (d + eta) (mass flux of a permanent form).
-    """
-    k = math.sqrt(3.0 * amplitude / (4.0 * depth ** 2 * (depth + amplitude)))
-    c = math.sqrt(g * (depth + amplitude))
-    arg = np.clip(k * (x - crest), -300.0, 300.0)
-    eta = amplitude / np.cosh(arg) ** 2
-    return eta, c * eta / (depth + eta)
 
 
 def _boundary(spec):
@@ -99,8 +90,6 @@ def build_farfield(scene):
 def build_coupled(scene):
     """The far field and the near field of a coupled scene, joined by a ``coupling.Coupler``."""
     from coupling.coupler import Coupler
-    from .nearfield import build_nearfield
-    from .scene import _check_coupling
     far_side, near_side = _check_coupling(scene.farfield, scene.nearfield)
     sol = scene.initial.solitary
     if sol is not None:
@@ -120,7 +109,6 @@ def build_coupled(scene):
                              f"interface x = {xi:g} at t = 0 ({eta_i[0]:.3g} m of "
                              f"{sol.amplitude:g}); start it further from the near field (its "
                              f"surface there must be below 0.1 % of the amplitude)")
-    from .nearfield import validate_nearfield
     side = validate_nearfield(scene.nearfield)[near_side]
     return Coupler(far, near, far_side=1 if far_side == "right" else 0,
                    near_side=0 if near_side == "left" else 1, gravity=scene.gravity,
@@ -136,7 +124,6 @@ def prepare(model, scene):
     """
     if scene.nearfield is None:
         return model
-    from .nearfield import validate_nearfield
     settle = validate_nearfield(scene.nearfield)["settle"]
     if settle > 0.0:
         if scene.farfield is not None:
@@ -151,6 +138,5 @@ def build(scene):
     if scene.nearfield is not None and scene.farfield is not None:
         return build_coupled(scene)
     if scene.nearfield is not None:
-        from .nearfield import build_nearfield
-        return build_nearfield(scene)
+            return build_nearfield(scene)
     return build_farfield(scene)

@@ -79,7 +79,7 @@ import re
 
 import numpy as np
 
-from .scene import SceneError
+from .errors import SceneError
 
 ALLOWED = {"x", "dx", "top", "density", "viscosity", "density_diffusion", "left", "right",
            "smoothing_ratio", "kernel_gradient_correction", "sound_speed", "cfl", "layers",
@@ -602,7 +602,7 @@ def _surface(scene, density=1000.0):
     sol = scene.initial.solitary
     if sol is None:
         return still, u0, None
-    from .build import solitary_wave
+    from waves1d.terms import solitary_wave  # the far field's (numba: imported where needed)
     d = float(scene.initial.level_at(sol.crest) - scene.bed(np.array([sol.crest]))[0])
     if not d > 0.0:
         raise SceneError(f"initial.solitary.crest = {sol.crest:g}: the bed is dry there")

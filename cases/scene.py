@@ -40,11 +40,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import SceneError
+from .nearfield import validate_nearfield
+
 SCENES_DIR = Path(__file__).resolve().parent / "scenes"
-
-
-class SceneError(ValueError):
-    """An invalid scene: the message names the key and what is allowed."""
 
 
 # ---------------------------------------------------------------------------
@@ -549,7 +548,6 @@ def validate(raw, name="scene", source=None):
     if near is not None:
         _table(near, "nearfield.", set(near) if isinstance(near, dict) else (), "nearfield")
         _extent(near, "x", "nearfield.")
-        from .nearfield import validate_nearfield  # here: nearfield imports this module
         validate_nearfield(near)
         if far is None:
             for side in ("left", "right"):
@@ -572,7 +570,7 @@ def validate(raw, name="scene", source=None):
                   initial=initial, farfield=far, nearfield=near, output=output,
                   reference=_reference(raw.get("reference")), source=source, raw=raw)
     if scene.reference is not None:
-        from .validation import reference_problem  # here: validation reads scenes
+        from .validation import reference_problem  # here: its references import scipy
         problem = reference_problem(scene)
         if problem:
             raise SceneError(problem)

@@ -300,3 +300,16 @@ class External(Boundary):
         p[1] = h_b
         p[2] = u_b
         return p
+
+
+def solitary_wave(x, amplitude, depth, crest, g):
+    """Exact Serre-Green-Naghdi solitary wave (eta, u) travelling towards +x (Serre 1953).
+
+    eta = a sech^2(k (x - crest)), k = sqrt(3 a / (4 d^2 (d + a))),
+    c = sqrt(g (d + a)), u = c eta / (d + eta) (mass flux of a permanent form).
+    """
+    k = math.sqrt(3.0 * amplitude / (4.0 * depth ** 2 * (depth + amplitude)))
+    c = math.sqrt(g * (depth + amplitude))
+    arg = np.clip(k * (x - crest), -300.0, 300.0)
+    eta = amplitude / np.cosh(arg) ** 2
+    return eta, c * eta / (depth + eta)
