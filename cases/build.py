@@ -32,7 +32,8 @@ def _boundary(spec):
     if spec.type == "open":
         return Open()
     if spec.type == "discharge":
-        return Discharge(spec.q, float("nan") if spec.level is None else spec.level)
+        return Discharge(spec.q, float("nan") if spec.level is None else spec.level,
+                         ramp=spec.ramp or 0.0)
     if spec.type == "level":
         return Level(spec.level)
     if spec.type == "nearfield":

@@ -88,7 +88,7 @@ OPEN_TYPES = ("open", "discharge", "level", "wave")
 COUPLED_TYPES = ("farfield", "nearfield")
 _OPEN_KEYS = {"type", "method", "filter_time", "mass_time", "measure_distance"}
 SIDE_KEYS = {"wall": {"type"}, "open": _OPEN_KEYS,
-             "discharge": _OPEN_KEYS | {"q", "level"},
+             "discharge": _OPEN_KEYS | {"q", "level", "ramp"},
              "level": _OPEN_KEYS | {"level"},
              "wave": _OPEN_KEYS | {"wave", "ramp"},
              "farfield": _OPEN_KEYS | {"profile", "measure", "datum", "surface_offset"}}
@@ -540,9 +540,14 @@ def _side(b, path, kind):
         if mt < 0:
             raise SceneError(f"{path}.mass_time = {mt!r}: must be >= 0 (s; 0: off)")
         out["mass_time"] = mt
+    out["ramp"] = 0.0
     if kind == "discharge":
         out["q"] = _side_number(b, path, "q", required=True)
         out["level"] = _side_number(b, path, "level")
+        if "ramp" in b:
+            out["ramp"] = _side_number(b, path, "ramp")
+            if not out["ramp"] >= 0.0:
+                raise SceneError(f"{path}.ramp = {out['ramp']!r}: a start-up time >= 0 (s)")
     elif kind == "level":
         out["level"] = _side_number(b, path, "level", required=True)
     elif kind == "wave":
@@ -752,7 +757,7 @@ def build_nearfield(scene):
                              f"set nearfield.dx <= {h_side / (2.0 * spec['smoothing_ratio']):.3g} "
                              f"(or move the side where the water is deeper)")
         sides.append(OpenBoundary("external" if b["type"] == "farfield" else b["type"],
-                                  q=b["q"], level=b["level"], wave=b["wave"],
+                                  q=b["q"], level=b["level"], wave=b["wave"], ramp=b["ramp"],
                                   method=b["method"], filter_time=b["filter_time"],
                                   mass_time=b["mass_time"], measure=b["measure"],
                                   measure_distance=b["measure_distance"],

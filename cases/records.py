@@ -401,8 +401,8 @@ CASES = [
          _analysis("cases.analyses.sph_open:bump_subcritical", ("max_rel_depth_error",)),
          runs_scene=False, cost="about 8 minutes on one core"),
     Case("sph_bump_from_rest", "full", "the talk's bump from still water, no term named, at three "
-         "subcritical pairs (dx = 2.5 cm): the surface's mean over one seiche period against the "
-         "analytic steady state", "sph_bump_subcritical",
+         "subcritical pairs (dx = 2.5 cm; q ramped up over 1.5 seiche periods): the surface's mean "
+         "over the next period against the analytic steady state", "sph_bump_subcritical",
          [Figure(f"max_rel_depth_error_q{round(100 * q)}_h{round(100 * o)}",
                  Reference("max", 0.03, source=f"analytic shallow-water steady state, q = {q}, outlet "
                            f"{o} m, away from the buffers"), rtol=0.0, atol=0.003,
@@ -411,7 +411,7 @@ CASES = [
          _analysis("cases.analyses.sph_open:bump_pairs", tuple(
              f"max_rel_depth_error_q{round(100 * q)}_h{round(100 * o)}"
              for q, o in ((0.25, 0.5), (0.2, 0.45), (0.15, 0.5)))),
-         runs_scene=False, cost="about 70 minutes on one core"),
+         runs_scene=False, cost="about 40 minutes on 2 cores"),
     Case("sph_bump_shock", "full", "SPH bump with a stationary hydraulic jump (q = 0.18, outlet "
          "0.33 m, dx = 2 cm, 40 s): the jump's position", "sph_bump_shock",
          [Figure(name, Reference("max", 0.3, source="analytic shallow-water jump at 6.666 m; "

@@ -203,11 +203,13 @@ class BoundarySpec:
     q: float = None
     level: float = None
     wave: dict = None
+    ramp: float = None  # a discharge side's start-up time (s)
 
     def describe(self):
         if self.type == "discharge":
             s = f"discharge q = {self.q:g} m^2/s"
-            return s + (f" (level {self.level:g} m if supercritical)" if self.level is not None else "")
+            s += f" (level {self.level:g} m if supercritical)" if self.level is not None else ""
+            return s + (f", ramped up over {self.ramp:g} s" if self.ramp else "")
         if self.type == "level":
             return f"level {self.level:g} m"
         if self.type == "wave":
@@ -335,7 +337,7 @@ def _boundary(d, path, model):
     if not isinstance(d, dict):
         raise SceneError(f"{path.rstrip('.')}: must be a table such as {{type = \"wall\"}}, got {d!r}")
     kind = _choice(d, "type", path, BOUNDARY_TYPES)
-    allowed = {"wall": {"type"}, "open": {"type"}, "discharge": {"type", "q", "level"},
+    allowed = {"wall": {"type"}, "open": {"type"}, "discharge": {"type", "q", "level", "ramp"},
                "level": {"type", "level"},
                "wave": ({"type", "wave", "zero_mean_flux", "ramp", "level"} if model == "farfield"
                         else {"type", "wave", "ramp"}),
@@ -345,6 +347,7 @@ def _boundary(d, path, model):
     if kind == "discharge":
         spec.q = _number(d, "q", path, required=True)
         spec.level = _number(d, "level", path)
+        spec.ramp = _number(d, "ramp", path, nonnegative=True)
     elif kind == "level":
         spec.level = _number(d, "level", path, required=True)
     elif kind == "wave":

@@ -466,7 +466,7 @@ class WCSPH2D:
             if b.kind == "open":
                 data = far_terms.Open()
             elif b.kind == "discharge":
-                data = far_terms.Discharge(b.q, b.level)
+                data = far_terms.Discharge(b.q, b.level, ramp=getattr(b, "ramp", 0.0))
             elif b.kind == "level":
                 data = far_terms.Level(b.level)
             elif b.kind == "external":

@@ -43,8 +43,8 @@ from numba import njit
 # the shallow-water maths has one home, the far field's: the invariants, the regime, the
 # depth of an imposed discharge (waves1d.riemann), the incident wave and the boundary state of
 # the Riemann method (waves1d.kernels); this module adds the talk's imposed method only
-from waves1d.kernels import (CNOIDAL, N_PARAMS, SINE, SOLITARY, incident_wave,
-                             boundary_state as riemann_state)
+from waves1d.kernels import (CNOIDAL, N_PARAMS, P_RAMP, SINE, SOLITARY, incident_wave,  # noqa: F401
+                             ramp_factor, boundary_state as riemann_state)
 from waves1d.layout import DISCHARGE, EXTERNAL, LEVEL, OPEN, WAVE
 from waves1d.riemann import (REGIME_NAMES, SUBCRITICAL_INFLOW, SUBCRITICAL_OUTFLOW,  # noqa: F401
                              SUPERCRITICAL_INFLOW, SUPERCRITICAL_OUTFLOW, depth_from_discharge,
@@ -71,7 +71,8 @@ def boundary_state(kind, method, side, h_i, u_i, zb_b, params, t, g):
     if kind == DISCHARGE:
         lev = params[1]
         hd = (lev - zb_b) if not math.isnan(lev) else h_i
-        return h_i, (params[0] / hd if hd > 0.0 else 0.0), reg
+        q = params[0] * ramp_factor(params[P_RAMP], t)
+        return h_i, (q / hd if hd > 0.0 else 0.0), reg
     if kind == WAVE:
         eta_in, u_in = incident_wave(params, t, g)
         return h_i, u_in, reg

@@ -325,7 +325,7 @@ class OpenBoundary:
 
     def __init__(self, kind, q=math.nan, level=math.nan, wave=None, method="riemann",
                  filter_time=None, mass_time=None, measure="kernel", measure_distance=None,
-                 surface_offset=None):
+                 surface_offset=None, ramp=0.0):
         if kind not in ("open", "discharge", "level", "wave", "external"):
             raise ValueError(f"open boundary kind = {kind!r}: allowed 'open', 'discharge', 'level', "
                              f"'wave', 'external'")
@@ -347,6 +347,7 @@ class OpenBoundary:
         if filter_time is not None:
             _check("filter_time", filter_time)
         self.kind, self.q, self.level, self.wave = kind, float(q), float(level), wave
+        self.ramp = float(ramp)  # a discharge side's start-up time (s), ``waves1d.terms.Discharge``
         self.method = method
         self.filter_time = filter_time
         if mass_time is not None:
@@ -358,7 +359,8 @@ class OpenBoundary:
 
     def describe(self):
         extra = {"open": "", "discharge": f", q = {self.q:g} m^2/s"
-                 + ("" if math.isnan(self.level) else f", level {self.level:g} m if supercritical"),
+                 + ("" if math.isnan(self.level) else f", level {self.level:g} m if supercritical")
+                 + (f", ramped up over {self.ramp:g} s" if self.ramp > 0.0 else ""),
                  "level": f", level {self.level:g} m", "wave": f", wave {self.wave}",
                  "external": ": coupled, invariant set by the coupler"}[self.kind]
         return f"{self.kind}{extra} (buffer zone, {self.method} boundary state)"

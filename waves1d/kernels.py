@@ -210,12 +210,16 @@ def incident_wave(params, t, g):
     multiplied by (1 - cos(pi t / T_r)) / 2 until t = T_r (``Wave.ramp``).
     """
     eta, u = _incident(params, t, g)
-    t_r = params[P_RAMP]
+    r = ramp_factor(params[P_RAMP], t)
+    return eta * r, u * r + params[5] * params[P_UOFF]
+
+
+@njit(cache=True, inline="always")
+def ramp_factor(t_r, t):
+    """(1 - cos(pi t / t_r)) / 2 until t = t_r, then 1 (t_r <= 0: 1): a boundary's smooth start."""
     if t_r > 0.0 and t < t_r:
-        r = 0.5 * (1.0 - math.cos(math.pi * max(t, 0.0) / t_r))
-        eta *= r
-        u *= r
-    return eta, u + params[5] * params[P_UOFF]
+        return 0.5 * (1.0 - math.cos(math.pi * max(t, 0.0) / t_r))
+    return 1.0
 
 
 @njit(cache=True)
@@ -275,8 +279,9 @@ def boundary_state(kind, side, h_i, u_i, zb_b, params, t, g):
         hb, unb = state_from_invariants(w_out, w_in, g)
         return hb, side * unb, reg
     if kind == DISCHARGE:
-        # params = [q, level (NaN: none)]
-        q_n = side * params[0]
+        # params = [q, level (NaN: none)], q ramped up over params[P_RAMP] (``Discharge.ramp``)
+        q = params[0] * ramp_factor(params[P_RAMP], t)
+        q_n = side * q
         lev = params[1]
         if q_n < 0.0 and not math.isnan(lev):
             # inflow data (q, level): when they are supercritical both characteristics
@@ -285,7 +290,7 @@ def boundary_state(kind, side, h_i, u_i, zb_b, params, t, g):
             # the inlet, which is drowned and subcritical.
             hd = max(lev - zb_b, 0.0)
             if hd > 0.0:
-                ud = params[0] / hd
+                ud = q / hd
                 fr2 = ud * ud / (g * hd)
                 conjugate = 0.5 * hd * (math.sqrt(1.0 + 8.0 * fr2) - 1.0)
                 drowned = reg <= SUBCRITICAL_OUTFLOW and h_i > conjugate
@@ -293,9 +298,9 @@ def boundary_state(kind, side, h_i, u_i, zb_b, params, t, g):
                     return hd, ud, SUPERCRITICAL_INFLOW
         if reg == SUPERCRITICAL_INFLOW and not math.isnan(lev):
             hb = max(lev - zb_b, 0.0)
-            return hb, (params[0] / hb if hb > 0.0 else 0.0), reg
+            return hb, (q / hb if hb > 0.0 else 0.0), reg
         hb = depth_from_discharge(q_n, w_out, g)
-        return hb, (params[0] / hb if hb > 0.0 else 0.0), reg
+        return hb, (q / hb if hb > 0.0 else 0.0), reg
     if kind == LEVEL:
         # params = [level]
         hb = max(params[0] - zb_b, 0.0)

@@ -75,6 +75,12 @@ class Discharge(Boundary):
     """Imposed unit discharge q (m^2/s, positive towards +x).
 
     Subcritical: the depth follows from q and the outgoing invariant.
+    ``ramp`` (s; 0: none) starts the inflow smoothly, q (1 - cos(pi t / ramp)) / 2
+    until t = ramp, as a pump is run up: a channel between a discharge and a
+    level side is a quarter-wave resonator (it reflects +1 and -1) that only
+    friction damps, and a sudden q rings it; a ramp of 1.5 of its periods
+    excites none of its modes (the half-sine of dq/dt has no spectrum at the odd
+    harmonics of 1 / period).
     Supercritical inflow: when ``level`` (surface elevation, m) is given and
     (q, level) is supercritical, both depth and velocity are imposed, unless
     the water inside is deeper than the conjugate depth of that state (the
@@ -84,17 +90,25 @@ class Discharge(Boundary):
 
     q: float
     level: float = float("nan")
+    ramp: float = 0.0
     kind = DISCHARGE
     name = "discharge"
+
+    def __post_init__(self):
+        if not (self.ramp >= 0.0 and math.isfinite(self.ramp)):
+            raise ValueError(f"ramp = {self.ramp!r}: must be a finite duration >= 0 (s)")
 
     def parameters(self, side, x_b, zb_b, h_b, u_b, g):
         p = np.zeros(N_PARAMS)
         p[0] = self.q
         p[1] = self.level
+        p[P_RAMP] = self.ramp
         return p
 
     def describe(self):
         extra = "" if math.isnan(self.level) else f", level {self.level:g} m if supercritical"
+        if self.ramp > 0.0:
+            extra += f"; ramped up over {self.ramp:g} s"
         return f"discharge q = {self.q:g} m^2/s{extra}"
 
 

@@ -208,39 +208,56 @@ def seiche_period(q, outlet, n=2001):
 def bump_from_rest(q=0.25, outlet=0.5, dx=0.025):
     """The talk's bump from still water at the outlet level, no term named: the time-mean surface.
 
-    The shipped scene with only the pair changed (``left.q``, ``right.level``,
-    ``initial.level`` = outlet, ``initial.velocity`` = 0) and the near field's
-    default numerics. The inflow's first surge crosses the channel and reflects
-    (two one-way transits, upstream and back, ``seiche_period`` / 2); the mean
-    is then taken over one whole ``seiche_period``, which removes the
-    undamped seiche. Error: (h - h_ref) / h_ref away from the buffers (4 h).
+    The shipped scene with only the pair changed (``left``: discharge q ramped up
+    over 1.5 ``seiche_period``, ``right.level``, ``initial.level`` = outlet,
+    ``initial.velocity`` = 0) and the near field's default numerics. A sudden q
+    rings the channel: from rest the surface 1 m from the inlet swung between
+    0.46 and 0.63 m for the whole run (q = 0.25, dx = 5 cm), and the mean over a
+    period was 7 % off behind the crest. The (1 - cos) ramp's dq/dt is a
+    half-sine of 1.5 periods, with no spectrum at the mode's frequency or its
+    odd harmonics; the mean is then taken over the next whole period. Error:
+    (h - h_ref) / h_ref away from the buffers (4 h).
     """
     T = seiche_period(q, outlet)
-    duration = 0.5 * T + T
-    extra = [("nearfield.left", {"type": "discharge", "q": float(q)}),
+    ramp = 1.5 * T
+    duration = ramp + T
+    extra = [("nearfield.left", {"type": "discharge", "q": float(q), "ramp": ramp}),
              ("nearfield.right", {"type": "level", "level": float(outlet)}),
              ("initial.level", float(outlet)), ("initial.velocity", 0.0)]
     m, xs, eta, h, qm, led, wall = _steady("sph_bump_subcritical", dx, duration, T, None, extra)
     ref = bump_steady(xs, q, outlet, G, regime="subcritical", **BUMP)
     away = (xs > 4 * m.h) & (xs < BUMP["x_end"] - 4 * m.h)
     err = (h - ref)[away] / ref[away]
+    tp, e1 = m.probe["t"], m.probe["eta_1m"]
+    late = tp >= duration - T
     return {"case": "bump_from_rest", "q": q, "outlet": outlet, "dx": m.dx,
-            "head_margin_m": bump_head_margin(q, outlet), "seiche_period_s": T, "duration": duration,
-            "sound_speed": m.c0, "max_rel_depth_error": float(np.max(np.abs(err))),
+            "head_margin_m": bump_head_margin(q, outlet), "seiche_period_s": T, "ramp_s": ramp,
+            "duration": duration, "sound_speed": m.c0, "max_rel_depth_error": float(np.max(np.abs(err))),
             "mean_rel_depth_error": float(np.mean(err)),
             "x_of_max_error": float(xs[away][np.argmax(np.abs(err))]),
             "crest_rel_depth_error": float(np.interp(BUMP["center"], xs[away], err)),
+            "eta_1m_range_averaged": float(np.ptp(e1[late])),
             "q_mean_over_q": float(np.mean(qm[away]) / q), "ledger_defect": led["defect"],
             "wall_s": wall, "steps": m.steps}
 
 
-def bump_pairs(dx=0.025, pairs=BUMP_PAIRS):
-    """``bump_from_rest`` at each pair: {max_rel_depth_error_q<q>_h<outlet>: ...} and the runs."""
-    out = {"runs": []}
-    for q, outlet in pairs:
-        r = bump_from_rest(q, outlet, dx)
-        out["runs"].append(r)
+def _bump_job(args):
+    q, outlet, dx = args
+    return bump_from_rest(q, outlet, dx)
+
+
+def bump_pairs(dx=0.025, pairs=BUMP_PAIRS, workers=2):
+    """``bump_from_rest`` at each pair, ``workers`` at a time (one process and thread each)."""
+    import concurrent.futures as cf
+    import multiprocessing as mp
+    import os
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+        runs = list(pool.map(_bump_job, [(q, o, dx) for q, o in pairs]))
+    out = {"runs": runs}
+    for (q, outlet), r in zip(pairs, runs):
         out[f"max_rel_depth_error_q{round(100 * q)}_h{round(100 * outlet)}"] = r["max_rel_depth_error"]
+        print(json.dumps(r, default=float), flush=True)
     return out
 
 

@@ -101,6 +101,7 @@ CONTRACT_KEYS = (
     # what a far-field wave side adds (the mean-flux control, the start-up ramp, its still level)
     + [f"farfield.{s}.{k}" for s in ("left", "right") for k in ("zero_mean_flux", "ramp", "level")]
     + [f"nearfield.{s}.ramp" for s in ("left", "right")]
+    + [f"farfield.{s}.ramp" for s in ("left", "right")]
     + ["output.time_origin"]
 )
 KNOWN = set(CONTRACT_KEYS)
