@@ -473,6 +473,27 @@ def test_export_vtk_writes_a_series_that_reads_back(tmp_path, capsys):
     assert_clean_error(capsys.readouterr(), "no nearfield.nc")
 
 
+def test_the_flagships_particles_export_as_a_vtk_series_that_reads_back(tmp_path):
+    # Given the first 10 ms of the flagship (coupled; about 5,000 particles, 3 snapshots)
+    meshio = pytest.importorskip("meshio")
+    import netCDF4
+    out = tmp_path / "flagship"
+    assert main(["run", "flagship_solitary_breaking", "--out", str(out), "--no-progress",
+                 "--set", "duration=0.01", "--set", "output.every=0.005"]) == 0
+    # When its particles are exported
+    assert main(["export", str(out), "--vtk"]) == 0
+    # Then every snapshot's .vtu reads back with all its particles, kinds and velocities
+    files = sorted((out / "vtk").glob("particles_*.vtu"))
+    with netCDF4.Dataset(out / "nearfield.nc") as ds:
+        assert len(files) == ds.dimensions["time"].size == 3
+        for k, f in enumerate(files):
+            m = meshio.read(f)
+            keep = np.isfinite(ds["px"][k])
+            assert m.points.shape[0] == int(keep.sum()) > 4_000
+            np.testing.assert_allclose(m.point_data["velocity"][:, 0], ds["pu"][k][keep])
+            assert set(np.unique(m.point_data["kind"])) == {0, 1, 2}
+
+
 @pytest.mark.parametrize("scene, sets, fragments", [
     ("bar_beji_battjes", ["farfield.left.wave.period=1e-12"],
      ("farfield.left.wave.period = 1e-12", "under 4 cells", "period >=")),
