@@ -434,7 +434,8 @@ CASES = [
           for a in (1, 3) for ppd in (20, 30)
           for f, bound, src, tol, tsrc in (
               ("crest_error_kernel", 0.03, "crest 3 m into SPH within 3 % of the far field alone's "
-               "(kernel-sum surface)", 0.005, "SPH, non-breaking: half a point"),
+               "(kernel-sum surface, the gauge zeroed on the still water)", 0.005,
+               "SPH, non-breaking: half a point"),
               ("crest_error_volume", 0.03, "the same from the particles' volume", 0.005,
                "SPH, non-breaking: half a point"),
               ("reflected", 0.03, "<= 3 % of the incident amplitude", 0.003,
@@ -444,7 +445,7 @@ CASES = [
          _analysis("cases.analyses.coupled:solitary_cases", tuple(
              f"{f}_a{a}_{ppd}ppd" for a in (1, 3) for ppd in (20, 30)
              for f in ("crest_error_kernel", "crest_error_volume", "reflected", "defect_over_throughput"))),
-         runs_scene=False, cost="about 25 minutes on one core"),
+         runs_scene=False, cost="about 35 minutes on 2 cores"),
     Case("coupled_solitary", "full", "a solitary wave a/h = 0.1 through the interface: reflection "
          "and interface depth agreement", "coupled_solitary",
          [Figure("reflected_raw", Reference("max", 0.03, source="<= 3 % of the incident amplitude "

@@ -127,7 +127,8 @@ def solitary_into_sph(a_over_h=0.1, ppd=20, depth=0.15, x_gauge=3.0, extra=()):
     its end), both models at dx = depth / ppd, the wave a_over_h * depth with its crest 3.5 m
     before the interface. The reference is the far field alone on [-6, x_gauge + 9] m. Figures:
     the crest's height at x_gauge (the highest SPH surface there, kernel sum and the particles'
-    volume) against the reference's; the reflected amplitude at x = -1.5 m once the incident wave
+    volume, each zeroed on its own reading of the still water in the first second) against the
+    reference's; the reflected amplitude at x = -1.5 m once the incident wave
     has passed (the coupled surface less the reference's, largest after the reference's surface
     there has fallen below 1 % of a) over a; the coupled ledger's defect over the interface
     throughput. Ends three solitary half-widths after the crest passes x_gauge.
@@ -162,8 +163,15 @@ def solitary_into_sph(a_over_h=0.1, ppd=20, depth=0.15, x_gauge=3.0, extra=()):
     passed = (t > r[np.argmax(r[:, 1]), 0]) & (ref_far < 0.01 * a)
     reflected = float(np.max(np.abs(rec[passed, 1] - ref_far[passed]))) / a
     crest_ref = float(np.max(r[:, 2]))
+    # the SPH gauge zeroed as a flume's is: its reading of the still water before the wave
+    # arrives (the first second), which the lattice and the surface rule offset by part of a dx
+    still = t < 1.0
+    zero_k, zero_v = float(np.mean(rec[still, 2])), float(np.mean(rec[still, 3]))
+    rec[:, 2] -= zero_k
+    rec[:, 3] -= zero_v
     led = ledger(m.diag0, d)
     out = {"a_over_h": a_over_h, "ppd": ppd, "dx": dx, "t_end": t_end,
+           "gauge_zero_kernel": zero_k, "gauge_zero_volume": zero_v,
            "crest_ref": crest_ref, "crest_kernel": float(np.max(rec[:, 2])),
            "crest_volume": float(np.max(rec[:, 3])),
            "crest_error_kernel": float(np.max(rec[:, 2])) / crest_ref - 1.0,
@@ -179,11 +187,21 @@ def solitary_into_sph(a_over_h=0.1, ppd=20, depth=0.15, x_gauge=3.0, extra=()):
     return out
 
 
-def solitary_cases(cases=SOLITARY_CASES):
-    """``solitary_into_sph`` at each (a/h, particles per depth): {figure_a<10 a/h>_<ppd>ppd: value}."""
+def _solitary_job(args):
+    return solitary_into_sph(*args)
+
+
+def solitary_cases(cases=SOLITARY_CASES, workers=2):
+    """``solitary_into_sph`` at each (a/h, particles per depth), ``workers`` at a time (one process
+    and thread each): {figure_a<10 a/h>_<ppd>ppd: value}."""
+    import concurrent.futures as cf
+    import multiprocessing as mp
+    import os
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+        runs = list(pool.map(_solitary_job, cases))
     out = {}
-    for a_over_h, ppd in cases:
-        r = solitary_into_sph(a_over_h, ppd)
+    for (a_over_h, ppd), r in zip(cases, runs):
         tag = f"a{round(10 * a_over_h)}_{ppd}ppd"
         for f in ("crest_error_kernel", "crest_error_volume", "reflected", "defect_over_throughput"):
             out[f"{f}_{tag}"] = r[f]
