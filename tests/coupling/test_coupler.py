@@ -82,7 +82,7 @@ def test_coupled_run_through_the_run_loop(tmp_path):
     from cases.runloop import resume_run, run_scene
     from cases.scene import validate
     import xarray as xr
-    raw = {"duration": 20.0, "initial": {"level": 0.0},
+    raw = {"duration": 20.0, "initial": {"level": H0},
            "farfield": {"x": [0.0, 200.0], "cells": 400, "left": {"type": "open"},
                         "right": {"type": "open"}},
            "output": {"every": 2.0, "gauges": [50.0, 150.0]}}

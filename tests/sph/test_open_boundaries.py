@@ -28,6 +28,13 @@ def channel(left, right, depth=0.2, u=0.5, dx=0.04, length=1.2):
                    left=left, right=right)
 
 
+def _params(*lead):
+    """A side's parameter vector (the far field's layout, ``OB.N_PARAMS``) starting with ``lead``."""
+    p = np.zeros(OB.N_PARAMS)
+    p[:len(lead)] = lead
+    return p
+
+
 def run_to(m, t_end):
     while m.time < t_end - 1e-12:
         m.step(min(m.max_dt(), t_end - m.time))
@@ -42,7 +49,7 @@ def test_subcritical_inflow_follows_the_talks_table(side):
     h_i, u_i = 0.5, -side * 0.4
     q = -side * 0.25
     hb, ub, reg = OB.boundary_state(OB.DISCHARGE, OB.RIEMANN, side, h_i, u_i, 0.0,
-                                    np.array([q, math.nan, 0, 0, 0, 0, 0, 0.0]), 0.0, G)
+                                    _params(q, math.nan), 0.0, G)
     assert reg == OB.SUBCRITICAL_INFLOW
     assert hb * ub == pytest.approx(q, rel=1e-12)
     w_i, _ = OB.invariants(h_i, side * u_i, G)
@@ -56,20 +63,20 @@ def test_subcritical_inflow_follows_the_talks_table(side):
 def test_subcritical_outflow_level_and_supercritical_regimes(side):
     # Given a level side with outflow: depth imposed, u from the outgoing invariant
     hb, ub, reg = OB.boundary_state(OB.LEVEL, OB.RIEMANN, side, 0.55, side * 0.5, 0.0,
-                                    np.array([0.5, 0, 0, 0, 0, 0, 0, 0.0]), 0.0, G)
+                                    _params(0.5), 0.0, G)
     assert reg == OB.SUBCRITICAL_OUTFLOW and hb == 0.5
     assert side * ub == pytest.approx(0.5 + 2 * math.sqrt(G) * (math.sqrt(0.55) - math.sqrt(0.5)))
     # supercritical outflow takes both from inside; supercritical inflow imposes both (discharge + level)
-    assert OB.boundary_state(OB.LEVEL, OB.RIEMANN, side, 0.1, side * 2.0, 0.0, np.zeros(8), 0.0, G) \
+    assert OB.boundary_state(OB.LEVEL, OB.RIEMANN, side, 0.1, side * 2.0, 0.0, _params(), 0.0, G) \
         == (0.1, side * 2.0, OB.SUPERCRITICAL_OUTFLOW)
     hb, ub, reg = OB.boundary_state(OB.DISCHARGE, OB.RIEMANN, side, 0.1, -side * 2.0, 0.0,
-                                    np.array([-side * 0.3, 0.1, 0, 0, 0, 0, 0, 0.0]), 0.0, G)
+                                    _params(-side * 0.3, 0.1), 0.0, G)
     assert reg == OB.SUPERCRITICAL_INFLOW and hb == pytest.approx(0.1) and ub == pytest.approx(-side * 3.0)
 
 
 def test_open_side_at_rest_keeps_the_still_state_and_imposed_method_differs():
     # Given an open side whose inside equals the still state; Then the boundary state is that state
-    p = np.array([0.3, 0.0, 0, 0, 0, 0, 0, 0.0])
+    p = _params(0.3, 0.0)
     hb, ub, _ = OB.boundary_state(OB.OPEN, OB.RIEMANN, 1.0, 0.3, 0.0, 0.0, p, 0.0, G)
     assert hb == pytest.approx(0.3) and ub == pytest.approx(0.0, abs=1e-14)
     # and a raised inside level (a wave leaving) gives outflow velocity, where the imposed

@@ -14,6 +14,13 @@ import pytest
 from waves1d import kernels as K
 from waves1d import riemann as R
 
+
+def _params(*lead):
+    """A side's parameter vector (``K.N_PARAMS``, the kernels' layout) starting with ``lead``."""
+    p = np.zeros(K.N_PARAMS)
+    p[:len(lead)] = lead
+    return p
+
 G = 9.81
 EPS = np.finfo(float).eps
 FLUX_CODES = sorted(set(R.FLUXES.values()))  # 0 hll, 1 central-upwind, 2 rusanov
@@ -270,9 +277,9 @@ def test_boundary_states_keep_the_outgoing_invariant(side):
     h_i, u_i = 1.0, side * 0.4
     w_out = side * u_i + 2.0 * math.sqrt(G * h_i)
     cases = {
-        K.OPEN: np.array([1.2, 0.0, 0, 0, 0, 0, 0, 0]),
-        K.DISCHARGE: np.array([side * 0.3, np.nan, 0, 0, 0, 0, 0, 0]),
-        K.LEVEL: np.array([0.9, 0, 0, 0, 0, 0, 0, 0]),
+        K.OPEN: _params(1.2, 0.0),
+        K.DISCHARGE: _params(side * 0.3, np.nan),
+        K.LEVEL: _params(0.9),
     }
     for kind, params in cases.items():
         # When the boundary state is built
@@ -293,7 +300,7 @@ def test_boundary_states_keep_the_outgoing_invariant(side):
 @pytest.mark.parametrize("side", [-1.0, 1.0])
 def test_supercritical_outflow_takes_everything_from_inside(side):
     # Given a supercritical outflow (u_n = 10 m/s, c = 1.7 m/s) at a level boundary
-    params = np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
+    params = _params(1.0)
     hb, ub, reg = K.boundary_state(K.LEVEL, side, 0.3, side * 10.0, 0.0, params, 0.0, G)
     # Then the level is not imposed: the boundary state is the inside state
     assert reg == R.SUPERCRITICAL_OUTFLOW
