@@ -192,6 +192,10 @@ def _analysis(fn_path, keys, **kw):
     return evaluate
 
 
+# the cases of cases.analyses.sph_open.BUMP_PAIRS and cases.analyses.coupled.SOLITARY_CASES (kept
+# here too: this module is read without importing the analyses, which import the models)
+BUMP_PAIRS = ((0.25, 0.5), (0.2, 0.45), (0.15, 0.5))
+SOLITARY_TAGS = ((1, 20), (1, 30), (3, 20), (3, 30))  # (10 a/h, particles per depth)
 ENSEMBLE_SPACINGS = (0.01, 0.00750469043152, 0.005)  # 7.5 mm: 4 m / 533 columns
 ENSEMBLE_MEMBERS = 8
 
@@ -407,10 +411,9 @@ CASES = [
                  Reference("max", 0.03, source=f"analytic shallow-water steady state, q = {q}, outlet "
                            f"{o} m, away from the buffers"), rtol=0.0, atol=0.003,
                  tolerance_source="SPH steady flow: 0.3 points")
-          for q, o in ((0.25, 0.5), (0.2, 0.45), (0.15, 0.5))],
+          for q, o in BUMP_PAIRS],
          _analysis("cases.analyses.sph_open:bump_pairs", tuple(
-             f"max_rel_depth_error_q{round(100 * q)}_h{round(100 * o)}"
-             for q, o in ((0.25, 0.5), (0.2, 0.45), (0.15, 0.5)))),
+             f"max_rel_depth_error_q{round(100 * q)}_h{round(100 * o)}" for q, o in BUMP_PAIRS)),
          runs_scene=False, cost="about 40 minutes on 2 cores"),
     Case("sph_bump_shock", "full", "SPH bump with a stationary hydraulic jump (q = 0.18, outlet "
          "0.33 m, dx = 2 cm, 40 s): the jump's position", "sph_bump_shock",
@@ -431,7 +434,7 @@ CASES = [
          "coupled_solitary",
          [Figure(f"{f}_a{a}_{ppd}ppd", Reference("max", bound, source=src), rtol=0.0, atol=tol,
                  tolerance_source=tsrc)
-          for a in (1, 3) for ppd in (20, 30)
+          for a, ppd in SOLITARY_TAGS
           for f, bound, src, tol, tsrc in (
               ("crest_error_kernel", 0.03, "crest 3 m into SPH within 3 % of the far field alone's "
                "(kernel-sum surface, the gauge zeroed on the still water)", 0.005,
@@ -443,7 +446,7 @@ CASES = [
               ("defect_over_throughput", 0.005, "coupled ledger within 0.5 % of the interface "
                "throughput", 0.001, "SPH: 0.1 points"))],
          _analysis("cases.analyses.coupled:solitary_cases", tuple(
-             f"{f}_a{a}_{ppd}ppd" for a in (1, 3) for ppd in (20, 30)
+             f"{f}_a{a}_{ppd}ppd" for a, ppd in SOLITARY_TAGS
              for f in ("crest_error_kernel", "crest_error_volume", "reflected", "defect_over_throughput"))),
          runs_scene=False, cost="about 35 minutes on 2 cores"),
     Case("coupled_solitary", "full", "a solitary wave a/h = 0.1 through the interface: reflection "

@@ -465,7 +465,8 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
         try:
             write_summary(out / "summary.json", summary)
         except OSError as e:
-            summary["reason"] = f"{summary['reason']}; summary.json: only the status could be written ({e.strerror or e})"
+            summary["reason"] = (f"{summary['reason']}; summary.json: only the status could be written "
+                                 f"({e.strerror or e})")
             write_summary_in_place(out / "summary.json", summary)
     return summary
 

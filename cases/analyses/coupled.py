@@ -187,19 +187,11 @@ def solitary_into_sph(a_over_h=0.1, ppd=20, depth=0.15, x_gauge=3.0, extra=()):
     return out
 
 
-def _solitary_job(args):
-    return solitary_into_sph(*args)
-
-
 def solitary_cases(cases=SOLITARY_CASES, workers=2):
     """``solitary_into_sph`` at each (a/h, particles per depth), ``workers`` at a time (one process
     and thread each): {figure_a<10 a/h>_<ppd>ppd: value}."""
-    import concurrent.futures as cf
-    import multiprocessing as mp
-    import os
-    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-        runs = list(pool.map(_solitary_job, cases))
+    from . import run_parallel
+    runs = run_parallel(solitary_into_sph, cases, workers)
     out = {}
     for (a_over_h, ppd), r in zip(cases, runs):
         tag = f"a{round(10 * a_over_h)}_{ppd}ppd"

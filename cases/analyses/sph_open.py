@@ -241,19 +241,10 @@ def bump_from_rest(q=0.25, outlet=0.5, dx=0.025):
             "wall_s": wall, "steps": m.steps}
 
 
-def _bump_job(args):
-    q, outlet, dx = args
-    return bump_from_rest(q, outlet, dx)
-
-
 def bump_pairs(dx=0.025, pairs=BUMP_PAIRS, workers=2):
     """``bump_from_rest`` at each pair, ``workers`` at a time (one process and thread each)."""
-    import concurrent.futures as cf
-    import multiprocessing as mp
-    import os
-    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-        runs = list(pool.map(_bump_job, [(q, o, dx) for q, o in pairs]))
+    from . import run_parallel
+    runs = run_parallel(bump_from_rest, [(q, o, dx) for q, o in pairs], workers)
     out = {"runs": runs}
     for (q, outlet), r in zip(pairs, runs):
         out[f"max_rel_depth_error_q{round(100 * q)}_h{round(100 * outlet)}"] = r["max_rel_depth_error"]

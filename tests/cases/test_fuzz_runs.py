@@ -100,19 +100,22 @@ def m_scale(draw, raw, info):
     new = value * factor
     if isinstance(value, int):
         new = max(1, int(round(new)))
-    obj = raw
-    for k in path[:-1]:
-        obj = obj[k]
-    obj[path[-1]] = new
+    get(raw, path[:-1])[path[-1]] = new
     return f"scale {path} x {factor}"
+
+
+def _model_table(draw, raw):
+    """(name, table) of one of the scene's models, or (name, None) when it has none that is a table."""
+    model = draw(st.sampled_from([m for m in ("farfield", "nearfield") if isinstance(raw.get(m), dict)]
+                                 or ["farfield"]))
+    t = raw.get(model)
+    return model, (t if isinstance(t, dict) else None)
 
 
 def m_choice(draw, raw, info):
     """A numerical option of either model set to one of its allowed values (None: removed)."""
-    model = draw(st.sampled_from([m for m in ("farfield", "nearfield") if isinstance(raw.get(m), dict)]
-                                 or ["farfield"]))
-    t = raw.get(model)
-    if not isinstance(t, dict):
+    model, t = _model_table(draw, raw)
+    if t is None:
         return None
     choices = FAR_CHOICES if model == "farfield" else NEAR_CHOICES
     key = draw(st.sampled_from(sorted(choices)))
@@ -126,10 +129,8 @@ def m_choice(draw, raw, info):
 
 def m_side(draw, raw, info):
     """A side's type among the allowed ones, or an open or coupled side's option."""
-    model = draw(st.sampled_from([m for m in ("farfield", "nearfield") if isinstance(raw.get(m), dict)]
-                                 or ["farfield"]))
-    t = raw.get(model)
-    if not isinstance(t, dict):
+    model, t = _model_table(draw, raw)
+    if t is None:
         return None
     side = draw(st.sampled_from(["left", "right"]))
     cur = t.get(side)

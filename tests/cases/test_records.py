@@ -89,3 +89,13 @@ def test_the_fast_tier_holds_the_readme_main_job():
     assert flag and flag[0].overrides == []
     with pytest.raises(R.ValidationError, match="--tier"):
         R.select("medium")
+
+
+def test_the_record_cases_name_the_analyses_own_cases():
+    # The records module keeps the bump pairs and solitary cases without importing the analyses
+    # (which import the models); they must be the analyses' own
+    from cases import records
+    from cases.analyses.coupled import SOLITARY_CASES
+    from cases.analyses.sph_open import BUMP_PAIRS
+    assert records.BUMP_PAIRS == BUMP_PAIRS
+    assert records.SOLITARY_TAGS == tuple((round(10 * a), ppd) for a, ppd in SOLITARY_CASES)

@@ -23,15 +23,20 @@ def _full(*a, **k):
     raise OSError(errno.ENOSPC, "No space left on device")
 
 
-def test_a_full_disk_at_a_snapshot_keeps_the_earlier_snapshots(tmp_path, monkeypatch):
-    # Given a run whose fourth snapshot finds the disk full
+def _disk_full_at_snapshot(monkeypatch, records):
+    """The disk fills when a snapshot file holds ``records`` records."""
     real = W.SeriesWriter.append
 
     def append(self, ds):
-        if self.records == 3:
+        if self.records == records:
             _full()
         real(self, ds)
     monkeypatch.setattr(W.SeriesWriter, "append", append)
+
+
+def test_a_full_disk_at_a_snapshot_keeps_the_earlier_snapshots(tmp_path, monkeypatch):
+    # Given a run whose fourth snapshot finds the disk full
+    _disk_full_at_snapshot(monkeypatch, 3)
     out = tmp_path / "run"
     summary = run_scene(load_scene("dam_break_ritter", SCENE), out, progress=False)
     # Then it fails naming the disk and the last snapshot kept
@@ -63,13 +68,7 @@ def test_a_gauge_file_that_cannot_be_written_is_named_not_left_half_written(tmp_
 def test_a_summary_that_cannot_be_rewritten_still_says_how_the_run_ended(tmp_path, monkeypatch):
     # Given a run on a disk that fills up during its last snapshot: the summary's atomic
     # rewrite (a new file) fails, its in-place rewrite does not
-    real = W.SeriesWriter.append
-
-    def append(self, ds):
-        if self.records == 5:
-            _full()
-        real(self, ds)
-    monkeypatch.setattr(W.SeriesWriter, "append", append)
+    _disk_full_at_snapshot(monkeypatch, 5)
     calls = []
 
     def write_summary(path, summary):
