@@ -19,7 +19,7 @@ Near field (SPH): the optional arguments of the one pair loop
 laminar viscosity, ``eddy`` the mixing-length viscosity, ``delta`` / ``hydro_dg`` density diffusion,
 ``kgc_det_min`` kernel-gradient correction) are None when absent, and numba
 compiles one specialisation per None pattern. The copy strips the term's
-blocks from ``sph/kernels.py`` only; the model passes the same arguments to
+blocks from ``sph/kernels/pairs.py`` only; the model passes the same arguments to
 both. Scene: a dam break (a ``--dx`` column 0.5 m wide and 1 m high released
 in a 2 m tank, dx = 1 cm: 5,000 fluid particles), 40 warm-up steps so that
 the flow is moving (the artificial viscosity acts on approaching pairs only),
@@ -133,8 +133,8 @@ def time_in(path, kind, on, n, repeats):
     return json.loads(out.stdout.strip().splitlines()[-1])["seconds_per_step"]
 
 
-# term: (argument names in sph/kernels.py, keyword, expression when on)
-NEAR_FILES = ["sph/kernels.py"]
+# term: (argument names in sph/kernels/pairs.py, keyword, expression when on)
+NEAR_FILES = ["sph/kernels/pairs.py"]
 NEAR_ALL = {"viscosity": "ViscosityArtificial(0.05)",
             "density_diffusion": "DensityDiffusionFourtakas(0.1)",
             "kernel_gradient_correction": "KernelGradientCorrection()"}

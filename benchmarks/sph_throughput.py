@@ -103,9 +103,9 @@ def parts(m, repeats):
     dt = m.max_dt()
 
     def force(update):
-        K.force_and_update(P.S, P.kind, P.pid, m._cell_start, m._fluid_idx, m.n_fluid,
-                           m._wall_idx, m.n_wall, P.SW, P.kind_w, P.pid_w, m._stats,
-                           *m._grid(), m.h, m.mass, m.g, m.c0, dt, 2.0 * dt, False,
+        K.force_and_update(P.S, P.kind, P.pid, m.grid.cell_start, m.grid.fluid_idx, m.n_fluid,
+                           m.grid.wall_idx, m.n_wall, P.SW, P.kind_w, P.pid_w, m._stats,
+                           *m.grid.args(), m.h, m.mass, m.g, m.c0, dt, 2.0 * dt, False,
                            m._alpha, m._nu, m._delta, m._hydro_dg, m._kgc, update, m.wall_viscosity,
                            *m.contact_args(), m._beta_coef, m._renorm)
 
@@ -127,7 +127,7 @@ def parts(m, repeats):
 
 
 def model_bytes(m):
-    arrays = [m._cell_start, m._perm, m._cellw, m._fluid_idx, m._wall_idx, m._stats]
+    arrays = [m.grid.cell_start, m.grid.perm, m.grid.cellw, m.grid.fluid_idx, m.grid.wall_idx, m._stats]
     return m.particles.nbytes() + sum(a.nbytes for a in arrays)
 
 

@@ -387,7 +387,7 @@ class Coupler:
     def overhead(self):
         """Wall time of the coupling itself (s): the exchange in the substep loop and the near field's boundary sampling."""
         return {"exchange": self.exchange_seconds,
-                "sampling": float(getattr(self.near, "measure_seconds", 0.0)),
+                "sampling": float(getattr(getattr(self.near, "sides", None), "measure_seconds", 0.0)),
                 "near_steps": self.near.step_seconds,
                 "substeps_per_step": self.substeps / self.steps if self.steps else None}
 

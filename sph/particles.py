@@ -1,6 +1,6 @@
 """Particle storage: a struct of arrays with a fixed capacity, a kind per slot, and free lists.
 
-Layout (see ``kernels.py`` for the row names)::
+Layout (see ``layout.py`` for the row names)::
 
     S[NV_STATE, capacity]   the state, sorted by cell: x, z, u, w, rho, the level n-1
                             (u1, w1, rho1), the lagged dissipative terms (adx, adz, dd),

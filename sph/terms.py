@@ -264,61 +264,53 @@ class Wall:
 
 
 class OpenBoundary:
-    """An open side: a buffer zone of particles and the Riemann-invariant boundary state (issue 5).
+    """An open side: a buffer zone of particles outside the region and its boundary state.
 
-    ``kind``: "open" (the still state at t = 0 enters: waves leave),
-    "discharge" (``q`` m^2/s towards +x; ``level`` m for supercritical inflow),
-    "level" (``level`` m), "wave" (``wave`` = {"kind": "solitary", "amplitude",
-    "crest"} or {"kind": "sine" or "cnoidal", "amplitude", "period", "ramp"
-    (s, optional)}: the far field's waves, ``waves1d.terms.Wave``); "external": the coupled side, whose entering
-    invariant (and outside state for supercritical inflow) a coupler sets
-    through ``WCSPH2D.set_external`` before every step. ``method``: "riemann" (the founding talk's
-    table, ``openbc.boundary_state``) or "imposed" (fixed velocity at a
-    discharge/wave side, fixed depth at a level/open side, the rest extrapolated:
-    the talk's first attempt, for comparison). ``filter_time`` (s): the
-    measured inside state is relaxed over this time (exponential average; 0:
-    none); default 2h / sqrt(g H), the time a long wave crosses one kernel
-    support, which smooths the particle noise of the measured depth and leaves
-    waves longer than a few kernel supports untouched. ``mass_time`` (s,
-    optional): integral action that makes the boundary-state flux the buffer
-    books follow what its particles carry, in subcritical flow: each volume dC
-    its bounded account writes off (booked, not carried) lowers the inward
-    velocity by dC / (h_b mass_time); the correction leaks away over 10
-    mass_time. None or 0: off. ``measure``: how the inside state is read,
-    "kernel" (default: the kernel-sum density, water where rho > 0.5 rho0, the
-    rule of the free-surface columns) or "volume" (the particles' own water,
-    ``kernels.volume_line``; see ``WCSPH2D.interface_state`` for what each
-    gives). ``measure_distance`` (m, optional): how far inside the region the
-    measuring line sits; default 5h at an external (coupled) side read by the
-    kernel sum, 2h (one kernel support) at the others. At 2h such a side read the fluid the
-    buffer itself disturbs: on ``coupled_regular_waves`` (a = 0.025 m, dx = 1
-    cm) the crests 0.1-0.5 m inside stood 10-17 % above the far field alone's
-    and the discharge 9-20 % above, the far side's crest at the interface 19 %
-    below (an antiphase reflection); at 5h, -7 to +5 % (0.05-0.5 m inside) and -1 to +2 %, the far
-    side -3 %; at 10h the crests -12 to +2 %. Read by volume, the solitary
-    wave of ``coupled_solitary`` reflects 2.2 % at 2h and 3.1 % at 5h.
-    ``surface_offset``: the buffer's pressure surface stands delta below its
-    depth, delta the kernel-sum surface less the pressure surface the fluid
-    shows on the measuring line (``WCSPH2D._set_buffers``): "follow" relaxes
-    delta with the measurement, "hold" keeps the value it has at t = 0 (after
-    ``WCSPH2D.settle``, through which it follows); None (default): "follow",
-    unless a ``coupling.Coupler`` with ``profile = "dispersive"`` drives the
-    side, which then holds. Followed under waves, delta swings with the phase:
-    under a crest the line's fluid shows its non-hydrostatic pressure deficit,
-    which, taken off the depth-uniform buffer's hydrostatic pressure, stands
-    in for the deficit that buffer lacks (the flagship's runup R/d 0.512
-    followed, 0.588 held, the full SPH 0.508); the dispersive profile carries
-    that pressure itself, so following it counts it twice, and its mean
-    drifts: nothing holds it, since the buffer's pressure it lowers is what
-    the line's fluid reads next (Hansen & Svendsen's coupled side, dispersive:
-    from -0.15 to +2.4 mm, time mean over t = 37-70 s; the flagship
-    dispersive and held: R/d 0.524). Under the depth-uniform buffer the mean
-    drifted on ``coupled_regular_waves`` (-0.01 to +2.4 mm over t = 9-13.5 s;
-    held: reflection 2.5 % instead of 2.9 %, the SPH amplitude -7 / -11 % of
-    the far field alone's at 0.5 / 1.5 m instead of -8 / -15 %) and not on
-    Hansen & Svendsen (within 0.2 mm); the solitary wave of
-    ``coupled_solitary`` reflects 1.7 % held, 2.5 % followed (still-water
-    noise subtracted; ``benchmarks/coupled_validation.py --surface-offset``).
+    The system itself is ``buffers.OpenSides``; this holds a side's settings.
+
+    kind
+        "open": the still state at t = 0 enters, waves leave; "discharge": ``q``
+        (m^2/s towards +x), ``level`` (m) for supercritical inflow, ``ramp`` (s):
+        q (1 - cos(pi t / ramp)) / 2 while t < ramp; "level": ``level`` (m);
+        "wave": ``wave`` = {"kind": "solitary", "amplitude", "crest"} or
+        {"kind": "sine" or "cnoidal", "amplitude", "period", "ramp" (s)}, the
+        far field's waves (``waves1d.terms.Wave``); "external": the coupled side,
+        whose entering invariant (and outside state in supercritical inflow) a
+        coupler sets through ``WCSPH2D.set_external`` before every step.
+    method
+        "riemann" (default): the founding talk's table (``openbc.boundary_state``);
+        "imposed": the velocity fixed at a discharge or wave side, the depth at
+        a level or open side, the rest extrapolated (the talk's first method,
+        kept for comparison).
+    filter_time
+        s; the measured inside state is relaxed over this time (exponential
+        average; 0: none). Default 2h / sqrt(g H), the time a long wave takes
+        to cross one kernel support: it smooths the particle noise of the
+        measured depth and leaves waves longer than a few supports untouched.
+    mass_time
+        s, optional: integral action that makes the flux the buffer books follow
+        what its particles carry in subcritical flow (each volume dC its bounded
+        account writes off lowers the inward velocity by dC / (h_b mass_time);
+        the correction leaks away over 10 mass_time). None or 0: off.
+    measure
+        How the inside state is read: "kernel" (default: the kernel-sum density,
+        water where rho > 0.5 rho0, the rule of the free-surface columns) or
+        "volume" (the particles' own water, ``kernels.volume_line``). See
+        ``WCSPH2D.interface_state``.
+    measure_distance
+        m, optional: how far inside the region the measuring line sits. Default
+        5h at an external (coupled) side read by the kernel sum, 2h (one kernel
+        support) elsewhere: at 2h a coupled side reads the fluid its own buffer
+        disturbs (``benchmarks/coupled_validation.py regular`` shows both).
+    surface_offset
+        The buffer's pressure surface stands delta below its depth, delta being
+        the kernel-sum surface less the pressure surface the fluid shows on the
+        measuring line (``buffers.OpenSides.set_buffers``). "follow" relaxes
+        delta with the measurement; "hold" keeps its value of t = 0 (after
+        ``WCSPH2D.settle``, through which it follows); None (default): "follow",
+        unless a ``coupling.Coupler`` with ``profile = "dispersive"`` drives the
+        side, which then holds it: that profile carries the non-hydrostatic
+        pressure under a crest itself, which a followed delta would count twice.
     """
 
     name = "open"

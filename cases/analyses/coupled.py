@@ -210,7 +210,7 @@ def regular(window=(9.0, 13.5), extra=()):
     wave = sc.farfield.left.wave
     omega = 2 * math.pi / wave["period"]
     h0 = 0.15
-    m, c, wall = _run(sc, window[1], lambda mm: (mm.time, *mm.eta_at(xs), mm.near._dsurf[0]))
+    m, c, wall = _run(sc, window[1], lambda mm: (mm.time, *mm.eta_at(xs), mm.near.sides.dsurf[0]))
     ref_sc = load_scene("coupled_regular_waves", overrides=[
         ("farfield.x", [-8.0, 11.0]), ("farfield.right", {"type": "open"}), ("nearfield", UNSET),
         ("bed.points", [[-8.0, -h0], [11.0, -h0]])])
@@ -222,7 +222,7 @@ def regular(window=(9.0, 13.5), extra=()):
     print(f"coupled_regular_waves (kh = 0.5, a = {wave['amplitude']:g} m, SPH dx = {m.near.dx:g} m, "
           f"{wall:.0f} s):")
     sel = (c[:, 0] >= window[0]) & (c[:, 0] <= window[1])
-    held = "held" if m.near._dsurf_hold[0] else "followed"
+    held = "held" if m.near.sides.dsurf_hold[0] else "followed"
     print(f"  the coupled side's surface offset (surface_offset "
           f"{sc.nearfield['left'].get('surface_offset', 'auto')!r}: {held}): {1e3 * c[0, -1]:+.2f} mm at "
           f"the first step, mean {1e3 * np.mean(c[sel, -1]):+.2f} mm over t = {window[0]:g}-{window[1]:g} s")

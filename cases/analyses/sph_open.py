@@ -173,7 +173,7 @@ def bump_subcritical(dx=0.025, duration=30.0, steady_start=1.0, t_avg=5.0, alpha
             "q_max_dev_from_mean": float(np.max(np.abs(q[away] / np.mean(q[away]) - 1))),
             "seiche_eta_1m_range_avg_window": float(np.ptp(e1[late])),
             "seiche_eta_1m_range_after_5s": float(np.ptp(e1[tp >= 5.0])),
-            "dsurf": [float(v) for v in m._dsurf],
+            "dsurf": [float(v) for v in m.sides.dsurf],
             "ledger": led, "wall_s": wall, "steps": m.steps}
 
 
@@ -292,9 +292,9 @@ def bump_shock(dx=0.02, duration=40.0, save=False):
             "depth_rel_error_upstream_mean": _mean_rel(h, ref, (xs > 0.5) & (xs < 3.0)),
             "depth_rel_error_downstream_mean": _mean_rel(h, ref, (xs > 7.5) & (xs < 9.5)),
             "eta_outlet_line": float(np.interp(10.0 - 2 * m.h, xs, eta)),
-            "dsurf": [float(v) for v in m._dsurf], "h_measured": [float(v) for v in m._hi],
-            "u_measured": [float(v) for v in m._ui], "h_b": [float(v) for v in m._hb],
-            "u_b": [float(v) for v in m._ub],
+            "dsurf": [float(v) for v in m.sides.dsurf], "h_measured": [float(v) for v in m.sides.hi],
+            "u_measured": [float(v) for v in m.sides.ui], "h_b": [float(v) for v in m.sides.hb],
+            "u_b": [float(v) for v in m.sides.ub],
             "ledger": led, "wall_s": wall, "steps": m.steps}
 
 

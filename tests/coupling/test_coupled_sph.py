@@ -42,7 +42,7 @@ def test_the_coupled_sides_surface_offset_is_held_with_the_dispersive_profile_un
         for mode in ("auto", "follow", "hold"):
             m = build(small([("nearfield.left.profile", profile),
                              ("nearfield.left.surface_offset", mode)]))
-            held[profile, mode] = bool(m.near._dsurf_hold[0])
+            held[profile, mode] = bool(m.near.sides.dsurf_hold[0])
     # Then "auto" holds it under the profile that carries the non-hydrostatic pressure and
     # follows it under the depth-uniform, hydrostatic buffer; a set value is kept either way
     assert held == {("uniform", "auto"): False, ("uniform", "follow"): False, ("uniform", "hold"): True,
@@ -84,12 +84,12 @@ def test_coupled_scene_errors_name_the_key(over, fragment):
 def test_measuring_lines_default_to_5h_inside_a_coupled_side_and_2h_inside_an_open_one():
     m = build(small([("nearfield.left", {"type": "farfield"})]))  # read by the kernel sum
     nb = m.near
-    assert nb._ob_xm[0] == pytest.approx(nb.x_start + 5.0 * nb.h)
-    assert nb._ob_xm[1] == pytest.approx(nb.x_end - 2.0 * nb.h)
+    assert nb.sides.xm[0] == pytest.approx(nb.x_start + 5.0 * nb.h)
+    assert nb.sides.xm[1] == pytest.approx(nb.x_end - 2.0 * nb.h)
     nb = build(small([("nearfield.left", {"type": "farfield", "measure": "volume"})])).near  # by volume: 2h
-    assert nb._ob_xm[0] == pytest.approx(nb.x_start + 2.0 * nb.h)
+    assert nb.sides.xm[0] == pytest.approx(nb.x_start + 2.0 * nb.h)
     m = build(small([("nearfield.left", {"type": "farfield", "measure_distance": 0.03})]))
-    assert m.near._ob_xm[0] == pytest.approx(m.near.x_start + 0.03)
+    assert m.near.sides.xm[0] == pytest.approx(m.near.x_start + 0.03)
 
 
 def test_farfield_side_without_a_far_field_is_an_error():

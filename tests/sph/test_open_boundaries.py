@@ -16,7 +16,7 @@ from sph import (DensityDiffusionFourtakas, KernelGradientCorrection, OpenBounda
                  ViscosityArtificial, WCSPH2D)
 from sph import kernels as K
 from sph import openbc as OB
-from sph.model import lattice_volume_scale
+from sph.buffers import lattice_volume_scale
 
 G = 9.81
 
@@ -112,13 +112,13 @@ def test_uniform_channel_creates_and_deletes_and_the_ledger_closes_exactly():
     # the regimes are reported
     assert m.regimes() == {"left": {"subcritical inflow": m.steps}, "right": {"subcritical outflow": m.steps}}
     # buffer particles carry u_b and the hydrostatic pressure of the boundary depth, offset by
-    # the few mm the fluid's own kernel surface sits above its pressure surface (model._set_buffers)
+    # the few mm the fluid's own kernel surface sits above its pressure surface (buffers.OpenSides.set_buffers)
     S = P.S
     n = P.n_used
     buf = np.flatnonzero((P.kind[:n] == K.BUFFER) & (S[K.X, :n] < 0))
-    assert np.allclose(S[K.U, buf], m._ub[0])
-    assert np.all(np.isfinite(m._dsurf)) and np.all(np.abs(m._dsurf) < 0.3 * m.dx)
-    p = np.maximum(m.rho0 * G * (m._hb[0] - m._dsurf[0] - S[K.Z, buf]), 0)
+    assert np.allclose(S[K.U, buf], m.sides.ub[0])
+    assert np.all(np.isfinite(m.sides.dsurf)) and np.all(np.abs(m.sides.dsurf) < 0.3 * m.dx)
+    p = np.maximum(m.rho0 * G * (m.sides.hb[0] - m.sides.dsurf[0] - S[K.Z, buf]), 0)
     assert np.allclose(S[K.P, buf], p, rtol=1e-9, atol=1e-6)
     # and the stream stays close to uniform
     c = m.columns(np.array([0.3, 0.6, 0.9]))
@@ -130,13 +130,13 @@ def test_boundary_measurement_follows_the_column_rule_and_reads_the_surface_offs
     m = channel(OpenBoundary("discharge", q=0.1), OpenBoundary("level", level=0.2))
     run_to(m, 0.3)
     P = m.particles
-    c = m.columns(m._ob_xm)
+    c = m.columns(m.sides.xm)
     # When the numba measurement reads both measuring lines unrelaxed (weight 1), on the full
     # line and on the line capped at twice the depth plus two kernel supports
-    for cap in (np.full(2, 10.0), 2.0 * np.maximum(m._hi, m._hb) + 4.0 * m.h):
+    for cap in (np.full(2, 10.0), 2.0 * np.maximum(m.sides.hi, m.sides.hb) + 4.0 * m.h):
         hi, ui, ds = np.zeros(2), np.zeros(2), np.full(2, np.nan)
-        K.open_measure(m._open_flags, m._ob_xm, m._ob_zbm, cap, m.z_ceiling, m.column_dz, P.S, P.kind,
-                       m._cell_start, *m._grid(), m.h, m.mass, m.rho0, m.g, m.x_start, m.x_end,
+        K.open_measure(m.sides.flags, m.sides.xm, m.sides.zbm, cap, m.z_ceiling, m.column_dz, P.S, P.kind,
+                       m.grid.cell_start, *m.grid.args(), m.h, m.mass, m.rho0, m.g, m.x_start, m.x_end,
                        np.ones(2), hi, ui, ds, True, np.zeros(2, dtype=np.bool_), np.ones(2), np.zeros(2))
         # Then it is exactly the rule of columns (rho > 0.5 rho0, velocity averaged over the water)
         assert np.array_equal(hi, c.depth) and np.array_equal(ui, c.u)
@@ -154,7 +154,7 @@ def test_a_held_surface_offset_follows_through_the_settle_and_then_stays():
         m = channel(OpenBoundary("open", surface_offset=mode), OpenBoundary("discharge", q=-0.05), u=0.0)
         # When each settles 0.2 s
         m.settle(0.2)
-        ms[mode] = (m, m._dsurf.copy())
+        ms[mode] = (m, m.sides.dsurf.copy())
     # Then through the settle the held offset followed the measurement as the other did, bit
     # for bit (the first measurement, taken whole, is not what it ends at)
     assert np.array_equal(ms["follow"][1], ms["hold"][1], equal_nan=True)
@@ -165,12 +165,12 @@ def test_a_held_surface_offset_follows_through_the_settle_and_then_stays():
     # Then the held offset is the settled one exactly and the buffer's pressure uses it, while
     # the followed one moved with the flow
     m, d_settled = ms["hold"]
-    assert m._dsurf[0] == d_settled[0]
-    assert ms["follow"][0]._dsurf[0] != ms["follow"][1][0]
+    assert m.sides.dsurf[0] == d_settled[0]
+    assert ms["follow"][0].sides.dsurf[0] != ms["follow"][1][0]
     P = m.particles
     n = P.n_used
     buf = np.flatnonzero((P.kind[:n] == K.BUFFER) & (P.S[K.X, :n] < 0))
-    p = np.maximum(m.rho0 * G * (m._hb[0] - d_settled[0] - P.S[K.Z, buf]), 0)
+    p = np.maximum(m.rho0 * G * (m.sides.hb[0] - d_settled[0] - P.S[K.Z, buf]), 0)
     assert np.allclose(P.S[K.P, buf], p, rtol=1e-9, atol=1e-6)
     # and a value that is neither is refused, naming what is allowed
     with pytest.raises(ValueError, match="surface_offset = 'fixed': allowed 'follow', 'hold'"):
@@ -218,11 +218,11 @@ def test_volume_measurement_reads_the_particles_water_and_its_mean_velocity():
     # coupled (external) side that measures by the particles' volume
     m = channel(OpenBoundary("external", measure="volume"), OpenBoundary("open"))
     P = m.particles
-    assert m._by_volume.tolist() == [True, False]
+    assert m.sides.by_volume.tolist() == [True, False]
     # When the volume line is read in the middle of the channel, from the bed up
     xc = 0.5 * (m.x_start + m.x_end) + 0.013
     scale = lattice_volume_scale(xc, m.x_start, m.dx, m.h)
-    hv, uv = K.volume_line(xc, -2.0 * m.h, 1.0, P.S, P.kind, m._cell_start, *m._grid()[:5], m.h,
+    hv, uv = K.volume_line(xc, -2.0 * m.h, 1.0, P.S, P.kind, m.grid.cell_start, *m.grid.args()[:5], m.h,
                            m.mass, m.rho0, scale)
     # Then the depth is the water the particles carry, dx^2 per particle: the lattice's 5
     # rows, 5 dx = 0.2 m, to round-off (the weak compression not counted)
@@ -368,7 +368,7 @@ def test_a_coupled_sides_buffer_is_wide_enough_that_the_fluid_keeps_its_velocity
             m.check()
             n = P.n_used
             first = (P.kind[:n] == K.FLUID) & (P.S[K.X, :n] < 2.0 * dx)
-            rec.append((m.time, m._ub[0], float(np.mean(P.S[K.U, :n][first])),
+            rec.append((m.time, m.sides.ub[0], float(np.mean(P.S[K.U, :n][first])),
                         float(m.eta_at(np.array([0.3]))[0])))
         r = np.array(rec)
         last = r[:, 0] >= 5.0 - 2.0 * period
@@ -410,9 +410,9 @@ def test_a_near_field_wave_side_generates_the_far_fields_cnoidal_wave_with_its_r
     m = build_nearfield(sc)
     far = Wave("cnoidal", 0.01, period=3.0, ramp=2.0).parameters(-1.0, 0.0, 0.0, 0.2, 0.0, G)
     # Then its parameters are the far field's, so its boundary state is too, at any time
-    assert np.array_equal(m._ob_params[0], far)
+    assert np.array_equal(m.sides.params[0], far)
     for t in (0.0, 0.7, 1.9, 2.5, 4.2):
-        near = OB.boundary_state(OB.WAVE, OB.RIEMANN, -1.0, 0.2, 0.0, 0.0, m._ob_params[0], t, G)
+        near = OB.boundary_state(OB.WAVE, OB.RIEMANN, -1.0, 0.2, 0.0, 0.0, m.sides.params[0], t, G)
         assert near == FK.boundary_state(FK.WAVE, -1.0, 0.2, 0.0, 0.0, far, t, G)
     # and the ramp holds the incident wave at zero at t = 0 and at half its height at t = 1 s
     eta0, _ = FK.incident_wave(far, 0.0, G)

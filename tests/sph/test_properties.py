@@ -273,13 +273,13 @@ def test_dry_walls_skip_their_gather_without_changing_any_wall_pressure():
     m._wall_pressure()
     fast = P.S[[K.P, K.RHO], :n].copy()
     every = np.arange(n, dtype=np.int64)
-    K.wall_pressure(P.S, P.kind, P.pid, m._cell_start, m._wall_idx, m.n_wall, *m._grid(), m.h,
-                    m.g, m.rho0, m.b_eos, P.SW, P.kind_w, P.pid_w, m._buf_walls, m._x_mid,
-                    every, n, m._col_wet)
+    K.wall_pressure(P.S, P.kind, P.pid, m.grid.cell_start, m.grid.wall_idx, m.n_wall, *m.grid.args(), m.h,
+                    m.g, m.rho0, m.b_eos, P.SW, P.kind_w, P.pid_w, m.sides.buf_walls, m.sides.x_mid,
+                    every, n, m.grid.col_wet)
     # Then every wall's pressure and density are the same to the bit, and the dry walls (some
     # skipped: the beach above x = 1.6 m never wets) read p = 0, rho = rho0
     assert np.array_equal(fast, P.S[[K.P, K.RHO], :n])
-    w = m._wall_idx[:m.n_wall]
+    w = m.grid.wall_idx[:m.n_wall]
     dry = w[P.S[K.X, w] > 1.8]
     assert dry.size > 50 and np.all(P.S[K.P, dry] == 0.0) and np.all(P.S[K.RHO, dry] == m.rho0)
 

@@ -34,7 +34,7 @@ def test_open_sides_switch_regime_with_the_flow_and_the_ledger_closes_across():
         m.step(min(m.max_dt(), scene.duration - m.time))
         m.check()
         for s in (0, 1):
-            seq[s].append(int(m._regime[s]))
+            seq[s].append(int(m.sides.regime[s]))
         d = m.diagnostics()
         # the volume changed by exactly what crossed each side, particle by particle
         crossed = (d["inflow_left"] - d0["inflow_left"]) + (d["inflow_right"] - d0["inflow_right"])

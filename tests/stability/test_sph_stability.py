@@ -124,7 +124,7 @@ class Watch:
         self.count_range = [self.n0, self.n0]
         self.rho_range = [math.inf, -math.inf]
         self.bed_clear = math.inf    # min over time of (z - z_b) / dx, fluid and buffer
-        self.hb_max = float(np.max(m._hb)) if self.open else 0.0
+        self.hb_max = float(np.max(m.sides.hb)) if self.open else 0.0
         self.vmax = 0.0
         self.zmax = -math.inf        # highest fluid centre over time
         self.steps = 0
@@ -149,13 +149,13 @@ class Watch:
                 for s in range(2):
                     if m._open[s]:
                         sgn = -1.0 if s == 0 else 1.0
-                        u_in = -sgn * m._ub[s]
-                        hp = max(m._buffer_surface(s) - m._ob_zb[s], 0.0)
-                        self.flux[s] += u_in * m._hb[s] * dt
+                        u_in = -sgn * m.sides.ub[s]
+                        hp = max(m.sides.buffer_surface(s) - m.sides.zb[s], 0.0)
+                        self.flux[s] += u_in * m.sides.hb[s] * dt
                         # the symmetric pair force sum (p_a/rho_a^2 + p_b/rho_b^2) grad W puts the
                         # mean of the two sides' pressures on the boundary: the buffer's hydrostatic
                         # one (depth hp) and the inside's (the measured depth h_i)
-                        self.w_p[s] += u_in * 0.25 * G * (hp * hp + m._hi[s] ** 2) * dt
+                        self.w_p[s] += u_in * 0.25 * G * (hp * hp + m.sides.hi[s] ** 2) * dt
             n_slots = P.n_used
             m.step(dt)
             self.steps += 1
@@ -184,7 +184,7 @@ class Watch:
         if np.any(bu):
             wb = m.layers * dx * (1 + 1e-9)
             xb = x[bu]
-            left = xb < m._x_mid
+            left = xb < m.sides.x_mid
             d = np.where(left, m.x_start - xb, xb - m.x_end)
             assert np.all(d > 0.0) and np.all(d <= wb), (m.time, d.min(), d.max())
         zb = np.interp(x[moving], m._bed_x0 + m._bed_dx * np.arange(m._bed_z.size), m._bed_z)
@@ -210,7 +210,7 @@ class Watch:
         mech, el = energies(m, S, np.flatnonzero(fl), self.zb_min)
         if self.open:
             self._conversions(n, n_slots)
-            self.hb_max = max(self.hb_max, float(np.max(m._hb)))
+            self.hb_max = max(self.hb_max, float(np.max(m.sides.hb)))
             entered = float(np.sum(self.e_in - self.e_out + self.w_p))
             self.entered_max = max(self.entered_max, float(np.sum(self.e_in + np.maximum(self.w_p, 0))))
         else:
@@ -243,8 +243,8 @@ class Watch:
         for s in range(2):
             if not m._open[s]:
                 continue
-            side_in = came_in[(S[K.X, came_in] < m._x_mid) == (s == 0)]
-            side_out = went_out[(SW[K.X, went_out] < m._x_mid) == (s == 0)]
+            side_in = came_in[(S[K.X, came_in] < m.sides.x_mid) == (s == 0)]
+            side_out = went_out[(SW[K.X, went_out] < m.sides.x_mid) == (s == 0)]
             self.n_in[s] += side_in.size
             self.n_out[s] += side_out.size
             if side_in.size:
