@@ -80,16 +80,19 @@ cells; its own error is 0 and it is marked ``reference``.
 
 Default: the scene's ``[reference]`` when it has one, else ``finest``.
 
-The wall time of a variant is ``wall_seconds.total - wall_seconds.build`` of
-its summary (time stepping and output); the build time is reported beside it.
+The cost of a variant on the frontier's axis is its compute time: the wall
+time of its time steps (every model and the coupling's exchange:
+``wall_seconds.total - build - output`` of its summary), which does not
+depend on how often it writes. The output time, the build time and the wall
+time (total minus build) are reported beside it.
 
 What it writes
 --------------
 ``DIR/study.csv`` and ``DIR/study.nc`` (one row per variant: the tag, the
-varied values as strings, status, error, wall, build and total seconds, the
-seconds spent in the models' time steps alone, steps, cells, whether the
-variant is on the Pareto frontier or is the reference, its run folder), and
-``DIR/frontier.png``: error against wall time on log-log axes, each point
+varied values as strings, status, error, compute, output, wall, build and
+total seconds, the seconds in the models' own steps, steps, cells, whether
+the variant is on the Pareto frontier or is the reference, its run folder),
+and ``DIR/frontier.png``: error against compute time on log-log axes, each point
 labelled, the Pareto frontier (no other variant is both faster and more
 accurate) drawn through. The table is also printed as markdown.
 """
@@ -494,6 +497,22 @@ def _step_seconds(summary):
     return float(sum(n)) if n else math.nan
 
 
+def _compute_output(summary):
+    """(compute, output) seconds of a run: its time steps and coupling, and its writing (NaN: unknown)."""
+    ws = summary.get("wall_seconds", {})
+    try:
+        out = float(ws["output"])
+        return float(ws["total"]) - float(ws["build"]) - out, out
+    except (KeyError, TypeError, ValueError):
+        return math.nan, math.nan
+
+
+def cost(row):
+    """The frontier's cost of a study row: its compute time, or its wall time where that is unknown."""
+    c = row.get("compute_seconds", math.nan)
+    return c if isinstance(c, (int, float)) and math.isfinite(c) else row["wall_seconds"]
+
+
 def _steps(summary):
     n = [v for k, v in summary.get("steps", {}).items()
          if isinstance(v, int) and not isinstance(v, bool) and not k.endswith("_retries")]
@@ -651,11 +670,13 @@ def run_study(study, out_dir, reference=None, metric=None, workers=None, schedul
         ws = summary.get("wall_seconds", {})
         total = ws.get("total", math.nan)
         build = ws.get("build", math.nan)
+        compute, output = _compute_output(summary)
         rows.append({
             "variant": tag, "label": label,
             "values": {k: format_value(v) for k, v in values.items()},
             "status": summary.get("status", "failed"), "reason": summary.get("reason"),
-            "error": math.nan, "wall_seconds": total - build, "build_seconds": build,
+            "error": math.nan, "compute_seconds": compute, "output_seconds": output,
+            "wall_seconds": total - build, "build_seconds": build,
             "total_seconds": total, "step_seconds": _step_seconds(summary),
             "steps": _steps(summary), "cells": _cells(summary),
             "run_dir": str(out / "runs" / tag), "reference": False, "frontier": False,
@@ -692,7 +713,7 @@ def run_study(study, out_dir, reference=None, metric=None, workers=None, schedul
             problem = (f"--metric {metric}: not a numeric key of the runs' error; "
                        f"available: {', '.join(have) or 'none'}")
 
-    front = pareto([r["wall_seconds"] for r in rows], [r["error"] for r in rows])
+    front = pareto([cost(r) for r in rows], [r["error"] for r in rows])
     for i in front:
         rows[i]["frontier"] = True
     result = {"study": study.name, "scene": base.name, "reference": reference,
@@ -713,7 +734,8 @@ def run_study(study, out_dir, reference=None, metric=None, workers=None, schedul
 # outputs
 # ---------------------------------------------------------------------------
 
-COLUMNS = ("status", "error", "wall_seconds", "build_seconds", "total_seconds", "step_seconds",
+COLUMNS = ("status", "error", "compute_seconds", "output_seconds", "wall_seconds", "build_seconds",
+           "total_seconds", "step_seconds",
            "steps", "cells", "frontier", "reference", "run_dir")
 
 
@@ -739,7 +761,9 @@ def write_netcdf(result, path):
                       {"long_name": "run status"})
     data["error"] = ("variant", np.array([r["error"] for r in rows], float),
                      {"long_name": f"error against the reference: {result['metric']}"})
-    for c, what in (("wall_seconds", "wall time of the run (total minus build)"),
+    for c, what in (("compute_seconds", "wall time of the time steps and the coupling (the frontier's cost)"),
+                    ("output_seconds", "wall time of writing the output"),
+                    ("wall_seconds", "wall time of the run (total minus build)"),
                     ("build_seconds", "wall time of building the model"),
                     ("total_seconds", "total wall time"),
                     ("step_seconds", "wall time in the models' time steps (no output)")):
@@ -772,13 +796,14 @@ def _fmt(v, spec=".3g"):
 
 def markdown(result):
     keys = result["keys"]
-    head = keys + [result["metric"], "wall s", "build s", "steps", "cells", "status", "frontier"]
+    head = keys + [result["metric"], "compute s", "output s", "build s", "steps", "cells", "status",
+                   "frontier"]
     lines = ["| " + " | ".join(h.replace("|", "\\|") for h in head) + " |",
              "|" + "---|" * len(head)]
     for r in result["rows"]:
         err = "0 (reference)" if r["reference"] else _fmt(r["error"])
         cells = [r["values"][k] for k in keys] + [
-            err, _fmt(r["wall_seconds"]), _fmt(r["build_seconds"]), _fmt(r["steps"]),
+            err, _fmt(cost(r)), _fmt(r.get("output_seconds")), _fmt(r["build_seconds"]), _fmt(r["steps"]),
             _fmt(r["cells"]), r["status"], "*" if r["frontier"] else ""]
         lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
     return "\n".join(lines)
@@ -793,7 +818,7 @@ def plot_frontier(result, path):
     keys = result["keys"]
     fig, ax = plt.subplots(figsize=(8, 5.5))
     good = [r for r in rows if math.isfinite(r["error"]) and r["error"] > 0
-            and math.isfinite(r["wall_seconds"]) and r["wall_seconds"] > 0]
+            and math.isfinite(cost(r)) and cost(r) > 0]
     # one curve per combination of the keys after the first (e.g. one per flux)
     groups = {}
     for r in good:
@@ -801,16 +826,16 @@ def plot_frontier(result, path):
     cmap = plt.get_cmap("tab10")
     for j, (g, rs) in enumerate(groups.items()):
         name = ", ".join(f"{k.split('.')[-1]}={v}" for k, v in zip(keys[1:], g)) or None
-        ax.plot([r["wall_seconds"] for r in rs], [r["error"] for r in rs], "o-", lw=0.8,
+        ax.plot([cost(r) for r in rs], [r["error"] for r in rs], "o-", lw=0.8,
                 ms=6, color=cmap(j % 10), alpha=0.85, label=name)
     for r in good:  # the legend names the group, the point its value of the first key
         text = r["label"] if len(keys) < 2 else \
             f"{keys[0].split('.')[-1]}={r['values'][keys[0]]}"
-        ax.annotate(text, (r["wall_seconds"], r["error"]), textcoords="offset points",
+        ax.annotate(text, (cost(r), r["error"]), textcoords="offset points",
                     xytext=(5, 4), fontsize=7)
-    front = sorted((r for r in rows if r["frontier"]), key=lambda r: r["wall_seconds"])
+    front = sorted((r for r in rows if r["frontier"]), key=cost)
     if front:
-        fx, fy = [r["wall_seconds"] for r in front], [r["error"] for r in front]
+        fx, fy = [cost(r) for r in front], [r["error"] for r in front]
         ax.step(fx, fy, where="post", color="k", lw=1.4, ls="--", zorder=1)
         ax.plot(fx, fy, "o", ms=11, mfc="none", mec="k", mew=1.4, zorder=3,
                 label="Pareto frontier (no variant faster and more accurate)")
@@ -825,12 +850,12 @@ def plot_frontier(result, path):
     else:
         ax.text(0.5, 0.5, "no variant with a finite, positive error", transform=ax.transAxes,
                 ha="center")
-    ax.set_xlabel("wall time of the run (s)")
+    ax.set_xlabel("compute time of the run: its time steps, no output (s)")
     ax.set_ylabel(f"error: {result['metric']}")
     ref = result["reference_kind"] or "finest variant"
     name = result["study"] if result["study"] == result["scene"] else \
         f"{result['study']} ({result['scene']})"
-    ax.set_title(f"{name}: error against wall time, vs {ref}", fontsize=10)
+    ax.set_title(f"{name}: error against compute time, vs {ref}", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     if any(lab.get_label() and not lab.get_label().startswith("_") for lab in ax.lines):
         ax.legend(fontsize=8)

@@ -106,11 +106,16 @@ def test_a_ritter_study_writes_the_table_and_the_errors_fall_with_dx(tmp_path, c
     assert rows[0]["metric"] == "L1_h"
     assert err[0] > err[1] > err[2] > 0
     assert 1.5 < err[0] / err[1] < 3.0
-    # and the wall time is total minus build, reported beside both
+    # and the wall time is total minus build, the compute time (the frontier's cost) that less
+    # the output, reported beside them
     for r in rows:
         assert float(r["wall_seconds"]) == pytest.approx(
             float(r["total_seconds"]) - float(r["build_seconds"]))
-        assert float(r["wall_seconds"]) > 0
+        assert float(r["compute_seconds"]) + float(r["output_seconds"]) == pytest.approx(
+            float(r["wall_seconds"]))
+        assert 0 < float(r["compute_seconds"]) < float(r["wall_seconds"])
+    front = st.pareto([float(r["compute_seconds"]) for r in rows], err)
+    assert [r["frontier"] == "True" for r in rows] == [i in front for i in range(3)]
     # and each variant has its own run folder with the summary the error came from
     for r in rows:
         summary = json.loads((out / "runs" / r["variant"] / "summary.json").read_text())
@@ -127,7 +132,7 @@ def test_a_ritter_study_writes_the_table_and_the_errors_fall_with_dx(tmp_path, c
     # and stdout has the markdown table, one line per variant
     text = capsys.readouterr().out
     table = [ln for ln in text.splitlines() if ln.startswith("| ")]
-    assert table[0].startswith("| farfield.cells | L1_h | wall s")
+    assert table[0].startswith("| farfield.cells | L1_h | compute s | output s | build s")
     assert len(table) == 1 + 3
 
 
