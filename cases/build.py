@@ -1,5 +1,4 @@
 """Build only the models and terms a scene asks for, in their initial state."""
-import math
 
 import numpy as np
 
@@ -9,7 +8,7 @@ from waves1d import (BreakingEtaOverH, Discharge, DispersionSGN, External, Frict
 from waves1d.terms import solitary_wave
 
 from .errors import SceneError
-from .nearfield import build_nearfield, validate_nearfield
+from .nearfield import build_nearfield, settings
 from .scene import _check_coupling
 
 
@@ -110,7 +109,7 @@ def build_coupled(scene):
                              f"interface x = {xi:g} at t = 0 ({eta_i[0]:.3g} m of "
                              f"{sol.amplitude:g}); start it further from the near field (its "
                              f"surface there must be below 0.1 % of the amplitude)")
-    side = validate_nearfield(scene.nearfield)[near_side]
+    side = settings(scene)[near_side]
     return Coupler(far, near, far_side=1 if far_side == "right" else 0,
                    near_side=0 if near_side == "left" else 1, gravity=scene.gravity,
                    profile=side.get("profile", "uniform"), datum=side.get("datum", "reading"))
@@ -125,7 +124,7 @@ def prepare(model, scene):
     """
     if scene.nearfield is None:
         return model
-    settle = validate_nearfield(scene.nearfield)["settle"]
+    settle = settings(scene)["settle"]
     if settle > 0.0:
         if scene.farfield is not None:
             model.settle_near(settle)

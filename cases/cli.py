@@ -16,7 +16,6 @@ status: 0 success, 1 a run that failed or was interrupted, 2 invalid input
 (the message names the key and what is allowed; no traceback).
 """
 import argparse
-import json
 import signal
 import sys
 import threading
@@ -55,8 +54,8 @@ def cmd_run(args):
                              "or --resume DIR")
         scene = _load(args)
         if scene.nearfield is not None:
-            from .nearfield import numerics_warnings, validate_nearfield
-            for w in numerics_warnings(validate_nearfield(scene.nearfield)):
+            from .nearfield import numerics_warnings, settings
+            for w in numerics_warnings(settings(scene)):
                 print(f"wavecouple: warning: {w}", file=sys.stderr)
         out = Path(args.out) if args.out else Path("runs") / scene.name
         prepare_run_folder(out, overwrite=args.overwrite)
@@ -132,7 +131,29 @@ def cmd_check(args):
     print()
     for line in report(scene, model):
         print(line)
+    if not getattr(args, "no_prepass", False):
+        print()
+        for line in _prepass_lines(scene):
+            print(line)
     return 0
+
+
+def _prepass_lines(scene):
+    """The far field's pre-pass over the whole domain and its suggestion (``cases.prepass``)."""
+    from waves1d import BlowUp
+    from . import prepass
+    from .nearfield import settings, sound_speed
+    if scene.region is not None:
+        head = [f"near field placed by the pre-pass (nearfield.x = \"auto\"): {scene.region['reason']}"]
+    else:
+        head = []
+    try:
+        pp = prepass.run_prepass(scene.raw, name=scene.name)
+    except (SceneError, BlowUp, ValueError) as e:
+        return head + [f"far-field pre-pass: not run ({e})"]
+    c0 = sound_speed(scene, settings(scene))[0] if scene.nearfield is not None else \
+        prepass._sound_speed(scene.raw)
+    return head + prepass.report(pp, prepass.suggest(pp, scene.raw, c0))
 
 
 def _sizes(scene, parts):
@@ -266,6 +287,8 @@ def parser():
     c.add_argument("scene")
     c.add_argument("--set", action="append", metavar="KEY=VALUE")
     c.add_argument("--unset", action="append", metavar="KEY")
+    c.add_argument("--no-prepass", action="store_true",
+                   help="skip the far field's pre-pass (where waves break, where SPH belongs)")
     c.set_defaults(func=cmd_check)
     pl = sub.add_parser("plot", help="write PNGs of a run folder")
     pl.add_argument("dir")

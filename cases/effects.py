@@ -241,7 +241,6 @@ def report_nearfield(scene, model):
     dissipation is physical or numerical, and what a no-slip bed does with it.
     """
     d = model.describe()
-    g = scene.gravity
     zb = scene.bed
     x0, x1 = scene.nearfield["x"]
     xs = np.linspace(x0, x1, 401)
@@ -250,10 +249,8 @@ def report_nearfield(scene, model):
     else:
         lev = scene.initial.level
     depth = float(np.max(np.maximum(lev - zb(xs), 0.0)))
-    nearfield = scene.nearfield if isinstance(scene.nearfield, dict) else {}
-    from .nearfield import (MACH_FACTOR, expected_speed, numerics_warnings, sound_speed,
-                            validate_nearfield)
-    spec = validate_nearfield(nearfield)
+    from .nearfield import MACH_FACTOR, expected_speed, numerics_warnings, settings, sound_speed
+    spec = settings(scene)
     u_max, what = expected_speed(scene, spec)
     c0 = d["sound_speed"]
     lines = ["effects this scene calls for (near field):"]
@@ -273,7 +270,7 @@ def report_nearfield(scene, model):
                      + ("turbulent at this speed: SPH resolves the large eddies only"
                         if re_phys > 1e4 else "laminar to transitional"))
         visc = spec["viscosity"] or {}
-        slip = nearfield.get("slip", "no-slip")
+        slip = spec["slip"]
         if visc.get("model") == "artificial":
             nu_art = float(visc.get("alpha", 0.0)) * c0 * d["h"] / 8.0
             if nu_art > 0:

@@ -352,6 +352,13 @@ def _term_number(t, path, key, default, positive=False):
     return float(v)
 
 
+def settings(scene):
+    """The validated ``[nearfield]`` settings of a loaded scene (``Scene.near``; validated once)."""
+    if scene.near is None and scene.nearfield is not None:
+        scene.near = validate_nearfield(scene.nearfield)
+    return scene.near
+
+
 def validate_nearfield(d):
     """Check the raw ``[nearfield]`` table; return a plain dict of validated settings.
 
@@ -658,7 +665,7 @@ def build_nearfield(scene):
                      OpenBoundary, ViscosityArtificial, ViscosityBreaking, ViscosityLaminar,
                      ViscosityMixingLength, WCSPH2D)
 
-    spec = validate_nearfield(scene.nearfield)
+    spec = settings(scene)
     x0, x1 = spec["x"]
     dx = spec["dx"]
     if scene.farfield is not None:

@@ -53,8 +53,8 @@ class ValidationError(Exception):
 
 @dataclass
 class Reference:
-    """What a figure is held to: ``kind`` "max" (|value| <= bound), "relative" (|value / target - 1|
-    <= bound) or "report" (no acceptance: shown beside the value)."""
+    """What a figure is held to: ``kind`` "max" (|value| <= bound), "below" (value <= bound),
+    "relative" (|value / target - 1| <= bound) or "report" (no acceptance: shown beside the value)."""
     kind: str
     bound: float = None
     target: float = None
@@ -65,6 +65,8 @@ class Reference:
             return False
         if self.kind == "max":
             return bool(abs(v) <= self.bound)
+        if self.kind == "below":
+            return bool(v <= self.bound)
         if self.kind == "relative":
             return bool(abs(v / self.target - 1.0) <= self.bound)
         return None
@@ -72,6 +74,8 @@ class Reference:
     def text(self):
         if self.kind == "max":
             return f"abs(x) <= {self.bound:.3g}"
+        if self.kind == "below":
+            return f"x <= {self.bound:.3g}"
         if self.kind == "relative":
             return f"{self.target:.4g} +- {100 * self.bound:.3g} %"
         return "report"
@@ -325,6 +329,26 @@ CASES = [
     _far("solitary_runup_breaking", "solitary_runup_breaking", "relative_error",
          Reference("max", 0.10, source="Synolakis (1987) laboratory R/d at H/d = 0.3 (far field "
                    "alone, Manning n = 0.01)")),
+    Case("prepass", "fast", "the far field's pre-pass (where waves break, where the near field goes) "
+         "on six shipped scenes", "flagship_solitary_breaking",
+         [Figure("flagship_interface_offset_m", Reference(
+             "max", 0.25, source="the hand-placed flagship interface x = -1.5 m, within 0.25 m"),
+             rtol=0.0, atol=0.0051, tolerance_source="one cell of the pre-pass (5 mm)"),
+          Figure("hansen_svendsen_start_minus_lab_break_m", Reference(
+              "below", 0.0, source="Hansen & Svendsen (1979) 031041: seaward of the break point x = 9.15 m"),
+              rtol=0.0, atol=0.021, tolerance_source="one cell of the pre-pass (2 cm)"),
+          Figure("bp1_runup_relative_error", Reference(
+              "max", 0.05, source="Synolakis (1987) runup law, H/d = 0.019 (far field alone)")),
+          Figure("nonbreaking_runup_relative_error", Reference(
+              "max", 0.05, source="Synolakis (1987) runup law, H/d = 0.0185 (far field alone)")),
+          Figure("wrong_verdicts", Reference(
+              "max", 0.0, source="breaking on 3 scenes (flagship, breaking runup, Hansen & Svendsen), "
+              "no near field needed on 3 (two non-breaking solitary waves, regular waves on a flat bed)"),
+              rtol=0.0, atol=0.0, tolerance_source="a count")],
+         _analysis("cases.analyses.prepass:figures", (
+             "flagship_interface_offset_m", "hansen_svendsen_start_minus_lab_break_m",
+             "bp1_runup_relative_error", "nonbreaking_runup_relative_error", "wrong_verdicts")),
+         runs_scene=False, cost="about 30 seconds"),
     Case("flagship", "fast", "the README's main job: the coupled flagship's runup at its shipped "
          "resolution (dx = 5 mm)", "flagship_solitary_breaking", _flagship_figures(), _runup,
          cost="about 2.5 minutes on 2 cores"),

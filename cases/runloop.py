@@ -110,9 +110,9 @@ def _numerics(scene, model):
     """{"nearfield_numerics": ...} for a scene with a near field: the values used and who chose them."""
     if scene.nearfield is None:
         return {}
-    from .nearfield import numerics_summary, validate_nearfield
+    from .nearfield import numerics_summary, settings
     near = _components(model).get("nearfield", model)
-    return {"nearfield_numerics": numerics_summary(validate_nearfield(scene.nearfield), near, scene)}
+    return {"nearfield_numerics": numerics_summary(settings(scene), near, scene)}
 
 
 def provenance():
@@ -255,6 +255,8 @@ def run_scene(scene, out_dir, progress=None, model=None, resume=False, _stop_aft
             "models": {name: m.describe() for name, m in _components(model).items()},
             "provenance": provenance(),
             **_numerics(scene, model),
+            # nearfield.x = "auto": the region the far field's pre-pass chose and why
+            **({"nearfield_region": scene.region} if scene.region is not None else {}),
             "wall_seconds": {},
             "steps": {},
         }

@@ -258,11 +258,16 @@ class Scene:
     bed: Bed
     initial: Initial
     farfield: FarfieldSpec
-    nearfield: dict
+    nearfield: dict      # the [nearfield] table as written
     output: Output
     reference: dict = None
     source: str = None
     raw: dict = None
+    # the [nearfield] table validated, with every default filled in (``nearfield.validate_nearfield``):
+    # computed once, at load, and read by everything after it (``nearfield.settings``)
+    near: dict = None
+    # nearfield.x = "auto": the region the far field's pre-pass chose and why (``cases.prepass``)
+    region: dict = None
 
 
 TOP_KEYS = {"name", "description", "duration", "gravity", "bed", "initial",
@@ -539,6 +544,11 @@ def validate(raw, name="scene", source=None):
         raise SceneError(f"name = {nm[:120]!r}: must be a plain name (it names the default run folder "
                          f"runs/NAME): 1 to 100 letters, digits, '_', '-', '.' or '+', starting with a "
                          f"letter or digit, no '..'")
+    region = None
+    if isinstance(raw.get("nearfield"), dict):
+        from .prepass import is_auto, resolve_auto  # the pre-pass builds and runs a far field
+        if is_auto(raw):
+            raw, region = resolve_auto(raw)
     desc = raw.get("description", "")
     if not isinstance(desc, str):
         raise SceneError(f"description = {desc!r}: must be a string")
@@ -551,7 +561,7 @@ def validate(raw, name="scene", source=None):
     if near is not None:
         _table(near, "nearfield.", set(near) if isinstance(near, dict) else (), "nearfield")
         _extent(near, "x", "nearfield.")
-        validate_nearfield(near)
+        near_settings = validate_nearfield(near)
         if far is None:
             for side in ("left", "right"):
                 if near[side].get("type") == "farfield":
@@ -571,7 +581,8 @@ def validate(raw, name="scene", source=None):
         _check_coupling(far, near)
     scene = Scene(name=nm, description=desc, duration=duration, gravity=gravity, bed=bed,
                   initial=initial, farfield=far, nearfield=near, output=output,
-                  reference=_reference(raw.get("reference")), source=source, raw=raw)
+                  reference=_reference(raw.get("reference")), source=source, raw=raw,
+                  near=near_settings if near is not None else None, region=region)
     if scene.reference is not None:
         from .validation import reference_problem  # here: its references import scipy
         problem = reference_problem(scene)

@@ -302,8 +302,6 @@ def evaluate_data(scene, model, summary, series, out_dir=None):
         xs, t, eta = series
         data = ref.load_beji_battjes()
         level = scene.initial.level
-        far = scene.farfield
-        spec = far.left if far.left.type == "wave" else far.right
         names = sorted(data, key=lambda n: data[n]["x"])
         # incident height: that of a sine with the measured RMS at WG4
         height = 2.0 * math.sqrt(2.0) * float(np.std(data[names[0]]["eta"]))
