@@ -83,7 +83,7 @@ from .errors import SceneError
 
 ALLOWED = {"x", "dx", "top", "density", "viscosity", "density_diffusion", "left", "right",
            "smoothing_ratio", "kernel_gradient_correction", "sound_speed", "cfl", "layers",
-           "slip", "column_spacing", "settle", "buffer_layers", "perturbation"}
+           "slip", "column_spacing", "settle", "buffer_layers", "perturbation", "auto_margin"}
 OPEN_TYPES = ("open", "discharge", "level", "wave")
 COUPLED_TYPES = ("farfield", "nearfield")
 _OPEN_KEYS = {"type", "method", "filter_time", "mass_time", "measure_distance"}
@@ -404,6 +404,8 @@ def validate_nearfield(d):
         # at most four columns per particle spacing: finer columns read the same particles
         "column_spacing": _num(d, "column_spacing", positive=True, lo=0.25 * dx),
         "settle": _num(d, "settle", 0.0, lo=0.0, hi=60.0),
+        # x = "auto": still depths (at the break point) between the break and the near field's start
+        "auto_margin": _num(d, "auto_margin", 3.0, lo=0.5, hi=50.0),
         "viscosity": None,
         "density_diffusion": None,
         "kernel_gradient_correction": None,

@@ -29,9 +29,10 @@ The verdict and the region:
   the SGN far field must hand it over before it does) and ends where the scene
   says, or ``nearfield.x = "auto"``: at the landward end of the far field's
   swash plus as much again (capped at the end of the bed).
-- Its cost: the fluid particles of the still water in the region (depth / dx^2)
-  times the steps (CFL 0.2, the sound speed the tool derives) over the measured
-  throughput ``SPH_THROUGHPUT`` (``benchmarks/sph_throughput.py --defaults``).
+- Its cost, an estimate: the fluid particles of the still water in the region
+  (depth / dx^2) and its bed's (``BED_WEIGHT`` each) times the steps (CFL 0.2,
+  the sound speed the tool derives) over the measured throughput
+  ``SPH_THROUGHPUT`` (``benchmarks/sph_throughput.py --defaults``).
 """
 import copy
 import math
@@ -50,6 +51,13 @@ FRICTION_SHARE = 0.1  # friction "matters" where it is this share of the momentu
 # fluid particle-steps per second with the default near-field terms, one thread
 # (benchmarks/sph_throughput.py --defaults on an AMD EPYC core: 2.96e6)
 SPH_THROUGHPUT = 3.0e6
+# a bed particle's cost per step against a fluid one's (the flagship profiled on one thread:
+# 0.56 us per fluid particle in the pair loop, 0.13 us per wall particle in the wall pass and
+# 0.05 us per particle in the sort)
+BED_WEIGHT = 0.3
+# and a step's fixed cost with an open or coupled side (the same profile: the side's update
+# 0.23 ms, the coupler's exchange 0.03 ms)
+SPH_STEP_FIXED = 3e-4
 FAR_SIDE_KEYS = {"type", "q", "level", "ramp", "wave"}
 
 
@@ -251,7 +259,8 @@ def suggest(pp, raw, sound_speed=None):
     near = raw.get("nearfield") if isinstance(raw.get("nearfield"), dict) else {}
     dx = float(near.get("dx", pp.dx))
     x0_dom, x1_dom = float(pp.x[0] - 0.5 * pp.dx), float(pp.x[-1] + 0.5 * pp.dx)
-    margin = MARGIN_DEPTHS * b["depth"]
+    depths = float(near.get("auto_margin", MARGIN_DEPTHS))
+    margin = depths * b["depth"]
     given = near.get("x")
     if pp.seaward < 0:
         start = b["x"] - margin
@@ -272,17 +281,19 @@ def suggest(pp, raw, sound_speed=None):
         n = max(int(math.ceil((end - start) / dx - 1e-9)), 1)
         x_a, x_b = start, start + n * dx
     # the still water's particles (whole rows, as the lattice fills them) and the steps at CFL 0.2
-    # with the default smoothing length 1.3 dx and particle speeds up to c0 / 10
+    # with the default smoothing length 1.3 dx and particle speeds up to c0 / 10; the bed's
+    # particles (3 layers) count at BED_WEIGHT of a fluid particle (the wall pass and the sort)
     d = np.interp(np.arange(x_a + 0.5 * dx, x_b, dx), pp.x, pp.depth)
     particles = int(np.sum(np.floor(d / dx + 0.25)))
     cost = math.nan
     if sound_speed:
         dt = 0.2 * 1.3 * dx / (1.1 * sound_speed)
-        cost = particles * float(raw.get("duration", 0.0)) / dt / SPH_THROUGHPUT
+        work = particles + BED_WEIGHT * 3 * d.size
+        cost = float(raw.get("duration", 0.0)) / dt * (SPH_STEP_FIXED + work / SPH_THROUGHPUT)
     reason = (f"waves break at x = {b['x']:.4g} m ({b['how']}; still depth {b['depth']:.3g} m, "
               f"H/d {b['H_over_d']:.3g}"
               + f"; the switch fires at x = {b['switch_x']:.4g} m, t = {b['switch_time']:.3g} s"
-              + f"): a near field from {MARGIN_DEPTHS:g} depths seaward of it, x = [{x_a:.6g}, {x_b:.6g}] m")
+              + f"): a near field from {depths:g} depths seaward of it, x = [{x_a:.6g}, {x_b:.6g}] m")
     return {"near_field": True, "x": [x_a, x_b], "particles": particles, "cost_seconds": cost,
             "reason": reason}
 
@@ -370,6 +381,10 @@ def resolve_auto(raw):
         near = dict(near, x=x)
     if not (isinstance(x, list) and len(x) == 2 and x[0] == "auto"):
         raise SceneError(f'nearfield.x = {near["x"]!r}: allowed "auto", ["auto", x_end] or [x_start, x_end]')
+    depths = near.get("auto_margin", MARGIN_DEPTHS)
+    if isinstance(depths, bool) or not isinstance(depths, (int, float)) or not 0.5 <= depths <= 50.0:
+        raise SceneError(f"nearfield.auto_margin = {depths!r}: must be a number from 0.5 to 50 "
+                         f"(still depths at the break point)")
     fx = far.get("x")
     if not (isinstance(fx, list) and len(fx) == 2 and fx[1] == "auto"):
         raise SceneError(f'farfield.x = {fx!r}: with nearfield.x = "auto" the interface is the '
@@ -390,7 +405,8 @@ def resolve_auto(raw):
     out["farfield"]["x"] = [fx[0], x_a]
     region = {"x": [x_a, x_b], "reason": s["reason"], "particles": s["particles"],
               "cost_seconds": s["cost_seconds"], "prepass_seconds": pp.wall_seconds,
-              "breaking": pp.breaking, "margin_depths": MARGIN_DEPTHS, "breaking_index": BREAKING_INDEX}
+              "breaking": pp.breaking, "margin_depths": float(near.get("auto_margin", MARGIN_DEPTHS)),
+              "breaking_index": BREAKING_INDEX}
     return out, region
 
 
