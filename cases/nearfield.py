@@ -662,6 +662,7 @@ def _surface(scene, density=1000.0):
 
 def build_nearfield(scene):
     """The SPH near field of a validated scene, in its initial state."""
+    from sph.lattice import default_buffer_layers, default_layers, default_top
     from sph import (DensityDiffusionAntuono, DensityDiffusionFourtakas, DensityDiffusionMolteni,
                      KernelGradientCorrection,
                      OpenBoundary, ViscosityArtificial, ViscosityBreaking, ViscosityLaminar,
@@ -687,8 +688,9 @@ def build_nearfield(scene):
                          f"{MAX_PARTICLES:,} are supported")
     # the side walls rise from the bed to the ceiling (the highest bed point plus `top`)
     zb = scene.bed(np.concatenate([xc, [x0, x1]]))
-    layers = spec["layers"] or math.ceil(2.0 * spec["smoothing_ratio"])
-    top = spec["top"] if spec["top"] is not None else 2.0 * float(np.max(depth)) + 8.0 * dx
+    layers = spec["layers"] or default_layers(spec["smoothing_ratio"] * dx, dx)
+    top = spec["top"] if spec["top"] is not None else default_top(float(np.max(depth)),
+                                                                   spec["smoothing_ratio"] * dx, layers, dx)
     water_top = float(np.max(np.where(depth > 0, surface(xc), -np.inf))) if np.any(depth > 0) else None
     if spec["top"] is not None and water_top is not None and not water_top < float(np.max(zb)) + top:
         raise SceneError(f"nearfield.top = {top:g}: the ceiling ({float(np.max(zb)) + top:g} m) is at or "
@@ -724,8 +726,8 @@ def build_nearfield(scene):
     n_open = sum(spec[side] != "wall" for side in ("left", "right"))
     # the buffer's width as the model will take it (sph.WCSPH2D: buffer_layers)
     coupled = any(spec[side] != "wall" and spec[side]["type"] == "farfield" for side in ("left", "right"))
-    buffer_cols = spec["buffer_layers"] or (max(layers, math.ceil(8.0 * spec["smoothing_ratio"] - 1e-9))
-                                            if coupled else layers)
+    buffer_cols = spec["buffer_layers"] or default_buffer_layers(spec["smoothing_ratio"] * dx, dx, layers,
+                                                                  coupled)
     if n_open and n_open * buffer_cols * dx >= x1 - x0:
         raise SceneError(f"nearfield.buffer_layers = {buffer_cols}: {n_open} buffer zone(s) of "
                          f"{buffer_cols * dx:g} m fill the {x1 - x0:g} m region; set "

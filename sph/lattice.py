@@ -39,6 +39,24 @@ class Lattice:
     landward: int        # +1 when the bed rises to the right (the shoreline rules walk that way)
 
 
+def default_layers(h, dx):
+    """Rows of boundary particles that fill one kernel support (2h) behind a wall: ceil(2h / dx)."""
+    return int(math.ceil(2.0 * h / dx - 1e-9))
+
+
+def default_buffer_layers(h, dx, layers, coupled):
+    """Columns of an open side's buffer zone: ``layers`` (one support), or at a coupled side
+    ceil(8h / dx) (four supports: under waves its particles swing with the flow; see
+    ``WCSPH2D``'s ``buffer_layers``)."""
+    return max(layers, int(math.ceil(8.0 * h / dx - 1e-9))) if coupled else layers
+
+
+def default_top(depth_max, h, layers, dx):
+    """The ceiling above the highest bed point: twice the largest initial depth (at least 4h), plus
+    the wall layers."""
+    return max(2.0 * depth_max, 4.0 * h) + layers * dx
+
+
 def initial_surface(surface, xc):
     """eta_0 on the columns xc from a callable, a constant or None (dry); NaN is dry (-inf)."""
     if surface is None:
@@ -69,7 +87,7 @@ def build_lattice(x_start, x_end, dx, ncol, bed_fn, surface, layers, top, h, ope
     feta = np.repeat(eta0, nrow)
     depth_max = float(np.max(np.where(nrow > 0, eta0 - zb_c, 0.0))) if np.any(nrow > 0) else 0.0
     zb_top = max(float(np.max(zb_c)), float(np.max(np.asarray(bed_fn(np.array([x_start, x_end])), float))))
-    top = float(top) if top is not None else max(2.0 * depth_max, 4.0 * h) + L * dx
+    top = float(top) if top is not None else default_top(depth_max, h, L, dx)
     z_ceiling = zb_top + top
     # bed particles under the region and the side walls
     ib = np.arange(-L, ncol + L)

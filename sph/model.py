@@ -31,7 +31,7 @@ from . import kernels as K
 from . import openbc as OB
 from .buffers import OpenSides, lattice_volume_scale, volume_weights  # noqa: F401 (re-exported)
 from .grid import CellGrid
-from .lattice import build_lattice
+from .lattice import build_lattice, default_buffer_layers, default_layers
 from .particles import Particles
 from .runup import RUNUP_LAYERS, Shoreline  # noqa: F401 (re-exported)
 from .terms import (DensityDiffusionAntuono, DensityDiffusionFourtakas, DensityDiffusionMolteni,
@@ -181,11 +181,11 @@ class WCSPH2D(Views, Shoreline):
         self.wall_viscosity = bool(wall_viscosity)
         self.density_range = (float(density_range[0]), float(density_range[1]))
         self.euler_every = int(euler_every)
-        self.layers = int(layers) if layers is not None else int(math.ceil(2.0 * self.h / dx - 1e-9))
+        self.layers = int(layers) if layers is not None else default_layers(self.h, dx)
         # the open sides' buffer zone, columns of dx: see the class docstring (buffer_layers)
         if buffer_layers is None:
             coupled = any(isinstance(b, OpenBoundary) and b.kind == "external" for b in (self.left, self.right))
-            buffer_layers = max(self.layers, int(math.ceil(8.0 * self.h / dx - 1e-9))) if coupled else self.layers
+            buffer_layers = default_buffer_layers(self.h, dx, self.layers, coupled)
         if int(buffer_layers) < 1:
             raise ValueError(f"buffer_layers = {buffer_layers}: must be >= 1")
         self.buffer_layers = int(buffer_layers)
