@@ -223,7 +223,7 @@ def cmd_study(args):
                           workers=args.workers, scheduler=args.scheduler)
     kind = result["reference_kind"] or "the finest variant"
     print(f"study {result['study']}: scene {result['scene']}, error {result['metric']} "
-          f"against {kind}; wall s = total - build")
+          f"against {kind}; compute s = the time steps, no output or build")
     print()
     print(st.markdown(result))
     print()

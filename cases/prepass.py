@@ -269,7 +269,7 @@ def suggest(pp, raw, sound_speed=None):
         else:
             end = _swash_end(pp, x1_dom)
         n = max(int(math.ceil((end - start) / dx - 1e-9)), 1)
-        x_a, x_b = end - n * dx, end
+        x_a, x_b = round(end - n * dx, 10), end
         if x_a <= x0_dom + 10 * pp.dx:
             return {"near_field": True, "x": None, "particles": 0, "cost_seconds": math.nan,
                     "reason": (f"waves break at x = {b['x']:.4g} m ({b['how']}), within "
@@ -279,7 +279,7 @@ def suggest(pp, raw, sound_speed=None):
         end = b["x"] + margin
         start = float(given[0]) if isinstance(given, list) and given[0] != "auto" else _swash_end(pp, x0_dom)
         n = max(int(math.ceil((end - start) / dx - 1e-9)), 1)
-        x_a, x_b = start, start + n * dx
+        x_a, x_b = start, round(start + n * dx, 10)
     # the still water's particles (whole rows, as the lattice fills them) and the steps at CFL 0.2
     # with the default smoothing length 1.3 dx and particle speeds up to c0 / 10; the bed's
     # particles (3 layers) count at BED_WEIGHT of a fluid particle (the wall pass and the sort)
