@@ -99,17 +99,13 @@ class WCSPH2D(Views, Shoreline):
     layers : int or None
         Rows of boundary particles; default ceil(2 h / dx).
     buffer_layers : int or None
-        Columns of dx in an open side's buffer zone. Default: ``layers`` (one
-        kernel support), or ceil(8 h / dx) (four supports) when a side is
-        ``external`` (coupled). Under waves the buffer's particles swing by the
-        flow's excursion (on ``coupled_regular_waves`` 2.7 dx each way) and
-        its outer columns are seeded from the account as they come in: a
-        buffer one support wide let the fluid next to it lag the buffer's
-        velocity by 7 % (first harmonic, dx = 1 cm), its particles delivered
-        3.6 % less than u_b h0 and the SPH wave stood 8 % / 15 % below the far
-        field alone's at 0.5 / 1.5 m; 6 / 12 columns: lag 1.5 / 0.8 %; 11:
-        -2.2 / -7.9 % and reflection 2.0 % instead of 2.9 %
-        (``benchmarks/coupled_validation.py regular --buffer-layers``).
+        Columns of dx in an open side's buffer zone (``buffers.OpenSides``).
+        Default: ``layers`` (one kernel support), or ceil(8 h / dx) (four
+        supports) when a side is ``external`` (coupled): under waves the
+        buffer's particles swing by the flow's excursion and its outer columns
+        are seeded as they come in, and a buffer one support wide lets the
+        fluid next to it lag the buffer's velocity
+        (``benchmarks/coupled_validation.py regular --buffer-layers`` measures it).
     wall_viscosity : bool
         True: walls are at rest in the viscous terms (no slip); False: free slip.
     density_range : (float, float)
