@@ -106,7 +106,8 @@ def parts(m, repeats):
         K.force_and_update(P.S, P.kind, P.pid, m.grid.cell_start, m.grid.fluid_idx, m.n_fluid,
                            m.grid.wall_idx, m.n_wall, P.SW, P.kind_w, P.pid_w, m._stats,
                            *m.grid.args(), m.h, m.mass, m.g, m.c0, dt, 2.0 * dt, False,
-                           m._alpha, m._nu, m._delta, m._hydro_dg, m._kgc, update, m.wall_viscosity,
+                           m._alpha, m._nu, m._delta, m._hydro_dg, m._kgc,
+                           1 if m._kgc is not None and update else None, 1 if m.wall_viscosity else None,
                            *m.contact_args(), m._beta_coef, m._renorm)
 
     fns = {"wall pass": m._wall_pressure, "pair loop": lambda: force(False),

@@ -400,10 +400,13 @@ class WCSPH2D(Views, Shoreline):
         g = self.grid
         on = (self._alpha, self._nu, self._delta, self._hydro_dg) if terms else (None,) * 4
         rest = (self._beta_coef, self._renorm, self._eddy, self._brk) if terms else ()
+        # the correction's refresh and the no-slip walls are flags of the compiled code (1 or None)
+        moment = 1 if self._kgc is not None and kgc_update else None
+        wall_visc = 1 if self.wall_viscosity else None
         K.force_and_update(P.S, P.kind, P.pid, g.cell_start, g.fluid_idx, self.n_fluid, g.wall_idx,
                            self.n_wall, P.SW, P.kind_w, P.pid_w, self._stats, *g.args(), self.h,
-                           self.mass, self.g, self.c0, dt, span, euler, *on, self._kgc, kgc_update,
-                           self.wall_viscosity, *self.contact_args(), *rest)
+                           self.mass, self.g, self.c0, dt, span, euler, *on, self._kgc, moment,
+                           wall_visc, *self.contact_args(), *rest)
 
     def contact_args(self):
         """The wall contact safeguard's arguments of ``kernels.force_and_update``."""

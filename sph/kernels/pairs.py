@@ -167,7 +167,7 @@ def _contact(xa, za, un, wn, ua, wa, ax, az, contact, bed_x0, bed_dx, bed_z, x_l
 @njit(cache=True, parallel=True, error_model="numpy")
 def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, kind_w, pid_w,
                      stats, gx0, gz0, inv_cs, ncx, ncz, reach, h, m, g, c0, dt, dt_span, euler,
-                     alpha, nu, delta, hydro_dg, kgc_det_min, kgc_update, wall_viscosity,
+                     alpha, nu, delta, hydro_dg, kgc_det_min, moment, wall_visc,
                      contact, contact_top, bed_x0, bed_dx, bed_z, x_left, x_right, beta_coef=None,
                      renorm=None, eddy=None, brk=None):
     """One pair loop over the fluid (gather form) and the Verlet update, written to the work arrays.
@@ -215,9 +215,12 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
     The fluid is cut into chunks of 64 particles run in parallel; the caller
     hands them out dynamically (``numba.set_parallel_chunksize(1)``), so a
     thread slowed by another process does not hold the other back.
-    ``kgc_update``: recompute the correction's moment matrix in this step
-    (else carry L over). The pair sums are ``_pair_sums``, compiled once per
-    (kgc_update, wall_viscosity) pattern; error_model="numpy": a float
+    ``moment`` (1 or None): recompute the correction's moment matrix in this
+    step (else carry L over; None without the correction); ``wall_visc`` (1 or
+    None): the walls are at rest in the viscous terms (no slip; None: free
+    slip). Both are flags of the compiled code, as the terms are: this
+    function and its pair sums ``_pair_sums`` are compiled once per pattern
+    and called from one place; error_model="numpy": a float
     division never raises (no division here can be by zero: r^2 + 0.01 h^2 > 0,
     rho > 0), which drops a test per pair.
     """
@@ -244,7 +247,6 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
     visc_coef = 0.0
     if alpha is not None:
         visc_coef = -alpha * c0 * h * 2.0
-    moment = kgc_det_min is not None and kgc_update
     fcm = fc * m
     decay = 1.0
     if brk is not None:
@@ -276,32 +278,10 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
             wa = w[a]
             rhoa = rho[a]
             ix, iz = cell_of(xa, za, gx0, gz0, inv_cs, ncx, ncz)
-            if moment:
-                if wall_viscosity:
-                    sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
-                                      irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
-                                      q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
-                                      1, 1, beta_coef, renorm, grx, grz,
-                                      S[GRX, a], S[GRZ, a], eddy, nut, nut[a], brk)
-                else:
-                    sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
-                                      irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
-                                      q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
-                                      1, None, beta_coef, renorm, grx, grz,
-                                      S[GRX, a], S[GRZ, a], eddy, nut, nut[a], brk)
-            else:
-                if wall_viscosity:
-                    sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
-                                      irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
-                                      q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
-                                      None, 1, beta_coef, renorm, grx, grz,
-                                      S[GRX, a], S[GRZ, a], eddy, nut, nut[a], brk)
-                else:
-                    sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr,
-                                      irho, lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2,
-                                      q2c, eta2, visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min,
-                                      None, None, beta_coef, renorm, grx, grz,
-                                      S[GRX, a], S[GRZ, a], eddy, nut, nut[a], brk)
+            sums = _pair_sums(xa, za, ua, wa, rhoa, irho[a], pr[a], ix, iz, x, z, u, w, rho, pr, irho,
+                              lxx, lxz, lzz, kind, cell_start, ncx, ncz, reach, supp2, q2c, eta2,
+                              visc_coef, alpha, nu, delta, hydro_dg, kgc_det_min, moment, wall_visc,
+                              beta_coef, renorm, grx, grz, S[GRX, a], S[GRZ, a], eddy, nut, nut[a], brk)
             acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz, gsx, gsz, vxx, vxz, vzx, vzz = sums
             axx = lxx[a]
             axz = lxz[a]
@@ -381,7 +361,7 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
             else:
                 SW[NUT, a] = S[NUT, a]
             if kgc_det_min is not None:
-                if moment:
+                if moment is not None:
                     fm = fc * m
                     l1, l2, l3 = invert_moment(mxx * fm, mxz * fm, mzz * fm, kgc_det_min)
                     SW[LXX, a] = l1

@@ -25,7 +25,7 @@ def test_every_record_belongs_to_a_case_and_says_where_it_was_computed():
         for name, f in r["figures"].items():
             assert isinstance(f["value"], float) and math.isfinite(f["value"]), (p, name)
             assert f["tolerance"] >= 0.0 and f["tolerance_source"]
-            assert f["reference"]["kind"] in ("max", "relative", "report")
+            assert f["reference"]["kind"] in ("max", "below", "relative", "report")
         assert r["wall_seconds"] > 0 and r["written"]
         for key in ("processor", "isa", "numpy", "numba", "llvmlite", "blas", "numba_threads"):
             assert key in r["machine"], (p, key)
@@ -49,6 +49,9 @@ def test_a_reference_says_whether_a_value_meets_it():
     assert rel.meets(0.5353 * 1.099) and not rel.meets(0.5353 * 1.101) and not rel.meets(math.nan)
     mx = R.Reference("max", 0.01)
     assert mx.meets(-0.0099) and not mx.meets(0.0101)
+    below = R.Reference("below", 0.0)  # one-sided: any value at or under the bound
+    assert below.meets(-5.0) and below.meets(0.0) and not below.meets(1e-9) and not below.meets(math.nan)
+    assert below.text() == "x <= 0"
     assert R.Reference("report").meets(3.0) is None
 
 
