@@ -37,7 +37,7 @@ from .runup import RUNUP_LAYERS, Shoreline  # noqa: F401 (re-exported)
 from .terms import (DensityDiffusionAntuono, DensityDiffusionFourtakas, DensityDiffusionMolteni,
                     KernelGradientCorrection,
                     OpenBoundary, ViscosityArtificial, ViscosityBreaking, ViscosityLaminar,
-                    ViscosityMixingLength, Wall)
+                    ViscosityMixingLength, Wall, pair_terms)
 from .views import Columns, Views  # noqa: F401 (re-exported)
 
 
@@ -259,35 +259,13 @@ class WCSPH2D(Views, Shoreline):
         self.n_wall = 0
 
         # ---------------------------------------------------------- term arguments (None = absent)
-        self._alpha = (viscosity.alpha if isinstance(viscosity, (ViscosityArtificial, ViscosityBreaking))
-                       or (isinstance(viscosity, ViscosityMixingLength) and viscosity.alpha > 0.0)
-                       else None)
-        # the mixing-length viscosity's (l^2, nu0, 1 from the vorticity / 0 from the strain
-        # rate); its per-particle nu in row NUT
-        self._eddy = ((viscosity.length ** 2, viscosity.nu,
-                       1.0 if viscosity.rate == "vorticity" else 0.0)
-                      if isinstance(viscosity, ViscosityMixingLength) else None)
+        wet0 = eta0 > zb_c
+        self.terms = pair_terms(viscosity, density_diffusion, kernel_gradient_correction, self.h, dx,
+                                self.rho0, self.g, self.c0,
+                                float(np.max(eta0[wet0])) if np.any(wet0) else 0.0)
+        (self._alpha, self._nu, self._delta, self._hydro_dg, _, self._beta_coef, self._renorm,
+         self._eddy, self._brk) = self.terms
         self._numax = viscosity.nu if self._eddy is not None else 0.0
-        # the breaking switch's (r, onset^2 g, still level, least depth dx, memory); each
-        # particle's breaker marker in row NUT (0: unbroken, as every new particle starts)
-        self._brk = None
-        if isinstance(viscosity, ViscosityBreaking):
-            level = viscosity.level
-            if level is None:
-                wet0 = eta0 > zb_c
-                level = float(np.max(eta0[wet0])) if np.any(wet0) else 0.0
-            self._brk = (0.5 * (viscosity.alpha_broken / viscosity.alpha - 1.0),
-                         viscosity.onset ** 2 * self.g, float(level), dx, viscosity.memory)
-        # the quadratic term's coefficient 2 beta h^2 (kernels.force_and_update); None: not compiled
-        self._beta_coef = (2.0 * viscosity.beta * self.h ** 2
-                           if isinstance(viscosity, ViscosityArtificial) and viscosity.beta > 0.0 else None)
-        self._nu = viscosity.nu if isinstance(viscosity, ViscosityLaminar) else None
-        self._delta = density_diffusion.delta if density_diffusion is not None else None
-        # rho0 g / c0^2: Fourtakas' hydrostatic difference per metre, or, for Antuono's
-        # renormalised gradients (rows GRX, GRZ), the buffer's hydrostatic gradient
-        dg = self.rho0 * self.g / self.c0 ** 2
-        self._hydro_dg = dg if density_diffusion is not None and density_diffusion.hydrostatic else None
-        self._renorm = dg if density_diffusion is not None and density_diffusion.renormalised else None
         self._kgc = self.kgc.det_min if self.kgc is not None else None
         self.kgc_every = self.kgc.every if self.kgc is not None else 1
         if self.kgc is not None:

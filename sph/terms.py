@@ -18,6 +18,7 @@ pair when present; ``benchmarks/sph_throughput.py`` measures it.
 | ``KernelGradientCorrection()`` | pressure gradient with grad W corrected by the lattice moment matrix, lagged one step | Bonet & Lok 1999 | ~15 flops/pair | removes the ~2.5 % hydrostatic bias of Wendland C2 at h = 1.3 dx |
 """
 import math
+from collections import namedtuple
 from dataclasses import dataclass
 
 
@@ -356,3 +357,38 @@ class OpenBoundary:
                  "level": f", level {self.level:g} m", "wave": f", wave {self.wave}",
                  "external": ": coupled, invariant set by the coupler"}[self.kind]
         return f"{self.kind}{extra} (buffer zone, {self.method} boundary state)"
+
+
+PairTerms = namedtuple("PairTerms", "alpha nu delta hydro_dg kgc beta_coef renorm eddy brk")
+
+
+def pair_terms(viscosity, density_diffusion, kgc, h, dx, rho0, g, c0, level0):
+    """The optional terms as the pair loop takes them (``kernels.force_and_update``): None where absent.
+
+    ``alpha`` the artificial viscosity (the breaking switch's and the mixing length's too, when
+    they have one), ``nu`` the laminar viscosity, ``delta`` the density diffusion, ``hydro_dg``
+    = rho0 g / c0^2 for Fourtakas' hydrostatic difference per metre, ``renorm`` the same for
+    Antuono's renormalised gradients (the buffer's hydrostatic gradient), ``kgc`` the
+    correction's determinant threshold, ``beta_coef`` = 2 beta h^2 of the quadratic
+    viscosity, ``eddy`` = (l^2, nu0, 1 from the vorticity / 0 from the strain rate) of the
+    mixing length (each particle's nu in row NUT), ``brk`` = (r, onset^2 g, still level,
+    least depth dx, memory) of the breaking switch (each particle's breaker marker in row
+    NUT); ``level0`` is the highest wet initial surface, the switch's default still level.
+    """
+    v = viscosity
+    alpha = (v.alpha if isinstance(v, (ViscosityArtificial, ViscosityBreaking))
+             or (isinstance(v, ViscosityMixingLength) and v.alpha > 0.0) else None)
+    eddy = ((v.length ** 2, v.nu, 1.0 if v.rate == "vorticity" else 0.0)
+            if isinstance(v, ViscosityMixingLength) else None)
+    brk = None
+    if isinstance(v, ViscosityBreaking):
+        level = v.level if v.level is not None else level0
+        brk = (0.5 * (v.alpha_broken / v.alpha - 1.0), v.onset ** 2 * g, float(level), dx, v.memory)
+    beta_coef = 2.0 * v.beta * h ** 2 if isinstance(v, ViscosityArtificial) and v.beta > 0.0 else None
+    nu = v.nu if isinstance(v, ViscosityLaminar) else None
+    dd = density_diffusion
+    dg = rho0 * g / c0 ** 2
+    return PairTerms(alpha=alpha, nu=nu, delta=dd.delta if dd is not None else None,
+                     hydro_dg=dg if dd is not None and dd.hydrostatic else None,
+                     kgc=kgc.det_min if kgc is not None else None, beta_coef=beta_coef,
+                     renorm=dg if dd is not None and dd.renormalised else None, eddy=eddy, brk=brk)
