@@ -352,12 +352,30 @@ class OpenSides:
             raise ValueError(f"side {side} is a wall, not an open (coupled) side")
 
     def interface_state(self, side):
-        """(h, u) measured inside ``side`` and relaxed (see ``WCSPH2D.interface_state``)."""
+        """(h, u) measured on the line inside ``side`` (0 left, 1 right): what a coupler reads.
+
+        The line sits ``OpenBoundary.measure_distance`` inside (default 5h at a
+        coupled side read by the kernel sum, else 2h); h is referred to the
+        boundary's bed (``h_inside``): the depth and depth-mean velocity of the
+        update's step 2, relaxed over ``filter_time``, whose outgoing invariant
+        the boundary takes from inside. By default (``measure = "kernel"``)
+        from the kernel-sum density (> 0.5 rho0 on the vertical line, velocity
+        averaged over the water column); with ``measure = "volume"`` from the
+        particles' own water (``kernels.volume_line``, less the lattice's
+        offset at t = 0). The kernel-sum crest of a solitary wave reads a few %
+        of a high (a/h = 0.1, dx = h/15: 5 %); by volume the fluid can pile up
+        against a coupled buffer under steep crests: not the default.
+        """
         self.require_open(side)
         return self.h_inside(side), float(self.ui[side])
 
     def reading_now(self, side):
-        """The depth the measuring line of ``side`` reads now, unfiltered, state untouched."""
+        """The depth the measuring line of ``side`` reads now, unfiltered, state untouched.
+
+        As ``interface_state``'s h but measured with weight 1 into scratch
+        arrays; a coupler takes it at rest for its datum (``coupling.Coupler``,
+        ``datum = "rest"``).
+        """
         self.require_open(side)
         if self.m.particles.dirty:
             self.m._sort_from_state()
@@ -366,7 +384,15 @@ class OpenSides:
         return self.h_inside(side, float(h_i[side]))
 
     def set_external(self, side, w_in, h_ext, u_ext, profile=None):
-        """Data of an ``external`` side (see ``WCSPH2D.set_external``)."""
+        """Data of an ``external`` side (0 left, 1 right), set by a coupler before each step.
+
+        ``w_in`` = u_n - 2 sqrt(g h) of the outside state in the outward frame of
+        ``coupling.invariants`` (u_n = s u, s = -1 left, +1 right): the invariant
+        that enters through the side; (h_ext, u_ext) the outside state, imposed
+        whole in supercritical inflow. ``profile`` = (u_x, u_xx, Gamma): the
+        vertical profile of a dispersive far field for the buffer particles
+        (``kernels.open_set_buffers``); None keeps them depth-uniform and hydrostatic.
+        """
         if profile is not None:
             self.prof[side] = profile
         if self.kind[side] != OB.EXTERNAL:

@@ -295,49 +295,20 @@ class WCSPH2D(Views, Shoreline):
 
     # ------------------------------------------------------------------ open sides (buffers.py)
     def interface_state(self, side):
-        """(h, u) measured on the line inside ``side`` (0 left, 1 right): what a coupler reads.
-
-        The line sits ``OpenBoundary.measure_distance`` inside (default 5h at a
-        coupled side read by the kernel sum, else 2h); h is referred to the
-        boundary's bed (``OpenSides.h_inside``): the depth and depth-mean
-        velocity of the update's step 2, relaxed over ``filter_time``, whose
-        outgoing invariant the boundary takes from inside. By default
-        (``measure = "kernel"``) from the kernel-sum density (> 0.5 rho0 on the
-        vertical line, velocity averaged over the water column); with
-        ``measure = "volume"`` from the particles' own water
-        (``kernels.volume_line``, less the lattice's offset at t = 0). The
-        kernel-sum crest of a solitary wave reads a few % of a high (a/h = 0.1,
-        dx = h/15: 5 %); by volume the fluid can pile up against a coupled
-        buffer under steep crests: not the default.
-        """
+        """(h, u) measured on the line inside ``side`` (0 left, 1 right): what a coupler reads
+        (``buffers.OpenSides.interface_state``)."""
         return self.sides.interface_state(side)
 
     def reading_now(self, side):
-        """The depth the measuring line of ``side`` reads in the present state, unfiltered, state untouched.
-
-        As ``interface_state``'s h but measured now with weight 1 into scratch
-        arrays; a coupler takes it at rest for its datum (``coupling.Coupler``,
-        ``datum = "rest"``).
-        """
+        """The depth the measuring line of ``side`` reads now, unfiltered (``buffers.OpenSides.reading_now``)."""
         return self.sides.reading_now(side)
 
     def set_external(self, side, w_in, h_ext, u_ext, profile=None):
-        """Data of an ``external`` side (0 left, 1 right), set by a coupler before each step.
-
-        ``w_in`` = u_n - 2 sqrt(g h) of the outside state in the outward frame of
-        ``coupling.invariants`` (u_n = s u, s = -1 left, +1 right): the invariant
-        that enters through the side; (h_ext, u_ext) the outside state, imposed
-        whole in supercritical inflow. ``profile`` = (u_x, u_xx, Gamma): the
-        vertical profile of a dispersive far field for the buffer particles
-        (``kernels.open_set_buffers``); None keeps them depth-uniform and hydrostatic.
-        """
+        """Data of an ``external`` side, set by a coupler before each step (``buffers.OpenSides.set_external``)."""
         self.sides.set_external(side, w_in, h_ext, u_ext, profile)
 
     def hold_surface_offset_unless_set(self, side):
-        """Hold ``side``'s surface offset (``OpenBoundary.surface_offset``) if the scene left it unset.
-
-        What a ``coupling.Coupler`` with the dispersive profile asks of its near side.
-        """
+        """Hold ``side``'s surface offset unless the scene set it: what a dispersive coupler asks."""
         self.sides.hold_surface_offset_unless_set(side)
 
     def account_clipped(self, side):
@@ -516,13 +487,8 @@ class WCSPH2D(Views, Shoreline):
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self):
         """The full state as named arrays, for a checkpoint: resuming from it continues bit for bit."""
-        P = self.particles
-        n = P.n_used
-        return {"S": P.S[:K.NV_WORK, :n], "kind": P.kind[:n], "pid": P.pid[:n],
-                "free_ids": P.free_ids[:P.n_free_ids], "n_used": n, "created": P.created,
-                "deleted": P.deleted, "steps": self.steps, "since_euler": self._since_euler,
-                "dirty": int(P.dirty), "time": self.time,
-                "dt_prev": np.nan if self._dt_prev is None else self._dt_prev,
+        return {**self.particles.state(), "steps": self.steps, "since_euler": self._since_euler,
+                "time": self.time, "dt_prev": np.nan if self._dt_prev is None else self._dt_prev,
                 "vmax": self._vmax, "amax": self._amax, "speed_max": self.speed_max,
                 **self.sides.state()}
 
@@ -534,28 +500,10 @@ class WCSPH2D(Views, Shoreline):
 
     def load_state(self, state):
         """Continue from ``state_dict``'s arrays (or a checkpoint of the older layout, "counts" and "scalars")."""
-        P = self.particles
         if "counts" in state:
             state = {**state, **legacy_state(state)}
-        n = int(state["n_used"])
-        rows = state["S"].shape[0]
-        if n > P.capacity or rows not in (K.NV_WORK, K.NUT, K.GRX):
-            raise ValueError(f"checkpoint has {n} particles; this model holds {P.capacity}")
-        # a checkpoint from before the density-gradient rows (GRX, GRZ) loads with G = 0: the
-        # first step after it then diffuses as Molteni's term; one from before the viscosity
-        # row (NUT) with nu = 0 for a step
-        P.S[:rows, :n] = state["S"]
-        P.S[rows:K.NV_WORK, :n] = 0.0
-        P.kind[:n] = state["kind"]
-        P.kind[n:] = K.FREE
-        P.pid[:n] = state["pid"]
-        P.pid[n:] = -1
-        nf = state["free_ids"].size
-        P.free_ids[:nf] = state["free_ids"]
-        P.n_free_ids = nf
-        P.n_used, P.created, P.deleted = n, int(state["created"]), int(state["deleted"])
+        self.particles.load(state)
         self.steps, self._since_euler = int(state["steps"]), int(state["since_euler"])
-        dirty = bool(int(state.get("dirty", 1)))
         self.time, self._vmax, self._amax = float(state["time"]), float(state["vmax"]), float(state["amax"])
         self.speed_max = float(state.get("speed_max", self._vmax))
         self._update_numax()
@@ -563,7 +511,7 @@ class WCSPH2D(Views, Shoreline):
         self._dt_prev = None if math.isnan(dtp) else dtp
         self.sides.load(state)
         self._sort_from_state()
-        if self.sides.sides and not dirty:
+        if self.sides.sides and not bool(int(state.get("dirty", 1))):
             # the saved model's buffers hold the hydrostatic p of set_buffers, not the p the
             # sort derives from their density: restore them (and the walls that see them)
             self.sides.restore_buffers()

@@ -132,6 +132,32 @@ class Particles:
         self.dirty = True
 
     # ---------------------------------------------------------------- views
+    def state(self):
+        """The slots in use as named arrays and counters (a checkpoint's particle part)."""
+        n = self.n_used
+        return {"S": self.S[:K.NV_WORK, :n], "kind": self.kind[:n], "pid": self.pid[:n],
+                "free_ids": self.free_ids[:self.n_free_ids], "n_used": n, "created": self.created,
+                "deleted": self.deleted, "dirty": int(self.dirty)}
+
+    def load(self, state):
+        """Back to ``state()``'s slots. A state written before the density-gradient rows (GRX, GRZ)
+        loads with G = 0 (the first step after it diffuses as Molteni's term), one from before the
+        viscosity row (NUT) with nu = 0 for a step."""
+        n = int(state["n_used"])
+        rows = state["S"].shape[0]
+        if n > self.capacity or rows not in (K.NV_WORK, K.NUT, K.GRX):
+            raise ValueError(f"checkpoint has {n} particles; this model holds {self.capacity}")
+        self.S[:rows, :n] = state["S"]
+        self.S[rows:K.NV_WORK, :n] = 0.0
+        self.kind[:n] = state["kind"]
+        self.kind[n:] = K.FREE
+        self.pid[:n] = state["pid"]
+        self.pid[n:] = -1
+        nf = state["free_ids"].size
+        self.free_ids[:nf] = state["free_ids"]
+        self.n_free_ids = nf
+        self.n_used, self.created, self.deleted = n, int(state["created"]), int(state["deleted"])
+
     def count(self, kind):
         return int(np.count_nonzero(self.kind[:self.n_used] == kind))
 
