@@ -20,15 +20,15 @@ Invariants (checked by the tests):
   exactly one slot in use or on the stack ``free_ids[:n_free_ids]`` (the
   founding talk's "trash"); a deleted particle's number is reused by the next
   creation.
-- Conversions between kinds (issue 5: fluid <-> buffer) are a change of
+- Conversions between kinds (fluid <-> buffer) are a change of
   ``kind[k]`` in place and need no sort; ``created`` and ``deleted`` count
   every creation and deletion since construction, for the ledger.
 
-Open boundaries (issue 5) will use exactly this: buffer particles are kind
-BUFFER (they move with imposed values; the pair loop already treats them as
-fluid neighbours and skips them as targets only where told), inflow creates
-particles with ``add`` and outflow frees them with ``remove``, all between
-steps, so the pair loop and the sort never see a size change.
+The open sides (``buffers.OpenSides``) use exactly this: buffer particles are
+kind BUFFER (they move with imposed values; the pair loop treats them as
+fluid neighbours, not as targets), inflow creates particles with ``add`` and
+outflow frees them, all between steps, so the pair loop and the sort never
+see a size change.
 """
 import numpy as np
 

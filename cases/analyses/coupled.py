@@ -1,4 +1,4 @@
-"""Figures of the coupled model (issue 6): reflection at the interface, depth agreement, ledger, flagship.
+"""Figures of the coupled model: reflection at the interface, depth agreement, ledger, flagship.
 
 Cases (``python benchmarks/coupled_validation.py CASE [options]``, or ``python -m cases.analyses.coupled``):
 

@@ -1,4 +1,4 @@
-"""Acceptance figures of the SPH open boundaries (issue 5); prints them, asserts nothing.
+"""Acceptance figures of the SPH open boundaries; prints them, asserts nothing.
 
     python benchmarks/sph_open_validation.py CASE [dx] [duration]   (or python -m cases.analyses.sph_open)
 

@@ -12,7 +12,7 @@ from .pointwise import tait_density
 from .sampling import _sample_line, column_pressure_surface, volume_line
 
 
-# ---------------------------------------------------------------- open boundaries (issue 5): between steps
+# ---------------------------------------------------------------- open boundaries: between steps
 ROOM_MIN = 0.75  # open_convert creates a particle only where none lies within 0.75 dx (a lattice's nearest: 1 dx)
 
 
@@ -69,7 +69,7 @@ def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, 
     both ways. While the side flows out the buffer's particles leave through
     its outer edge, and the check held the buffer's column below h_b: a pulse
     leaving through an ``open`` side (dx = 2 cm) reflected -0.104 with it
-    (room 0.6 dx: -0.105) against +0.089 without (issue 5: within 0.1). Without the
+    (room 0.6 dx: -0.105) against +0.089 without (the goal: within 0.1). Without the
     check a bin whose top particle lies low while the next bin's particles,
     displaced by half a dx, fill the space above it got a particle on top of
     them: on Hansen & Svendsen (dx = 1 cm, 12 s) 20 of 34 top-rule creations

@@ -257,7 +257,7 @@ def force_and_update(S, kind, pid, cell_start, fluid_idx, nf, wall_idx, nw, SW, 
         for t in range(ch * chunk, min(nf, (ch + 1) * chunk)):
             a = fluid_idx[t]
             if kind[a] == BUFFER:
-                # open-boundary buffer (issue 5): moves with its column's velocity (U1: the
+                # open-boundary buffer: moves with its column's velocity (U1: the
                 # depth mean u_b, so columns stay vertical under a vertical profile; U is
                 # the velocity its neighbours see), its density (hydrostatic) is set
                 # between steps; it is a neighbour only
