@@ -194,6 +194,34 @@ def test_checkpoint_of_an_open_channel_resumes_bit_for_bit():
     assert a.diagnostics() == b.diagnostics()
 
 
+def test_a_checkpoint_of_the_older_unnamed_layout_still_loads():
+    # Given the state of a stepped open channel, written in the layout checkpoints had before
+    # their fields were named: counters and scalars as two arrays, the open sides' as two more
+    a = channel(OpenBoundary("discharge", q=0.1), OpenBoundary("open"))
+    for _ in range(50):
+        a.step(a.max_dt())
+    st = {k: np.array(v, copy=True) for k, v in a.state_dict().items()}
+    old = {k: st[k] for k in ("S", "kind", "pid", "free_ids")}
+    old["counts"] = np.array([st["n_used"], st["created"], st["deleted"], st["steps"], st["since_euler"],
+                              st["dirty"]])
+    old["scalars"] = np.array([st["time"], st["dt_prev"], st["vmax"], st["amax"], st["speed_max"]])
+    old["open"] = np.concatenate([st[f"open.{k}"] for k in ("hb", "ub", "hi", "ui", "flux", "acc", "dsurf",
+                                                             "acc_clip", "vcorr")])
+    old["open_counts"] = np.concatenate([st["open.regime"], st["open.regime_counts"].ravel(),
+                                         st["open.n_in"], st["open.n_out"]])
+    # When it is loaded into a fresh model and both step on
+    b = channel(OpenBoundary("discharge", q=0.1), OpenBoundary("open"))
+    b.load_state(old)
+    for m in (a, b):
+        for _ in range(40):
+            m.step(2e-4)
+    # Then they stay the same model, bit for bit
+    n = a.particles.n_used
+    assert b.particles.n_used == n and b.time == a.time and b.steps == a.steps
+    assert np.array_equal(a.particles.S[:8, :n], b.particles.S[:8, :n])
+    assert a.diagnostics() == b.diagnostics()
+
+
 def test_open_scenes_validate_build_and_report_regimes(tmp_path):
     # Given each shipped open-boundary scene at dx = 5 cm, built; Then buffers exist on the open sides
     for name in ("sph_uniform_channel", "sph_bump_subcritical", "sph_bump_shock", "sph_pulse_open",
