@@ -446,7 +446,7 @@ CASES = [
                  tolerance_source="SPH, a turbulent jump: two particle spacings")
           for name in ("x_jump_error", "x_jump_mid_height_error")],
          _analysis("cases.analyses.sph_open:bump_shock", ("x_jump_error", "x_jump_mid_height_error")),
-         runs_scene=False, cost="about 12 minutes on one core"),
+         runs_scene=False, cost="about 17 minutes on one core"),
     Case("sph_uniform_channel", "full", "SPH uniform channel between open sides (dx = 2 cm, 24 s): "
          "volume drift", "sph_uniform_channel",
          [Figure("volume_drift", Reference("max", 0.01, source="<= 1 % over 5 flow-through times"),
