@@ -46,6 +46,8 @@ from .errors import SceneError
 BREAKING_INDEX = 0.78
 MARGIN_DEPTHS = 3.0
 MAX_CELLS = 4000
+# at most this many cell-updates (about 10 s on one core): a longer scene's pre-pass covers its start
+MAX_CELL_STEPS = 2e8
 DEFAULT_DISPERSION = {"model": "sgn", "alpha": 1.153}
 FRICTION_SHARE = 0.1  # friction "matters" where it is this share of the momentum balance
 # fluid particle-steps per second with the default near-field terms, one thread
@@ -78,6 +80,7 @@ class PrePass:
     wall_seconds: float
     seaward: int               # -1: the sea is at the left (waves travel towards +x), +1 at the right
     level: float               # the still level (m)
+    t_end: float               # the time it reached: the scene's duration, or less (MAX_CELL_STEPS)
     breaking: dict = field(default_factory=dict)  # x, t, depth, how; empty: no breaking
 
 
@@ -154,9 +157,13 @@ def run_prepass(raw, name="prepass"):
     f_num = np.zeros(n)
     f_den = np.zeros(n)
     runup, runup_x = -math.inf, math.nan
-    while m.time < scene.duration - 1e-12:
+    steps = 0
+    while m.time < scene.duration - 1e-12 and steps * n < MAX_CELL_STEPS:
         dt = min(m.max_dt(), scene.duration - m.time)
         m.step(dt)
+        steps += 1
+        if steps % 100 == 0:
+            m.check()  # a blow-up is reported (waves1d.BlowUp), not carried on as NaN
         h, eta, u = m.h, m.eta, m.u
         wet = h > wet_depth
         eta_max = np.where(wet, np.maximum(eta_max, eta), eta_max)
@@ -187,7 +194,8 @@ def run_prepass(raw, name="prepass"):
                  friction_share=np.where(f_den > 0, f_num / np.where(f_den > 0, f_den, 1.0), np.nan)
                  if n_f is not None else np.full(n, np.nan),
                  runup=float(runup), runup_x=runup_x, shoreline_x=shore, kh=kh, dx=m.dx,
-                 wall_seconds=time.perf_counter() - t0, seaward=seaward, level=level)
+                 wall_seconds=time.perf_counter() - t0, seaward=seaward, level=level,
+                 t_end=float(m.time))
     pp.breaking = _breaking(pp)
     return pp
 
@@ -334,7 +342,7 @@ def table(pp, rows=14):
 def report(pp, suggestion):
     """The lines ``wavecouple check`` prints."""
     lines = [f"far-field pre-pass (SGN with the breaking switch, {pp.x.size} cells of {pp.dx:.4g} m, "
-             f"{pp.wall_seconds:.2g} s):"]
+             f"t = 0 to {pp.t_end:.4g} s, {pp.wall_seconds:.2g} s):"]
     lines += ["  " + ln for ln in table(pp)]
     fr = pp.friction_share
     if np.any(np.isfinite(fr)):
@@ -392,7 +400,12 @@ def resolve_auto(raw):
     if "dx" not in far:
         raise SceneError('farfield: with nearfield.x = "auto" give farfield.dx (the cells follow the interface)')
     work = dict(raw, nearfield=near)
-    pp = run_prepass(work)
+    from waves1d import BlowUp
+    try:
+        pp = run_prepass(work)
+    except BlowUp as e:
+        raise SceneError(f'nearfield.x = "auto": the far field\'s pre-pass blew up ({e}); give '
+                         f'nearfield.x and farfield.x') from None
     s = suggest(pp, work, _sound_speed(work))
     if not s["near_field"]:
         raise SceneError(f'nearfield.x = "auto": {s["reason"]}; remove [nearfield] (and set '
