@@ -152,7 +152,7 @@ def _prepass_lines(scene):
     except (SceneError, BlowUp, ValueError) as e:
         return head + [f"far-field pre-pass: not run ({e})"]
     c0 = sound_speed(scene, settings(scene))[0] if scene.nearfield is not None else \
-        prepass._sound_speed(scene.raw)
+        prepass.estimated_sound_speed(scene.raw)
     return head + prepass.report(pp, prepass.suggest(pp, scene.raw, c0))
 
 

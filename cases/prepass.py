@@ -134,7 +134,7 @@ def prepass_raw(raw):
 
 def run_prepass(raw, name="prepass"):
     """Run the pre-pass of a raw scene; a ``PrePass``."""
-    from .build import build_farfield
+    from .build import build_farfield, initial_depth
     from .effects import airy_kh
     from .scene import validate
     scene = validate(prepass_raw(raw), name=name, source="pre-pass")
@@ -145,7 +145,7 @@ def run_prepass(raw, name="prepass"):
     n = x.size
     level = scene.initial.level if scene.initial.level is not None else 0.0
     zb = np.asarray(scene.bed(x), float)
-    depth = np.maximum(level - zb, 0.0)
+    depth = initial_depth(scene, x)[0]  # the still water at t = 0 (a dam's two levels)
     wet_depth = scene.output.wet_depth
     brk = scene.farfield.breaking
     ratio, slope_max = brk["eta_over_h"], brk["slope"]
@@ -406,7 +406,7 @@ def resolve_auto(raw):
     except BlowUp as e:
         raise SceneError(f'nearfield.x = "auto": the far field\'s pre-pass blew up ({e}); give '
                          f'nearfield.x and farfield.x') from None
-    s = suggest(pp, work, _sound_speed(work))
+    s = suggest(pp, work, estimated_sound_speed(work))
     if not s["near_field"]:
         raise SceneError(f'nearfield.x = "auto": {s["reason"]}; remove [nearfield] (and set '
                          f'farfield.x and its right side) to run the far field alone')
@@ -423,15 +423,15 @@ def resolve_auto(raw):
     return out, region
 
 
-def _sound_speed(raw):
-    """The sound speed the tool would derive for the near field: 10 x the scene's expected speed."""
+def estimated_sound_speed(raw):
+    """An estimate of the sound speed the tool would derive for a near field (for the cost):
+    10 x the larger of the free-fall speed over the deepest still water and a solitary wave's
+    phase speed there (``cases.nearfield.expected_speed`` has the full rule)."""
     g = float(raw.get("gravity", 9.81))
-    ini = raw.get("initial", {})
-    sol = ini.get("solitary") if isinstance(ini, dict) else None
-    _, _, _, _, far = domain(raw)
-    # the expected speed of a breaking wave's bore: its phase speed at the generation depth
-    level = float(ini.get("level", 0.0)) if isinstance(ini, dict) else 0.0
-    pts = raw.get("bed", {}).get("points", [[0.0, 0.0]])
+    ini = raw.get("initial", {}) if isinstance(raw.get("initial"), dict) else {}
+    sol = ini.get("solitary")
+    level = float(ini.get("level", 0.0))
+    pts = raw.get("bed", {}).get("points", [[0.0, 0.0]]) if isinstance(raw.get("bed"), dict) else [[0.0, 0.0]]
     d0 = max(level - min(float(p[1]) for p in pts), 0.0)
     a = float(sol["amplitude"]) if isinstance(sol, dict) else 0.0
     return 10.0 * max(math.sqrt(2.0 * g * d0), math.sqrt(g * (d0 + a)))
