@@ -311,6 +311,20 @@ def report_nearfield(scene, model):
             nu_art = float(visc.get("alpha", 0.0)) * c0 * d["h"] / 8.0
             if nu_art > 0:
                 lines.append(f"  with artificial viscosity alpha c0 h / 8 = {nu_art:.3g} m^2/s")
+    fric = spec.get("friction")
+    far_fric = scene.farfield.friction if scene.farfield is not None else None
+    if fric is not None:
+        lines.append(f"  bed friction: Manning n = {fric['n']:g} on the particles next to the bed"
+                     + (" (n = 0: the term costs a pass for no change; drop it)" if fric["n"] == 0 else ""))
+    else:
+        lines.append("  bed friction: absent (a frictionless bed; never evaluated); add "
+                     "[nearfield.friction] for bed losses on a thin swash")
+    if scene.farfield is not None and (fric is None) != (far_fric is None):
+        lines.append("  WARNING: friction named in one model only ([" + ("farfield" if fric is None else
+                     "nearfield") + ".friction]): the two models share one bed; name it in both")
+    elif fric is not None and far_fric is not None and fric["n"] != far_fric["n"]:
+        lines.append(f"  WARNING: Manning n differs between the far field ({far_fric['n']:g}) and the "
+                     f"near field ({fric['n']:g}) on one bed")
     lines.append("numerics (the stabilisation WCSPH needs; the defaults are the same for every scene):")
     for key, src in spec["numerics"].items():
         what = key.replace("_", " ")

@@ -36,6 +36,7 @@ Keys this project adds (all optional):
 | ``layers`` | rows of boundary particles behind walls and under the bed, default ceil(2h/dx) |
 | ``buffer_layers`` | columns (of dx) of an open or coupled side's buffer zone, allowed 1-40; default ``layers``, or ceil(8h/dx) (11 at h = 1.3 dx) where a side is coupled (``farfield``): under waves the buffer's particles swing with the flow, and a buffer one kernel support wide let the fluid lag its velocity by 7 % (``sph.WCSPH2D``) |
 | ``perturbation`` | ``{jitter = 1e-6, seed = 0}``: moves every fluid particle of the initial lattice by a uniform random offset of at most ``jitter`` dx in x and z (jitter in (0, 0.1], seed an integer >= 0): one member of an ensemble (``wavecouple study SCENE --ensemble N``); absent: the lattice as it is |
+| ``friction`` | ``{model = "manning", n = 0.01}``: Manning's bed stress rho g n^2 abs(u) u / h^(1/3) on the particles within dx of the bed (``sph.BedFrictionManning``; n in s/m^(1/3), Chow 1959: glass 0.010, smooth cement 0.011), the far field's law; absent: a frictionless bed |
 | ``slip`` | ``"free-slip"`` (default: the walls take no part in the viscous term) or ``"no-slip"`` (walls at rest in it: with the artificial viscosity, numerical friction of about alpha c0 h / 8) |
 | ``column_spacing`` | spacing of the surface-sampling columns ``xs`` in ``nearfield.nc`` (m), default dx, at least dx / 4 |
 | ``settle`` | seconds of settling before t = 0 (``WCSPH2D.settle``: velocities damped, open and coupled sides held at the still state; the clock, counters and ledger then restart), default 0; the released lattice otherwise sloshes by a fraction of a millimetre, which an open or coupled side sends out as waves; still water only (no dam, no initial velocity, no SPH solitary wave, no ``wave`` side) |
@@ -83,7 +84,8 @@ from .errors import SceneError
 
 ALLOWED = {"x", "dx", "top", "density", "viscosity", "density_diffusion", "left", "right",
            "smoothing_ratio", "kernel_gradient_correction", "sound_speed", "cfl", "layers",
-           "slip", "column_spacing", "settle", "buffer_layers", "perturbation", "auto_margin"}
+           "slip", "column_spacing", "settle", "buffer_layers", "perturbation", "auto_margin",
+           "friction"}
 OPEN_TYPES = ("open", "discharge", "level", "wave")
 COUPLED_TYPES = ("farfield", "nearfield")
 _OPEN_KEYS = {"type", "method", "filter_time", "mass_time", "measure_distance"}
@@ -487,6 +489,16 @@ def validate_nearfield(d):
         t = _subtable(d, "kernel_gradient_correction", {"det_min"})
         spec["kernel_gradient_correction"] = {"det_min": _term_number(
             t, "nearfield.kernel_gradient_correction", "det_min", 0.3, positive=True)}
+    spec["friction"] = None
+    if "friction" in d:
+        t = _subtable(d, "friction", {"model", "n"})
+        if t.get("model", "manning") != "manning":
+            raise SceneError(f"nearfield.friction.model = {t['model']!r}: allowed 'manning'")
+        if "n" not in t:
+            raise SceneError("nearfield.friction.n: required, Manning's n (s/m^(1/3), e.g. 0.01 "
+                             "for glass or smooth cement)")
+        spec["friction"] = {"model": "manning",
+                            "n": _term_number(t, "nearfield.friction", "n", None)}
     for side in ("left", "right"):
         b = d.get(side)
         path = f"nearfield.{side}"
@@ -663,8 +675,8 @@ def _surface(scene, density=1000.0):
 def build_nearfield(scene):
     """The SPH near field of a validated scene, in its initial state."""
     from sph.lattice import default_buffer_layers, default_layers, default_top
-    from sph import (DensityDiffusionAntuono, DensityDiffusionFourtakas, DensityDiffusionMolteni,
-                     KernelGradientCorrection,
+    from sph import (BedFrictionManning, DensityDiffusionAntuono, DensityDiffusionFourtakas,
+                     DensityDiffusionMolteni, KernelGradientCorrection,
                      OpenBoundary, ViscosityArtificial, ViscosityBreaking, ViscosityLaminar,
                      ViscosityMixingLength, WCSPH2D)
 
@@ -792,7 +804,9 @@ def build_nearfield(scene):
                    density_diffusion=diff, kernel_gradient_correction=kgc, top=spec["top"],
                    layers=spec["layers"], wall_viscosity=spec["slip"] == "no-slip",
                    column_spacing=spec["column_spacing"], kinematics=kinematics,
-                   buffer_layers=spec["buffer_layers"])
+                   buffer_layers=spec["buffer_layers"],
+                   friction=(BedFrictionManning(spec["friction"]["n"])
+                             if spec["friction"] is not None else None))
     if spec["perturbation"] is not None:
         model.perturb(spec["perturbation"]["jitter"], spec["perturbation"]["seed"])
     return model

@@ -23,16 +23,16 @@ from waves1d._cache import KERNEL_FILES as _FAR_FILES, refresh_stale_cache as _r
 # them recompiles them all
 _here = _Path(__file__).resolve().parent
 _refresh(_here, ("layout.py", "openbc.py") + tuple(f"kernels/{m}.py" for m in (
-    "__init__", "pointwise", "neighbours", "walls", "pairs", "sampling", "buffers")),
+    "__init__", "pointwise", "neighbours", "walls", "pairs", "sampling", "buffers", "friction")),
     also=[_Path(_waves1d.__file__).resolve().parent / f for f in _FAR_FILES])
 
 from .model import BlowUp, Columns, WCSPH2D, column_state
 from .particles import CapacityError, Particles
-from .terms import (DensityDiffusionAntuono, DensityDiffusionFourtakas, DensityDiffusionMolteni,
+from .terms import (BedFrictionManning, DensityDiffusionAntuono, DensityDiffusionFourtakas, DensityDiffusionMolteni,
                     KernelGradientCorrection,
                     OpenBoundary, ViscosityArtificial, ViscosityBreaking, ViscosityLaminar, ViscosityMixingLength, Wall)
 
-__all__ = ["BlowUp", "Columns", "WCSPH2D", "column_state", "CapacityError", "Particles",
+__all__ = ["BlowUp", "Columns", "WCSPH2D", "column_state", "CapacityError", "Particles", "BedFrictionManning",
            "DensityDiffusionAntuono", "DensityDiffusionFourtakas", "DensityDiffusionMolteni",
            "KernelGradientCorrection",
            "OpenBoundary", "ViscosityArtificial", "ViscosityBreaking", "ViscosityLaminar", "ViscosityMixingLength", "Wall"]

@@ -34,7 +34,7 @@ from .grid import CellGrid
 from .lattice import build_lattice, default_buffer_layers, default_layers
 from .particles import Particles
 from .runup import RUNUP_LAYERS, Shoreline  # noqa: F401 (re-exported)
-from .terms import (DensityDiffusionAntuono, DensityDiffusionFourtakas, DensityDiffusionMolteni,
+from .terms import (BedFrictionManning, DensityDiffusionAntuono, DensityDiffusionFourtakas, DensityDiffusionMolteni,
                     KernelGradientCorrection,
                     OpenBoundary, ViscosityArtificial, ViscosityBreaking, ViscosityLaminar,
                     ViscosityMixingLength, Wall, pair_terms)
@@ -90,6 +90,9 @@ class WCSPH2D(Views, Shoreline):
     viscosity : ViscosityArtificial, ViscosityBreaking, ViscosityLaminar, ViscosityMixingLength or None
     density_diffusion : DensityDiffusionFourtakas, DensityDiffusionAntuono, DensityDiffusionMolteni or None
     kernel_gradient_correction : KernelGradientCorrection or None
+    friction : BedFrictionManning or None
+        Bed friction on the particles next to the bed (``kernels.friction``);
+        None: a frictionless bed.
     left, right : Wall or OpenBoundary
         Side boundaries. An open side has no wall: a buffer zone ``layers``
         columns wide (>= 2h) lies outside the fluid region (see ``_open_update``).
@@ -131,7 +134,8 @@ class WCSPH2D(Views, Shoreline):
                  viscosity=None, density_diffusion=None, kernel_gradient_correction=None,
                  left=None, right=None, top=None, layers=None, wall_viscosity=True,
                  density_range=(0.8, 1.25), euler_every=40, spare_capacity=0,
-                 column_spacing=None, cell_reach=2, kinematics=None, buffer_layers=None):
+                 column_spacing=None, cell_reach=2, kinematics=None, buffer_layers=None,
+                 friction=None):
         x_start, x_end, dx = float(x_start), float(x_end), float(particle_spacing)
         if not x_end > x_start:
             raise ValueError(f"x = [{x_start}, {x_end}]: x_end must exceed x_start")
@@ -153,6 +157,8 @@ class WCSPH2D(Views, Shoreline):
         if kernel_gradient_correction is not None and not isinstance(
                 kernel_gradient_correction, KernelGradientCorrection):
             raise TypeError("kernel_gradient_correction must be KernelGradientCorrection or None")
+        if friction is not None and not isinstance(friction, BedFrictionManning):
+            raise TypeError("friction must be BedFrictionManning or None")
         if not smoothing_ratio > 0.0:
             raise ValueError(f"smoothing_ratio = {smoothing_ratio}: must be > 0")
         if not 0.0 < cfl <= 1.0:
@@ -174,6 +180,7 @@ class WCSPH2D(Views, Shoreline):
         self.viscosity = viscosity
         self.density_diffusion = density_diffusion
         self.kgc = kernel_gradient_correction
+        self.friction = friction
         self.wall_viscosity = bool(wall_viscosity)
         self.density_range = (float(density_range[0]), float(density_range[1]))
         self.euler_every = int(euler_every)
@@ -253,6 +260,10 @@ class WCSPH2D(Views, Shoreline):
         # per cell column, the highest bed in it plus the contact distance: a particle above
         # it skips the wall contact safeguard's bed lookup (kernels.force_and_update)
         self._contact_top = self.grid.column_tops(self._bed_x0, self._bed_dx, self._bed_z) + self.wall_contact
+        # bed friction: g n^2, and its work array, columns of width dx over the grid's width
+        self._gn2 = self.g * friction.n ** 2 if friction is not None else None
+        self._fric_cols = np.zeros((5, int(math.ceil(self.grid.ncx * self.grid.cs / dx)) + 1
+                                    if friction is not None else 1))
         self._shore = None
         self._stats = np.zeros((2, P.capacity))
         self.n_fluid = 0
@@ -425,6 +436,9 @@ class WCSPH2D(Views, Shoreline):
         if threaded:
             numba.set_parallel_chunksize(chunksize)
         self._sort(P.n_used)
+        if self._gn2 is not None:
+            K.bed_friction(P.S, P.kind, self.grid.fluid_idx, self.n_fluid, dt, self._gn2, self.dx,
+                           self.grid.x0, self._fric_cols, self._bed_x0, self._bed_dx, self._bed_z)
         self._update_numax()
         self._vmax, self._amax = K.max_stats(self._stats, self.n_fluid)
         self.speed_max = max(self.speed_max, self._vmax)

@@ -16,6 +16,7 @@ pair when present; ``benchmarks/sph_throughput.py`` measures it.
 | ``DensityDiffusionFourtakas(delta)`` | the same minus the hydrostatic density difference of the pair | Fourtakas et al. 2019 | ~8 flops/pair | the default: unbiased in hydrostatics |
 | ``DensityDiffusionAntuono(delta)`` | the same minus the pair's renormalised density gradients (lagged a step) | Antuono et al. 2010 | ~14 flops/pair, 2 state rows | unbiased on any linear density field, at the free surface too: no packing with the kernel-gradient correction |
 | ``KernelGradientCorrection()`` | pressure gradient with grad W corrected by the lattice moment matrix, lagged one step | Bonet & Lok 1999 | ~15 flops/pair | removes the ~2.5 % hydrostatic bias of Wendland C2 at h = 1.3 dx |
+| ``BedFrictionManning(n)`` | Manning's bed stress rho g n^2 abs(V) V / h^(1/3) per column of dx (V its mean velocity), semi-implicit, carried by the particles within dx of the bed, after the update (``kernels.friction``) | Manning 1891; Chow 1959 for n | one pass over the particles, no pair work | a rough or thin-film swash (the far field's friction on the same bed) |
 """
 import math
 from collections import namedtuple
@@ -253,6 +254,27 @@ class KernelGradientCorrection:
 
     def describe(self):
         return f"kernel-gradient correction (Bonet & Lok 1999), det_min = {self.det_min:g}"
+
+
+@dataclass(frozen=True)
+class BedFrictionManning:
+    """Manning bed friction on the water next to the bed: the far field's law on the same bed.
+
+    tau_b = rho g n^2 |V| V / h^(1/3), n in s/m^(1/3) (Chow 1959, Open-Channel
+    Hydraulics, table 5-6: glass 0.010, smooth cement 0.011, concrete 0.013),
+    per column of width dx (V its mean velocity, h its depth), the column's loss
+    carried by its fluid particles within one particle spacing of the bed
+    (``kernels.friction``). Without it the bed is
+    frictionless (free slip): a thin swash then decelerates under gravity alone.
+    """
+
+    n: float
+
+    def __post_init__(self):
+        _check("friction.n", self.n)
+
+    def describe(self):
+        return f"Manning bed friction, n = {self.n:g} s/m^(1/3)"
 
 
 class Wall:

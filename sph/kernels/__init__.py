@@ -85,8 +85,9 @@ Layout: state ``S[NV_STATE, capacity]`` (rows below, sorted), work
 Modules: ``pointwise`` (kernel, equation of state, cells, the bed table, the
 state check), ``neighbours`` (the sort), ``walls`` (boundary pressure),
 ``pairs`` (the pair loop and the update), ``sampling`` (columns and volume
-lines), ``buffers`` (the open sides' between-step work); the layout (kinds,
-rows, codes) is ``sph.layout``. Everything is re-exported here.
+lines), ``buffers`` (the open sides' between-step work), ``friction`` (the
+bed's Manning stress, after the update, on the particles next to the bed); the
+layout (kinds, rows, codes) is ``sph.layout``. Everything is re-exported here.
 """
 from ..layout import (
     FLUID, WALL, BUFFER, FREE, KIND_NAMES, NV_WORK, GRX, GRZ, NUT, X, Z, U, W, RHO, U1, W1, RHO1,
@@ -104,6 +105,7 @@ from .sampling import (
 from .buffers import (
     _add_if_room, open_convert, bounded_profile, open_set_buffers, ROOM_MIN,
     open_measure)
+from .friction import bed_friction
 
 __all__ = ["FLUID", "WALL", "BUFFER", "FREE", "KIND_NAMES", "NV_WORK", "GRX", "GRZ", "NUT", "X",
            "Z", "U", "W", "RHO", "U1", "W1", "RHO1", "ADX", "ADZ", "DD", "LXX", "LXZ", "LZZ", "P",
@@ -113,4 +115,5 @@ __all__ = ["FLUID", "WALL", "BUFFER", "FREE", "KIND_NAMES", "NV_WORK", "GRX", "G
            "sort_by_cell", "wall_pressure", "_pair_sums", "_contact", "force_and_update",
            "max_stats", "_column_point", "_sample_line", "sample_columns",
            "column_pressure_surface", "volume_line", "volume_columns", "_add_if_room",
-           "open_convert", "bounded_profile", "open_set_buffers", "ROOM_MIN", "open_measure"]
+           "open_convert", "bounded_profile", "open_set_buffers", "ROOM_MIN", "open_measure",
+           "bed_friction"]
