@@ -35,6 +35,7 @@ The verdict and the region:
   ``SPH_THROUGHPUT`` (``benchmarks/sph_throughput.py --defaults``).
 """
 import copy
+import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -132,12 +133,25 @@ def prepass_raw(raw):
     return out
 
 
+_LAST = {}  # the last pre-pass, keyed by its scene: placing an "auto" region and reporting on it run one
+
+
 def run_prepass(raw, name="prepass"):
-    """Run the pre-pass of a raw scene; a ``PrePass``."""
+    """Run the pre-pass of a raw scene; a ``PrePass`` (the last one is kept: the same pre-pass scene
+    is not run twice in a row, e.g. by ``wavecouple check`` on a scene it placed)."""
+    work = prepass_raw(raw)
+    key = json.dumps(work, sort_keys=True, default=repr)
+    if key not in _LAST:
+        _LAST.clear()
+        _LAST[key] = _run_prepass(work, name)
+    return _LAST[key]
+
+
+def _run_prepass(work, name):
     from .build import build_farfield, initial_depth
     from .effects import airy_kh
     from .scene import validate
-    scene = validate(prepass_raw(raw), name=name, source="pre-pass")
+    scene = validate(work, name=name, source="pre-pass")
     t0 = time.perf_counter()
     m = build_farfield(scene)
     g = scene.gravity

@@ -107,3 +107,17 @@ def test_check_prints_the_table_along_x_and_the_suggestion():
     skipped = subprocess.run([sys.executable, "-m", "cases", "check", "solitary_runup_breaking",
                               "--no-prepass"], capture_output=True, text=True, timeout=300)
     assert skipped.returncode == 0 and "far-field pre-pass" not in skipped.stdout
+
+
+def test_check_of_a_scene_the_pre_pass_placed_runs_the_pre_pass_once(monkeypatch, capsys):
+    # Given the flagship with nearfield.x = ["auto", 2.5], When it is loaded and checked, Then
+    # the pre-pass that placed the region is the one reported (one run, not two)
+    from cases.cli import main
+    runs = []
+    real = prepass._run_prepass
+    monkeypatch.setattr(prepass, "_run_prepass", lambda work, name: runs.append(name) or real(work, name))
+    prepass._LAST.clear()
+    assert main(["check", "flagship_solitary_breaking", "--set", 'farfield.x=[-8.0, "auto"]',
+                 "--set", 'nearfield.x=["auto", 2.5]']) == 0
+    assert "near field placed by the pre-pass" in capsys.readouterr().out
+    assert len(runs) == 1

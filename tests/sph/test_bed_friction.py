@@ -94,3 +94,20 @@ def test_a_bad_friction_table_names_the_key(friction, message):
 def test_the_friction_key_is_read():
     assert validate_nearfield(BASE)["friction"] is None
     assert validate_nearfield({**BASE, "friction": {"n": 0.012}})["friction"] == {"model": "manning", "n": 0.012}
+
+
+def test_check_reports_the_beds_friction_and_warns_when_one_model_lacks_it():
+    # Given the flagship (Manning n = 0.01 in both models), When its effects are reported, Then
+    # the near field's friction is named; with it removed from the near field only, a warning
+    # says that the two models share one bed
+    from cases.build import build
+    from cases.effects import report
+    from cases.scene import UNSET, load_scene
+    scene = load_scene("flagship_solitary_breaking", [("nearfield.dx", 0.02), ("farfield.dx", 0.02)])
+    text = "\n".join(report(scene, build(scene)))
+    assert "bed friction: Manning n = 0.01" in text and "one model only" not in text
+    scene = load_scene("flagship_solitary_breaking", [("nearfield.dx", 0.02), ("farfield.dx", 0.02),
+                                                      ("nearfield.friction", UNSET)])
+    text = "\n".join(report(scene, build(scene)))
+    assert "bed friction: absent" in text
+    assert "WARNING: friction named in one model only ([farfield.friction])" in text
