@@ -98,17 +98,11 @@ def measure(m, target, repeats):
 
 def parts(m, repeats):
     """Best time (s) of each part of a step, each called alone on the same state."""
-    from sph import kernels as K
     P = m.particles
     dt = m.max_dt()
 
     def force(update):
-        K.force_and_update(P.S, P.kind, P.pid, m.grid.cell_start, m.grid.fluid_idx, m.n_fluid,
-                           m.grid.wall_idx, m.n_wall, P.SW, P.kind_w, P.pid_w, m._stats,
-                           *m.grid.args(), m.h, m.mass, m.g, m.c0, dt, 2.0 * dt, False,
-                           m._alpha, m._nu, m._delta, m._hydro_dg, m._kgc,
-                           1 if m._kgc is not None and update else None, 1 if m.wall_viscosity else None,
-                           *m.contact_args(), m._beta_coef, m._renorm)
+        m._pair_loop(dt, 2.0 * dt, False, update)
 
     fns = {"wall pass": m._wall_pressure, "pair loop": lambda: force(False),
            "pair loop + KGC refresh": lambda: force(True), "sort": lambda: m._sort(P.n_used)}

@@ -33,6 +33,10 @@ class CellGrid:
         """(x0, z0, 1 / cell side, cells in x, cells in z, reach): the kernels' grid arguments."""
         return self.x0, self.z0, self.inv_cs, self.ncx, self.ncz, self.reach
 
+    def cells(self):
+        """(cell_start, x0, z0, 1 / cell side, cells in x, cells in z, reach): the pair loop's grid."""
+        return self.cell_start, self.x0, self.z0, self.inv_cs, self.ncx, self.ncz, self.reach
+
     def column_tops(self, bed_x0, bed_dx, bed_z):
         """Per cell column, the highest bed in it (the bed linear between the table's nodes)."""
         cs = self.cs

@@ -37,7 +37,7 @@ from .runup import RUNUP_LAYERS, Shoreline  # noqa: F401 (re-exported)
 from .terms import (BedFrictionManning, DensityDiffusionAntuono, DensityDiffusionFourtakas, DensityDiffusionMolteni,
                     KernelGradientCorrection,
                     OpenBoundary, ViscosityArtificial, ViscosityBreaking, ViscosityLaminar,
-                    ViscosityMixingLength, Wall, pair_terms)
+                    ViscosityMixingLength, Wall, PairTerms, pair_terms)
 from .views import Columns, Views  # noqa: F401 (re-exported)
 
 
@@ -358,15 +358,12 @@ class WCSPH2D(Views, Shoreline):
         """``kernels.force_and_update``: the one pair loop of a step (``terms`` False: the conservative part only)."""
         P = self.particles
         g = self.grid
-        on = (self._alpha, self._nu, self._delta, self._hydro_dg) if terms else (None,) * 4
-        rest = (self._beta_coef, self._renorm, self._eddy, self._brk) if terms else ()
+        t = self.terms if terms else PairTerms(*(None,) * 4, self._kgc, *(None,) * 4)
         # the correction's refresh and the no-slip walls are flags of the compiled code (1 or None)
-        moment = 1 if self._kgc is not None and kgc_update else None
-        wall_visc = 1 if self.wall_viscosity else None
-        K.force_and_update(P.S, P.kind, P.pid, g.cell_start, g.fluid_idx, self.n_fluid, g.wall_idx,
-                           self.n_wall, P.SW, P.kind_w, P.pid_w, self._stats, *g.args(), self.h,
-                           self.mass, self.g, self.c0, dt, span, euler, *on, self._kgc, moment,
-                           wall_visc, *self.contact_args(), *rest)
+        flags = (1 if self._kgc is not None and kgc_update else None, 1 if self.wall_viscosity else None)
+        K.force_and_update(P.S, P.kind, P.pid, g.fluid_idx, self.n_fluid, P.SW, P.kind_w, P.pid_w,
+                           self._stats, g.cells(), (self.h, self.mass, self.g, self.c0), (dt, span, euler),
+                           t, flags, self.contact_args())
 
     def contact_args(self):
         """The wall contact safeguard's arguments of ``kernels.force_and_update``."""

@@ -22,6 +22,8 @@ import math
 from collections import namedtuple
 from dataclasses import dataclass
 
+import numpy as np
+
 
 def _check(name, value, lo=0.0, strict=False):
     ok = math.isfinite(value) and (value > lo if strict else value >= lo)
@@ -400,12 +402,14 @@ def pair_terms(viscosity, density_diffusion, kgc, h, dx, rho0, g, c0, level0):
     v = viscosity
     alpha = (v.alpha if isinstance(v, (ViscosityArtificial, ViscosityBreaking))
              or (isinstance(v, ViscosityMixingLength) and v.alpha > 0.0) else None)
-    eddy = ((v.length ** 2, v.nu, 1.0 if v.rate == "vorticity" else 0.0)
+    # eddy and brk are small arrays, not tuples: numba's parallel loop passes the terms to its
+    # threads member by member, and takes a tuple inside them for an array of unknown shape
+    eddy = (np.array([v.length ** 2, v.nu, 1.0 if v.rate == "vorticity" else 0.0])
             if isinstance(v, ViscosityMixingLength) else None)
     brk = None
     if isinstance(v, ViscosityBreaking):
         level = v.level if v.level is not None else level0
-        brk = (0.5 * (v.alpha_broken / v.alpha - 1.0), v.onset ** 2 * g, float(level), dx, v.memory)
+        brk = np.array([0.5 * (v.alpha_broken / v.alpha - 1.0), v.onset ** 2 * g, float(level), dx, v.memory])
     beta_coef = 2.0 * v.beta * h ** 2 if isinstance(v, ViscosityArtificial) and v.beta > 0.0 else None
     nu = v.nu if isinstance(v, ViscosityLaminar) else None
     dd = density_diffusion

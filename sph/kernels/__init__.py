@@ -98,7 +98,7 @@ from .pointwise import (
     check_state)
 from .neighbours import sort_by_cell
 from .walls import wall_pressure
-from .pairs import _pair_sums, _contact, force_and_update, max_stats
+from .pairs import PairSums, Motion, _pair_sums, _contact, force_and_update, max_stats
 from .sampling import (
     _column_point, _sample_line, sample_columns, column_pressure_surface, volume_line,
     volume_columns)
@@ -112,7 +112,7 @@ __all__ = ["FLUID", "WALL", "BUFFER", "FREE", "KIND_NAMES", "NV_WORK", "GRX", "G
            "PR", "IRHO", "NV_STATE", "OK", "NOT_FINITE", "LEFT_WALL", "RIGHT_WALL", "BED",
            "DENSITY", "CHECK_NAMES", "GAMMA", "kernel_w", "kernel_f", "tait_pressure",
            "tait_density", "cell_of", "invert_moment", "bed_and_slope", "bed_at", "check_state",
-           "sort_by_cell", "wall_pressure", "_pair_sums", "_contact", "force_and_update",
+           "sort_by_cell", "wall_pressure", "PairSums", "Motion", "_pair_sums", "_contact", "force_and_update",
            "max_stats", "_column_point", "_sample_line", "sample_columns",
            "column_pressure_surface", "volume_line", "volume_columns", "_add_if_room",
            "open_convert", "bounded_profile", "open_set_buffers", "ROOM_MIN", "open_measure",

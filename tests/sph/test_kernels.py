@@ -122,24 +122,28 @@ def test_wall_contact_removes_only_the_velocity_and_acceleration_into_the_bed_or
     # Given a bed line rising 1:2 over x in [0, 1] (z_b = x / 2), side walls at x = -1 and 3,
     # and the contact distance 2 mm
     bed_z = np.array([0.0, 0.5])
-    args = (0.002, 0.0, 1.0, bed_z, -1.0, 3.0)
+    ct = (0.002, np.zeros(1), 0.0, 1.0, bed_z, -1.0, 3.0)  # contact_top is not read here
+
+    def contact(xa, za, *motion):
+        return tuple(K._contact(xa, za, K.Motion(*motion), ct))
+
     n = np.array([-0.5, 1.0]) / math.sqrt(1.25)  # the bed's upward normal
     t = np.array([n[1], -n[0]])
     # When a particle 1 mm above the bed at x = 0.5 moves and is pushed into it (and along it)
     v = -0.3 * n + 0.2 * t
     a = -40.0 * n + 5.0 * t
-    out = K._contact(0.5, 0.25 + 0.001, v[0], v[1], v[0], v[1], a[0], a[1], *args)
+    out = contact(0.5, 0.25 + 0.001, v[0], v[1], v[0], v[1], a[0], a[1])
     # Then both leapfrog levels and the position update's acceleration keep the tangential
     # part and lose the normal one
     for (p, q), along in (((out[0], out[1]), 0.2), ((out[2], out[3]), 0.2), ((out[4], out[5]), 5.0)):
         assert np.dot([p, q], n) == pytest.approx(0.0, abs=1e-13)
         assert np.dot([p, q], t) == pytest.approx(along, rel=1e-12)
     # And a particle leaving the bed, or farther than the contact distance, is left alone
-    assert K._contact(0.5, 0.251, 0.0, 0.3, 0.0, 0.3, 0.0, 9.0, *args) == (0.0, 0.3, 0.0, 0.3, 0.0, 9.0)
-    assert (K._contact(0.5, 0.253, 0.0, -0.3, 0.0, -0.3, 0.0, -9.0, *args)
+    assert contact(0.5, 0.251, 0.0, 0.3, 0.0, 0.3, 0.0, 9.0) == (0.0, 0.3, 0.0, 0.3, 0.0, 9.0)
+    assert (contact(0.5, 0.253, 0.0, -0.3, 0.0, -0.3, 0.0, -9.0)
             == (0.0, -0.3, 0.0, -0.3, 0.0, -9.0))
     # And next to a side wall only the velocity and acceleration into the wall go
-    assert (K._contact(-0.999, 5.0, -0.4, 0.1, -0.4, 0.1, -2.0, 1.0, *args)
+    assert (contact(-0.999, 5.0, -0.4, 0.1, -0.4, 0.1, -2.0, 1.0)
             == (0.0, 0.1, 0.0, 0.1, 0.0, 1.0))
-    assert (K._contact(2.999, 5.0, 0.4, 0.1, -0.4, 0.1, 3.0, 1.0, *args)
+    assert (contact(2.999, 5.0, 0.4, 0.1, -0.4, 0.1, 3.0, 1.0)
             == (0.0, 0.1, -0.4, 0.1, 0.0, 1.0))
