@@ -292,10 +292,10 @@ class OpenSides:
             self.regime_counts[s_, reg] += 1
         clip0 = self.acc_clip.copy()
         n_free, n_rm, n_add = K.open_convert(
-            P.S, P.kind, P.pid, P.n_used, P.free_ids, P.n_free_ids, self.flags, self.xb,
-            self.x_mid, self.layers * dx, dx, self.layers, self.zb, self.hb, self.acc, self.n_in,
-            self.n_out, self.add_x, self.add_z, self.add_side, self.band[0], self.band[1],
-            self.acc_clip, K.ROOM_MIN, self.ub)
+            P.S, P.kind, P.pid, P.n_used, (P.free_ids, P.n_free_ids),
+            (self.flags, self.xb, self.x_mid, self.layers * dx, dx, self.layers, self.zb, self.hb),
+            (self.acc, self.acc_clip), (self.n_in, self.n_out), (self.add_x, self.add_z, self.add_side),
+            (self.band[0], self.band[1]), K.ROOM_MIN, self.ub)
         for s_ in self.sides:
             tau = self.mass_tau[s_]
             if tau > 0.0:
@@ -327,9 +327,9 @@ class OpenSides:
         m = self.m
         P = m.particles
         z_cap = 2.0 * np.maximum(self.hi, self.hb) + 4.0 * m.h
-        K.open_measure(self.flags, self.xm, self.zbm, z_cap, m.z_ceiling, m.column_dz, P.S, P.kind,
-                       m.grid.cell_start, *m.grid.args(), m.h, m.mass, m.rho0, m.g, m.x_start, m.x_end,
-                       wgt, h_i, u_i, dsurf, use_dsurf, self.by_volume, self.vol_scale, self.vol_offset)
+        K.open_measure(self.flags, (self.xm, self.zbm, z_cap), m.z_ceiling, m.column_dz, P.S, P.kind,
+                       m.grid.cells(), (m.h, m.mass, m.rho0, m.g), (m.x_start, m.x_end), wgt,
+                       (h_i, u_i, dsurf), use_dsurf, (self.by_volume, self.vol_scale, self.vol_offset))
 
     def h_inside(self, side, h=None):
         """The measured inside depth referred to the boundary's bed: the surface is what carries over.

@@ -49,10 +49,9 @@ class CellGrid:
 
     def sort(self, P, n_slots, rho0, b_eos):
         """``kernels.sort_by_cell`` of the work arrays into ``P``'s state: (fluid slots, wall slots)."""
-        n_used, nf, nw = K.sort_by_cell(P.SW, P.kind_w, P.pid_w, n_slots, P.S, P.kind, P.pid,
-                                        self.cell_start, self.perm, self.cellw, self.fluid_idx,
-                                        self.wall_idx, self.x0, self.z0, self.inv_cs, self.ncx,
-                                        self.ncz, rho0, b_eos)
+        n_used, nf, nw = K.sort_by_cell((P.SW, P.kind_w, P.pid_w), n_slots, (P.S, P.kind, P.pid),
+                                        (self.cell_start, self.perm, self.cellw, self.fluid_idx, self.wall_idx),
+                                        (self.x0, self.z0, self.inv_cs, self.ncx, self.ncz), (rho0, b_eos))
         P.n_used = n_used
         P.dirty = False
         self.n_sorts += 1

@@ -350,9 +350,9 @@ class WCSPH2D(Views, Shoreline):
         g = self.grid
         # an open side's buffer counts for the walls unless it imposes supercritical inflow
         self.sides.buf_walls[:] = self.sides.regime != OB.SUPERCRITICAL_INFLOW
-        K.wall_pressure(P.S, P.kind, P.pid, g.cell_start, g.wall_idx, self.n_wall, *g.args(), self.h,
-                        self.g, self.rho0, self.b_eos, P.SW, P.kind_w, P.pid_w, self.sides.buf_walls,
-                        self.sides.x_mid, g.fluid_idx, self.n_fluid, g.col_wet)
+        K.wall_pressure(P.S, P.kind, P.pid, g.cells(), (g.wall_idx, self.n_wall),
+                        (self.h, self.g, self.rho0, self.b_eos), (P.SW, P.kind_w, P.pid_w),
+                        (self.sides.buf_walls, self.sides.x_mid), (g.fluid_idx, self.n_fluid), g.col_wet)
 
     def _pair_loop(self, dt, span, euler, kgc_update, terms=True):
         """``kernels.force_and_update``: the one pair loop of a step (``terms`` False: the conservative part only)."""

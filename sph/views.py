@@ -75,9 +75,9 @@ class Views:
             if xs.size < 8 else np.interp(xs, self._bed_x0 + self._bed_dx * np.arange(self._bed_z.size),
                                           self._bed_z)
         K.sample_columns(xs, zb, self.z_ceiling, self.column_dz if dz is None else float(dz),
-                         P.S, P.kind, self.grid.cell_start, *self.grid.args(), self.h, self.mass, self.rho0,
-                         self.x_start, self.x_end, isinstance(self.left, Wall),
-                         isinstance(self.right, Wall), eta, depth, u)
+                         P.S, P.kind, self.grid.cells(), self.h, self.mass, self.rho0,
+                         (self.x_start, self.x_end, isinstance(self.left, Wall), isinstance(self.right, Wall)),
+                         eta, depth, u)
 
     def eta_at(self, xs, out=None):
         """Free-surface elevation at xs (m), from the particles (gauges)."""

@@ -94,9 +94,11 @@ N_SCRATCH = 9  # u, eta, slopes of h, eta, u; face fluxes F_h, F_hu (left side),
 
 
 @njit(cache=True)
-def stage(h, hu, zb, h0, hu0, h_out, hu_out, a, b, dt, dx, g, h_dry,
-          limiter, flux, face_flux, scratch, source):
+def stage(h, hu, zb, q0, out, coef, dt, grid, scheme, face_flux, scratch, source):
     """One Shu-Osher stage: q_out = a q0 + b (q + dt L(q)) on the interior cells.
+
+    ``q0`` = (h0, hu0), ``out`` = (h_out, hu_out), ``coef`` = (a, b), ``grid`` = (dx, g,
+    h_dry), ``scheme`` = (limiter, flux).
 
     Three passes, each branch-free on the data and indexed with non-negative
     offsets from the loop counter so that LLVM vectorises them: cell values and
@@ -108,6 +110,11 @@ def stage(h, hu, zb, h0, hu0, h_out, hu_out, a, b, dt, dx, g, h_dry,
     largest wave speed met at a face. ``source`` is None or an extra momentum
     source per cell (m^2/s^2, e.g. the dispersive term), added explicitly.
     """
+    h0, hu0 = q0
+    h_out, hu_out = out
+    a, b = coef
+    dx, g, h_dry = grid
+    limiter, flux = scheme
     n_tot = h.shape[0]
     u = scratch[0]
     e = scratch[1]
@@ -397,10 +404,14 @@ def boundary_head(h, hu, zb, i, g, h_dry):
 
 
 @njit(cache=True)
-def ssp_step(q, zb, work, scratch, dt, t, dx, g, h_dry, order, limiter, flux,
-             kinds, params, manning_n, ledger, regime_counts, negative_tolerance,
-             alpha, breaking, level, slope_max, dscratch, dsrc):
+def ssp_step(q, zb, work, scratch, dt, t, grid, scheme, sides, manning_n, books, negative_tolerance,
+             alpha, breaking, switch, disp):
     """Advance q by one SSP-RK step of size dt in place; return the largest face wave speed met.
+
+    ``grid`` = (dx, g, h_dry), ``scheme`` = (order, limiter, flux), ``sides`` = (kinds,
+    params) of the boundaries, ``books`` = (ledger, regime_counts), ``switch`` = (level,
+    slope_max) of the breaking switch, ``disp`` = (dscratch, dsrc); ``manning_n``,
+    ``alpha`` and ``breaking`` are None where the term is absent (compiled out).
 
     That speed, over the stages of this step, sets the next step (``max_dt``).
 
@@ -418,6 +429,12 @@ def ssp_step(q, zb, work, scratch, dt, t, dx, g, h_dry, order, limiter, flux,
     Depths between -negative_tolerance and 0 are round-off: they are set to 0
     and the volume so added is booked in ``ledger[L_CLIPPED]``.
     """
+    dx, g, h_dry = grid
+    order, limiter, flux = scheme
+    kinds, params = sides
+    ledger, regime_counts = books
+    level, slope_max = switch
+    dscratch, dsrc = disp
     a_c, b_c, c_c, w_c = ssp_coefficients(order)
     h0 = q[0]
     hu0 = q[1]
@@ -444,13 +461,11 @@ def ssp_step(q, zb, work, scratch, dt, t, dx, g, h_dry, order, limiter, flux,
         if alpha is not None:
             sgn_source(hh, qq, zb, dx, g, h_dry, kinds, alpha, breaking, level, slope_max,
                        dscratch, dsrc)
-            sp = stage(hh, qq, zb, work[0, 0], work[0, 1], out_h, out_q,
-                       a_c[st], b_c[st], dt, dx, g, h_dry, limiter, flux,
-                       face_flux, scratch, dsrc)
+            sp = stage(hh, qq, zb, (work[0, 0], work[0, 1]), (out_h, out_q), (a_c[st], b_c[st]), dt,
+                       (dx, g, h_dry), (limiter, flux), face_flux, scratch, dsrc)
         else:
-            sp = stage(hh, qq, zb, work[0, 0], work[0, 1], out_h, out_q,
-                       a_c[st], b_c[st], dt, dx, g, h_dry, limiter, flux,
-                       face_flux, scratch, None)
+            sp = stage(hh, qq, zb, (work[0, 0], work[0, 1]), (out_h, out_q), (a_c[st], b_c[st]), dt,
+                       (dx, g, h_dry), (limiter, flux), face_flux, scratch, None)
         if sp > s_max:
             s_max = sp
         if face_flux[5] < -negative_tolerance:

@@ -358,9 +358,9 @@ class ShallowWater1D:
             dst = 1 + (st % 2)
             last = st == self.order - 1
             out = q if last else work[dst]
-            sp = K.stage(hh, qq, self.zb, work[0, 0], work[0, 1], out[0], out[1], a_c[st],
-                         b_c[st], dt, self.dx, self.g, self.dry_depth, self._limiter,
-                         self._flux, face_flux, self._scratch, self._dsrc)
+            sp = K.stage(hh, qq, self.zb, (work[0, 0], work[0, 1]), (out[0], out[1]), (a_c[st], b_c[st]),
+                         dt, (self.dx, self.g, self.dry_depth), (self._limiter, self._flux), face_flux,
+                         self._scratch, self._dsrc)
             s_max = max(s_max, sp)
             if face_flux[5] < -self.negative_tolerance:
                 q[:] = work[0]
@@ -414,12 +414,11 @@ class ShallowWater1D:
         if self._fipy_backend:
             s = self._ssp_step_fipy(dt)
         else:
-            s = K.ssp_step(self.q, self.zb, self._work, self._scratch, dt, self.time, self.dx,
-                           self.g, self.dry_depth, self.order, self._limiter, self._flux,
-                           self._kinds, self._params, self._manning, self.ledger,
-                           self.regime_counts, self.negative_tolerance, self._alpha,
-                           self._breaking, self._break_level, self._break_slope,
-                           self._dscratch, self._dsrc)
+            s = K.ssp_step(self.q, self.zb, self._work, self._scratch, dt, self.time,
+                           (self.dx, self.g, self.dry_depth), (self.order, self._limiter, self._flux),
+                           (self._kinds, self._params), self._manning, (self.ledger, self.regime_counts),
+                           self.negative_tolerance, self._alpha, self._breaking,
+                           (self._break_level, self._break_slope), (self._dscratch, self._dsrc))
         if s < 0.0:
             if _depth >= 20:
                 raise BlowUp(f"far field: depth negative at t = {self.time:.6g} s even with "

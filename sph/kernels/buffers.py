@@ -42,10 +42,12 @@ def _add_if_room(xn, zn, s, S, kind, near, n_near, add_x, add_z, add_side, a0, n
 
 
 @njit(cache=True)
-def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, dx, layers, zb_b, h_b,
-                 acc, n_in, n_out, add_x, add_z, add_side, band_lo, band_hi, acc_clip, room=ROOM_MIN,
-                 u_b=None):
+def open_convert(S, kind, pid, n_used, free, sides, account, counts, adds, band, room=ROOM_MIN, u_b=None):
     """Conversions, deletions and creations of the open sides (``buffers.OpenSides.update`` steps 3-5).
+
+    ``free`` = (free_ids, n_free), ``sides`` = (is_open, x_b, mid, wb, dx, layers, zb_b, h_b),
+    ``account`` = (acc, acc_clip), ``counts`` = (n_in, n_out), ``adds`` = (add_x, add_z,
+    add_side), ``band`` = (band_lo, band_hi); the arrays among them are updated.
 
     For each open side s (0 left, 1 right; outward normal sgn = -1, +1; d = sgn (x - x_b)
     the distance outside): FLUID with d > 0 becomes BUFFER (``n_out``); BUFFER of the
@@ -81,6 +83,12 @@ def open_convert(S, kind, pid, n_used, free_ids, n_free, is_open, x_b, mid, wb, 
     kept that water below a kernel-sum surface that did not show it.
     Returns (n_free, n_removed, n_add).
     """
+    free_ids, n_free = free
+    is_open, x_b, mid, wb, dx, layers, zb_b, h_b = sides
+    acc, acc_clip = account
+    n_in, n_out = counts
+    add_x, add_z, add_side = adds
+    band_lo, band_hi = band
     d2 = dx * dx
     room2 = (room * dx) ** 2
     n_rm = 0
@@ -257,10 +265,12 @@ def open_set_buffers(S, kind, n_used, is_open, mid, eta_p, u_b, rho0, g, b_eos, 
 
 
 @njit(cache=True)
-def open_measure(is_open, xm, zbm, z_cap, z_ceiling, dz, S, kind, cell_start, gx0, gz0, inv_cs, ncx,
-                 ncz, reach, h, m, rho0, g, x_left, x_right, wgt, h_i, u_i, dsurf, use_dsurf,
-                 by_volume, vol_scale, vol_offset):
+def open_measure(is_open, line, z_ceiling, dz, S, kind, grid, consts, x_sides, wgt, out, use_dsurf, vol):
     """The inside state of each open side on its measuring line x = xm[s], relaxed by weight wgt[s].
+
+    ``line`` = (xm, zbm, z_cap), ``grid`` = ``grid.CellGrid.cells()``, ``consts`` = (h, m,
+    rho0, g), ``x_sides`` = (x_left, x_right), ``out`` = (h_i, u_i, dsurf) (updated),
+    ``vol`` = (by_volume, vol_scale, vol_offset).
 
     Depth and depth-mean velocity as ``sample_columns`` (rho > 0.5 rho0), the line
     from the bed zbm[s] up to zbm[s] + z_cap[s] (the full line to the ceiling when
@@ -273,6 +283,12 @@ def open_measure(is_open, xm, zbm, z_cap, z_ceiling, dz, S, kind, cell_start, gx
     t = 0), and the offset is that surface's (z_b + h by volume) above the
     pressure surface.
     """
+    xm, zbm, z_cap = line
+    cell_start, gx0, gz0, inv_cs, ncx, ncz, reach = grid
+    h, m, rho0, g = consts
+    h_i, u_i, dsurf = out
+    by_volume, vol_scale, vol_offset = vol
+    walls = (x_sides[0], x_sides[1], not is_open[0], not is_open[1])
     for s in range(2):
         if not is_open[s]:
             continue
@@ -284,18 +300,13 @@ def open_measure(is_open, xm, zbm, z_cap, z_ceiling, dz, S, kind, cell_start, gx
             depth -= vol_offset[s]
             eta = zbm[s] + depth
         else:
-            eta, depth, u = _sample_line(xm[s], zbm[s], zt, dz, S, kind, cell_start, gx0, gz0, inv_cs,
-                                         ncx, ncz, reach, h, m, rho0, x_left, x_right, not is_open[0],
-                                         not is_open[1])
+            eta, depth, u = _sample_line(xm[s], zbm[s], zt, dz, S, kind, grid, h, m, rho0, walls)
             if zt < z_ceiling and eta > zt - 2.0 * dz:
-                eta, depth, u = _sample_line(xm[s], zbm[s], z_ceiling, dz, S, kind, cell_start, gx0,
-                                             gz0, inv_cs, ncx, ncz, reach, h, m, rho0, x_left, x_right,
-                                             not is_open[0], not is_open[1])
+                eta, depth, u = _sample_line(xm[s], zbm[s], z_ceiling, dz, S, kind, grid, h, m, rho0, walls)
         h_i[s] += w * (depth - h_i[s])
         u_i[s] += w * (u - u_i[s])
         if use_dsurf and depth > 0.0:
-            eta_p = column_pressure_surface(xm[s], zbm[s], depth, S, kind, cell_start, gx0, gz0,
-                                            inv_cs, ncx, ncz, reach, h, m, rho0, g)
+            eta_p = column_pressure_surface(xm[s], zbm[s], depth, S, kind, grid, h, m, rho0, g)
             if math.isfinite(eta_p):
                 raw = eta - eta_p
                 if math.isfinite(dsurf[s]):

@@ -10,9 +10,12 @@ from .pointwise import cell_of, tait_pressure
 
 # ---------------------------------------------------------------- neighbour list
 @njit(cache=True, parallel=True)
-def sort_by_cell(SW, kind_w, pid_w, n_slots, S, kind, pid, cell_start, perm, cellw,
-                 fluid_idx, wall_idx, gx0, gz0, inv_cs, ncx, ncz, rho0, b_eos):
+def sort_by_cell(work, n_slots, state, lists, geom, eos):
     """Counting-sort the work arrays by cell into the state arrays; return (n_used, n_fluid, n_wall).
+
+    ``work`` = (SW, kind_w, pid_w), ``state`` = (S, kind, pid), ``lists`` = (cell_start,
+    perm, cellw, fluid_idx, wall_idx), ``geom`` = (x0, z0, 1 / cell side, ncx, ncz), ``eos``
+    = (rho0, b_eos).
 
     Free slots go to a last, virtual cell and so end up after every particle
     in use: the free-slot list is the tail [n_used, capacity). ``cell_start``
@@ -22,6 +25,11 @@ def sort_by_cell(SW, kind_w, pid_w, n_slots, S, kind, pid, cell_start, perm, cel
     sorted order. The counting is serial (a prefix sum); the scatter of the
     rows (one row per thread) and the pressure pass run in parallel.
     """
+    SW, kind_w, pid_w = work
+    S, kind, pid = state
+    cell_start, perm, cellw, fluid_idx, wall_idx = lists
+    gx0, gz0, inv_cs, ncx, ncz = geom
+    rho0, b_eos = eos
     ncell = ncx * ncz
     for c in prange(ncell + 2):
         cell_start[c] = 0

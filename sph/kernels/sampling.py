@@ -12,13 +12,17 @@ from .pointwise import cell_of, kernel_w
 
 # ---------------------------------------------------------------- columns (free surface, depth, velocity)
 @njit(cache=True)
-def _column_point(xc, zc, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, reach, h, m,
-                  x_left, x_right, mirror_left, mirror_right):
+def _column_point(xc, zc, S, kind, grid, h, m, walls):
     """SPH density sum_b m W and Shepard sums (sum V W, sum V u W) of the fluid at (xc, zc).
+
+    ``grid`` = (cell_start, x0, z0, 1 / cell side, ncx, ncz, reach) (``grid.CellGrid.cells``),
+    ``walls`` = (x_left, x_right, mirror_left, mirror_right).
 
     Fluid particles within 2h of a side wall are mirrored across it (a vertical
     wall is a plane of symmetry), so the sum is complete up to the wall.
     """
+    cell_start, gx0, gz0, inv_cs, ncx, ncz, reach = grid
+    x_left, x_right, mirror_left, mirror_right = walls
     supp2 = 4.0 * h * h
     srho = 0.0
     sv = 0.0
@@ -59,8 +63,7 @@ def _column_point(xc, zc, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, reach
 
 
 @njit(cache=True)
-def _sample_line(xs_k, zb_k, z_top, dz, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, reach, h, m,
-                 rho0, x_left, x_right, mirror_left, mirror_right):
+def _sample_line(xs_k, zb_k, z_top, dz, S, kind, grid, h, m, rho0, walls):
     """(eta, depth, u) on the vertical line x = xs_k from the bed zb_k up to z_top (``sample_columns``)."""
     thr = 0.5 * rho0
     xc = xs_k
@@ -74,16 +77,14 @@ def _sample_line(xs_k, zb_k, z_top, dz, S, kind, cell_start, gx0, gz0, inv_cs, n
     seg_lo = math.nan
     u_lo = 0.0
     first_seg = True
-    r_prev, sv, su = _column_point(xc, z0, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz,
-                                   reach, h, m, x_left, x_right, mirror_left, mirror_right)
+    r_prev, sv, su = _column_point(xc, z0, S, kind, grid, h, m, walls)
     u_prev = su / sv if sv > 0.0 else 0.0
     if r_prev > thr:
         seg_lo = z0
         u_lo = u_prev
     for j in range(1, n):
         zc = z0 + j * dz
-        rr, sv, su = _column_point(xc, zc, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz,
-                                   reach, h, m, x_left, x_right, mirror_left, mirror_right)
+        rr, sv, su = _column_point(xc, zc, S, kind, grid, h, m, walls)
         uu = su / sv if sv > 0.0 else 0.0
         wet0 = r_prev > thr
         wet1 = rr > thr
@@ -122,9 +123,10 @@ def _sample_line(xs_k, zb_k, z_top, dz, S, kind, cell_start, gx0, gz0, inv_cs, n
 
 
 @njit(cache=True, parallel=True)
-def sample_columns(xs, zb, z_top, dz, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, reach, h, m,
-                   rho0, x_left, x_right, mirror_left, mirror_right, out_eta, out_depth, out_u):
+def sample_columns(xs, zb, z_top, dz, S, kind, grid, h, m, rho0, walls, out_eta, out_depth, out_u):
     """Free surface, depth and depth-mean velocity on vertical lines x = xs[k].
+
+    ``grid`` and ``walls`` as in ``_column_point``.
 
     Along each line from the bed zb[k] to z_top the SPH density
     rho(z) = sum_b m W(x - x_b) of the fluid is sampled every dz; water is where
@@ -136,14 +138,12 @@ def sample_columns(xs, zb, z_top, dz, S, kind, cell_start, gx0, gz0, inv_cs, ncx
     velocity. A dry line gives eta = zb, depth 0, u = 0.
     """
     for k in prange(xs.shape[0]):
-        out_eta[k], out_depth[k], out_u[k] = _sample_line(
-            xs[k], zb[k], z_top, dz, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, reach, h, m,
-            rho0, x_left, x_right, mirror_left, mirror_right)
+        out_eta[k], out_depth[k], out_u[k] = _sample_line(xs[k], zb[k], z_top, dz, S, kind, grid, h, m,
+                                                          rho0, walls)
 
 
 @njit(cache=True)
-def column_pressure_surface(xc, zb, depth, S, kind, cell_start, gx0, gz0, inv_cs, ncx, ncz, reach, h,
-                            m, rho0, g):
+def column_pressure_surface(xc, zb, depth, S, kind, grid, h, m, rho0, g):
     """The surface the fluid's pressure implies on the line x = xc: mean of z + p(z) / (rho0 g).
 
     p(z) is the Shepard interpolation sum_b V_b p_b W / sum_b V_b W of the FLUID
@@ -156,6 +156,7 @@ def column_pressure_surface(xc, zb, depth, S, kind, cell_start, gx0, gz0, inv_cs
     """
     if not depth > 0.0:
         return math.nan
+    cell_start, gx0, gz0, inv_cs, ncx, ncz, reach = grid
     supp2 = 4.0 * h * h
     x = S[X]
     z = S[Z]

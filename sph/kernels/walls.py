@@ -13,9 +13,12 @@ from .pointwise import cell_of, kernel_w, tait_density
 
 # ---------------------------------------------------------------- walls (Adami et al. 2012)
 @njit(cache=True, parallel=True)
-def wall_pressure(S, kind, pid, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx, ncz, reach, h, g,
-                  rho0, b_eos, SW, kind_w, pid_w, buf_walls, mid, fluid_idx, nf, col_wet):
+def wall_pressure(S, kind, pid, grid, walls, consts, work, buffers, moving, col_wet):
     """Pressure and density of every wall particle, extrapolated from the fluid (Adami et al. 2012).
+
+    ``grid`` = ``grid.CellGrid.cells()``, ``walls`` = (wall_idx, nw), ``consts`` = (h, g,
+    rho0, b_eos), ``work`` = (SW, kind_w, pid_w), ``buffers`` = (buf_walls, mid),
+    ``moving`` = (fluid_idx, nf).
 
     The buffer particles of an open side count as fluid here where
     ``buf_walls[side]`` is set (the model sets it in subcritical flow, where the
@@ -32,6 +35,12 @@ def wall_pressure(S, kind, pid, cell_start, wall_idx, nw, gx0, gz0, inv_cs, ncx,
     the time (the coupled flagship's first 2 s, before the wave reaches the beach: the wall
     pass 8.5 -> 6.8 s of 58 s, one thread).
     """
+    cell_start, gx0, gz0, inv_cs, ncx, ncz, reach = grid
+    wall_idx, nw = walls
+    h, g, rho0, b_eos = consts
+    SW, kind_w, pid_w = work
+    buf_walls, mid = buffers
+    fluid_idx, nf = moving
     supp2 = 4.0 * h * h
     x = S[X]
     z = S[Z]

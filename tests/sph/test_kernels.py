@@ -89,9 +89,9 @@ def test_counting_sort_orders_by_cell_and_moves_free_slots_to_the_tail():
     cell_start = np.zeros(ncx * ncz + 2, dtype=np.int64)
     cap = P.capacity
     ints = [np.zeros(cap, dtype=np.int64) for _ in range(4)]
-    n_used, nf, nw = K.sort_by_cell(P.SW, P.kind_w, P.pid_w, n, P.S, P.kind, P.pid, cell_start,
-                                    ints[0], ints[1], ints[2], ints[3], 0.0, 0.0, 1.0 / cs, ncx,
-                                    ncz, 1000.0, 1e5)
+    n_used, nf, nw = K.sort_by_cell((P.SW, P.kind_w, P.pid_w), n, (P.S, P.kind, P.pid),
+                                    (cell_start, ints[0], ints[1], ints[2], ints[3]),
+                                    (0.0, 0.0, 1.0 / cs, ncx, ncz), (1000.0, 1e5))
     assert n_used == 48 and nf == 38 and nw == 10
     assert np.all(P.kind[n_used:n] == K.FREE)
     cells = [K.cell_of(P.S[K.X, k], P.S[K.Z, k], 0.0, 0.0, 1.0 / cs, ncx, ncz) for k in range(n_used)]

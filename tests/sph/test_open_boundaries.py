@@ -135,9 +135,9 @@ def test_boundary_measurement_follows_the_column_rule_and_reads_the_surface_offs
     # line and on the line capped at twice the depth plus two kernel supports
     for cap in (np.full(2, 10.0), 2.0 * np.maximum(m.sides.hi, m.sides.hb) + 4.0 * m.h):
         hi, ui, ds = np.zeros(2), np.zeros(2), np.full(2, np.nan)
-        K.open_measure(m.sides.flags, m.sides.xm, m.sides.zbm, cap, m.z_ceiling, m.column_dz, P.S, P.kind,
-                       m.grid.cell_start, *m.grid.args(), m.h, m.mass, m.rho0, m.g, m.x_start, m.x_end,
-                       np.ones(2), hi, ui, ds, True, np.zeros(2, dtype=np.bool_), np.ones(2), np.zeros(2))
+        K.open_measure(m.sides.flags, (m.sides.xm, m.sides.zbm, cap), m.z_ceiling, m.column_dz, P.S, P.kind,
+                       m.grid.cells(), (m.h, m.mass, m.rho0, m.g), (m.x_start, m.x_end), np.ones(2),
+                       (hi, ui, ds), True, (np.zeros(2, dtype=np.bool_), np.ones(2), np.zeros(2)))
         # Then it is exactly the rule of columns (rho > 0.5 rho0, velocity averaged over the water)
         assert np.array_equal(hi, c.depth) and np.array_equal(ui, c.u)
         # and the kernel-sum surface sits above the fluid's hydrostatic pressure surface by an
@@ -343,10 +343,10 @@ def _buffer_update(columns, h_b, dx, room, u_b=None):
     acc = np.zeros(2)
     add_x, add_z, add_side = np.zeros(8), np.zeros(8), np.zeros(8, dtype=np.int64)
     n_free, n_rm, n_add = K.open_convert(
-        S, kind, pid, n, free_ids, 0, np.array([True, False]), np.array([0.0, 1.0]), 0.5,
-        3 * dx, dx, 3, np.zeros(2), np.array([h_b, 0.0]), acc, np.zeros(2, dtype=np.int64),
-        np.zeros(2, dtype=np.int64), add_x, add_z, add_side, 1.5, 0.5, np.zeros(2), room,
-        None if u_b is None else np.array([u_b, 0.0]))
+        S, kind, pid, n, (free_ids, 0),
+        (np.array([True, False]), np.array([0.0, 1.0]), 0.5, 3 * dx, dx, 3, np.zeros(2), np.array([h_b, 0.0])),
+        (acc, np.zeros(2)), (np.zeros(2, dtype=np.int64), np.zeros(2, dtype=np.int64)),
+        (add_x, add_z, add_side), (1.5, 0.5), room, None if u_b is None else np.array([u_b, 0.0]))
     return n_rm, [(add_x[j], add_z[j]) for j in range(n_add)], acc[0]
 
 

@@ -273,9 +273,9 @@ def test_dry_walls_skip_their_gather_without_changing_any_wall_pressure():
     m._wall_pressure()
     fast = P.S[[K.P, K.RHO], :n].copy()
     every = np.arange(n, dtype=np.int64)
-    K.wall_pressure(P.S, P.kind, P.pid, m.grid.cell_start, m.grid.wall_idx, m.n_wall, *m.grid.args(), m.h,
-                    m.g, m.rho0, m.b_eos, P.SW, P.kind_w, P.pid_w, m.sides.buf_walls, m.sides.x_mid,
-                    every, n, m.grid.col_wet)
+    K.wall_pressure(P.S, P.kind, P.pid, m.grid.cells(), (m.grid.wall_idx, m.n_wall),
+                    (m.h, m.g, m.rho0, m.b_eos), (P.SW, P.kind_w, P.pid_w), (m.sides.buf_walls, m.sides.x_mid),
+                    (every, n), m.grid.col_wet)
     # Then every wall's pressure and density are the same to the bit, and the dry walls (some
     # skipped: the beach above x = 1.6 m never wets) read p = 0, rho = rho0
     assert np.array_equal(fast, P.S[[K.P, K.RHO], :n])
