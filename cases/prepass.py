@@ -38,6 +38,7 @@ import copy
 import json
 import math
 import time
+from collections import namedtuple
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -89,9 +90,13 @@ def _side(d):
     return {k: v for k, v in d.items() if k in FAR_SIDE_KEYS}
 
 
+# the whole domain a pre-pass covers: its ends, its outer sides' tables, the far field's table or None
+Domain = namedtuple("Domain", "x0 x1 left right far")
+
+
 def domain(raw):
-    """(x0, x1, left side table, right side table, far-field table or None) of a raw scene: the whole
-    domain a pre-pass covers, its outer sides and the far field's settings to start from."""
+    """The ``Domain`` of a raw scene: the whole domain a pre-pass covers, its outer sides and the far
+    field's settings to start from."""
     far = raw.get("farfield") if isinstance(raw.get("farfield"), dict) else None
     near = raw.get("nearfield") if isinstance(raw.get("nearfield"), dict) else None
     bed = raw.get("bed", {}).get("points") if isinstance(raw.get("bed"), dict) else None
@@ -100,15 +105,15 @@ def domain(raw):
         fx, nx = far["x"], near["x"]
         if fx[0] != "auto" and nx[1] != "auto" and nx[0] != "auto" and float(fx[0]) > float(nx[0]):
             # the mirror image: the near field on the left
-            return float(nx[0]), float(fx[1]), _side(near["left"]), _side(far["right"]), far
+            return Domain(float(nx[0]), float(fx[1]), _side(near["left"]), _side(far["right"]), far)
         end = bed_end if nx[1] == "auto" else float(nx[1])
         if end is None:
             raise SceneError('nearfield.x = [..., "auto"]: needs bed.points to say where the domain ends')
-        return float(fx[0]), end, _side(far["left"]), _side(near["right"]), far
+        return Domain(float(fx[0]), end, _side(far["left"]), _side(near["right"]), far)
     if far is not None:
-        return float(far["x"][0]), float(far["x"][1]), _side(far["left"]), _side(far["right"]), far
-    return (float(near["x"][0]), float(near["x"][1]), _side(near.get("left", {"type": "wall"})),
-            _side(near.get("right", {"type": "wall"})), None)
+        return Domain(float(far["x"][0]), float(far["x"][1]), _side(far["left"]), _side(far["right"]), far)
+    return Domain(float(near["x"][0]), float(near["x"][1]), _side(near.get("left", {"type": "wall"})),
+                  _side(near.get("right", {"type": "wall"})), None)
 
 
 def prepass_raw(raw):

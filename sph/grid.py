@@ -5,10 +5,16 @@ the particle arrays are kept sorted by cell, row-major, x fastest). The grid cov
 region, its wall layers and the ceiling, one cell of margin all round.
 """
 import math
+from collections import namedtuple
 
 import numpy as np
 
 from . import kernels as K
+
+
+# the grid as the kernels take it: the cell starts, the origin, 1 / cell side, the cells in x and z,
+# the cells a particle looks each way
+Cells = namedtuple("Cells", "cell_start x0 z0 inv_cs ncx ncz reach")
 
 
 class CellGrid:
@@ -29,13 +35,9 @@ class CellGrid:
         self.col_wet = np.zeros(self.ncx + 1, dtype=np.int64)  # the wall pass's wet cell columns
         self.n_sorts = 0  # sorts so far: what the runup rules' shared candidates are keyed on
 
-    def args(self):
-        """(x0, z0, 1 / cell side, cells in x, cells in z, reach): the kernels' grid arguments."""
-        return self.x0, self.z0, self.inv_cs, self.ncx, self.ncz, self.reach
-
     def cells(self):
-        """(cell_start, x0, z0, 1 / cell side, cells in x, cells in z, reach): the pair loop's grid."""
-        return self.cell_start, self.x0, self.z0, self.inv_cs, self.ncx, self.ncz, self.reach
+        """The grid as the kernels take it (``Cells``)."""
+        return Cells(self.cell_start, self.x0, self.z0, self.inv_cs, self.ncx, self.ncz, self.reach)
 
     def column_tops(self, bed_x0, bed_dx, bed_z):
         """Per cell column, the highest bed in it (the bed linear between the table's nodes)."""

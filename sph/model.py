@@ -23,6 +23,7 @@ a bed of slope s has boundary layers (layers dx)/sqrt(1 + s^2) thick normal to
 it: enough up to slopes of about 1:2.
 """
 import math
+from collections import namedtuple
 
 import numba
 import numpy as np
@@ -39,6 +40,10 @@ from .terms import (BedFrictionManning, DensityDiffusionAntuono, DensityDiffusio
                     OpenBoundary, ViscosityArtificial, ViscosityBreaking, ViscosityLaminar,
                     ViscosityMixingLength, Wall, PairTerms, pair_terms)
 from .views import Columns, Views  # noqa: F401 (re-exported)
+
+
+# the wall contact safeguard as the pair loop takes it (``kernels.force_and_update``)
+Contact = namedtuple("Contact", "distance column_top bed_x0 bed_dx bed_z x_left x_right")
 
 
 class BlowUp(RuntimeError):
@@ -366,10 +371,10 @@ class WCSPH2D(Views, Shoreline):
                            t, flags, self.contact_args())
 
     def contact_args(self):
-        """The wall contact safeguard's arguments of ``kernels.force_and_update``."""
-        return (self.wall_contact, self._contact_top, self._bed_x0, self._bed_dx, self._bed_z,
-                self.x_start if not self._open[0] else -np.inf,
-                self.x_end if not self._open[1] else np.inf)
+        """The wall contact safeguard's arguments of ``kernels.force_and_update`` (``Contact``)."""
+        return Contact(self.wall_contact, self._contact_top, self._bed_x0, self._bed_dx, self._bed_z,
+                       self.x_start if not self._open[0] else -np.inf,
+                       self.x_end if not self._open[1] else np.inf)
 
     def perturb(self, jitter, seed):
         """Move every fluid particle by a uniform random offset in [-jitter, jitter] dx, x and z.

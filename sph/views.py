@@ -115,8 +115,8 @@ class Views:
                 self._vscale_cache.clear()
             self._vscale_cache[key] = scales
         P = self.particles
-        gx0, gz0, inv_cs, ncx, ncz, _ = self.grid.args()
-        K.volume_columns(xs, scales, P.S, P.kind, self.grid.cell_start, gx0, gz0, inv_cs, ncx, ncz,
+        g = self.grid
+        K.volume_columns(xs, scales, P.S, P.kind, g.cell_start, g.x0, g.z0, g.inv_cs, g.ncx, g.ncz,
                          self.h, self.mass, self.rho0, out)
         out += self.bed_at(xs)
         return out

@@ -49,6 +49,7 @@ import json
 import math
 import sys
 import time
+from collections import namedtuple
 from pathlib import Path
 
 import numpy as np
@@ -66,6 +67,10 @@ def _run(scene, t_end, record):
     return m, np.array(rec), time.perf_counter() - t0
 
 
+# one record of ``solitary``: time, the far-field gauge, both interface depths, the throughput, the SPH column
+Sample = namedtuple("Sample", "t eta_gauge h_far h_near throughput h_column")
+
+
 def solitary(dx=None, gauge=-1.5, t_end=5.0, extra=(), save=None):
     from cases.scene import UNSET, load_scene
     over = ([] if dx is None else [("nearfield.dx", dx)]) + list(extra)
@@ -76,7 +81,7 @@ def solitary(dx=None, gauge=-1.5, t_end=5.0, extra=(), save=None):
         hn, _ = m.near.interface_state(0)
         # the SPH surface at the interface itself (the column at x_b + dx/2, instantaneous)
         hc = float(m.near.columns(np.array([m.near.x_start + 0.5 * m.near.dx])).depth[0])
-        return m.time, float(m.far.eta_at(np.array([gauge]))[0]), hf, hn, m.throughput, hc
+        return Sample(m.time, float(m.far.eta_at(np.array([gauge]))[0]), hf, hn, m.throughput, hc)
     sc = load_scene("coupled_solitary", overrides=over)
     m, c, wall = _run(sc, t_end, rec_coupled)
     d = m.diagnostics()

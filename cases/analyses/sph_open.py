@@ -14,6 +14,7 @@ import json
 import math
 import sys
 import time
+from collections import namedtuple
 
 import numpy as np
 
@@ -101,6 +102,10 @@ def uniform(dx=0.02, duration=24.0):
             "ledger": _ledger(m, d0), "steps": m.steps}
 
 
+# a steady run's model, columns, time-mean surface, depth and discharge, ledger, wall seconds
+Steady = namedtuple("Steady", "model xs eta depth q ledger wall")
+
+
 def _steady(name, dx, duration, t_avg, start=None, extra=()):
     """Run scene ``name`` and average the columns over the last ``t_avg`` s.
 
@@ -135,7 +140,7 @@ def _steady(name, dx, duration, t_avg, start=None, extra=()):
     eta = acc["eta"] / acc["n"]
     q = acc["q"] / acc["n"]
     m.probe = {k: np.array(v) for k, v in probe.items()}
-    return m, xs, eta, eta - m.bed_at(xs), q, _ledger(m, d0), time.perf_counter() - t0
+    return Steady(m, xs, eta, eta - m.bed_at(xs), q, _ledger(m, d0), time.perf_counter() - t0)
 
 
 def bump_subcritical(dx=0.025, duration=30.0, steady_start=1.0, t_avg=5.0, alpha=None):

@@ -250,7 +250,7 @@ def test_volume_measurement_reads_the_particles_water_and_its_mean_velocity():
     # When the volume line is read in the middle of the channel, from the bed up
     xc = 0.5 * (m.x_start + m.x_end) + 0.013
     scale = lattice_volume_scale(xc, m.x_start, m.dx, m.h)
-    hv, uv = K.volume_line(xc, -2.0 * m.h, 1.0, P.S, P.kind, m.grid.cell_start, *m.grid.args()[:5], m.h,
+    hv, uv = K.volume_line(xc, -2.0 * m.h, 1.0, P.S, P.kind, *m.grid.cells()[:6], m.h,
                            m.mass, m.rho0, scale)
     # Then the depth is the water the particles carry, dx^2 per particle: the lattice's 5
     # rows, 5 dx = 0.2 m, to round-off (the weak compression not counted)
