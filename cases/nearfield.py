@@ -80,7 +80,7 @@ import re
 
 import numpy as np
 
-from .errors import SceneError
+from .errors import SceneError, number
 
 ALLOWED = {"x", "dx", "top", "density", "viscosity", "density_diffusion", "left", "right",
            "smoothing_ratio", "kernel_gradient_correction", "sound_speed", "cfl", "layers",
@@ -115,23 +115,7 @@ def _key(k):
 
 
 def _num(d, key, default=None, positive=False, lo=None, hi=None, integer=False):
-    path = f"nearfield.{key}"
-    if key not in d:
-        return default
-    v = d[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise SceneError(f"{path} = {v!r}: must be a number")
-    if integer and not isinstance(v, int):
-        raise SceneError(f"{path} = {v!r}: must be an integer")
-    if not math.isfinite(v):
-        raise SceneError(f"{path} = {v!r}: must be finite")
-    if positive and not v > 0:
-        raise SceneError(f"{path} = {v!r}: must be > 0")
-    if lo is not None and not v >= lo:
-        raise SceneError(f"{path} = {v!r}: must be >= {lo:g}")
-    if hi is not None and not v <= hi:
-        raise SceneError(f"{path} = {v!r}: must be <= {hi:g}")
-    return int(v) if integer else float(v)
+    return number(d, key, "nearfield.", default, positive=positive, lo=lo, hi=hi, integer=integer)
 
 
 # The stabilisation WCSPH cannot run without, on where a scene names none (the same values
@@ -344,14 +328,7 @@ REQUIRED_HINTS = {"length": "the mixing length in m, e.g. 0.1 of the breaking de
 
 
 def _term_number(t, path, key, default, positive=False):
-    if key not in t:
-        return default
-    v = t[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise SceneError(f"{path}.{key} = {v!r}: must be a finite number")
-    if v < 0 or (positive and v == 0):
-        raise SceneError(f"{path}.{key} = {v!r}: must be {'> 0' if positive else '>= 0'}")
-    return float(v)
+    return number(t, key, f"{path}.", default, positive=positive, nonnegative=True)
 
 
 def settings(scene):
@@ -521,16 +498,8 @@ def validate_nearfield(d):
 
 
 def _side_number(b, path, key, required=False, positive=False):
-    if key not in b:
-        if required:
-            raise SceneError(f"{path}.{key}: required for this boundary type")
-        return math.nan
-    v = b[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise SceneError(f"{path}.{key} = {v!r}: must be a finite number")
-    if positive and not v > 0:
-        raise SceneError(f"{path}.{key} = {v!r}: must be > 0")
-    return float(v)
+    return number(b, key, f"{path}.", math.nan, "for this boundary type" if required else None,
+                  positive=positive)
 
 
 def _side(b, path, kind):

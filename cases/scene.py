@@ -40,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import SceneError
+from .errors import MAX_ABS, MIN_POSITIVE, SceneError, number
 from .nearfield import validate_nearfield
 
 SCENES_DIR = Path(__file__).resolve().parent / "scenes"
@@ -54,14 +54,12 @@ SCENES_DIR = Path(__file__).resolve().parent / "scenes"
 # quantity that must be > 0 is at least MIN_POSITIVE: far beyond any physical scene,
 # and the products the models and ``wavecouple check`` form (depth^3, omega^2, ...)
 # stay finite and non-zero.
-MAX_ABS = 1e15
 # size guards, checked before anything is allocated
 MAX_CELLS = 5_000_000        # far-field cells (about CELL_BYTES each: state, stages, fluxes, terms)
 CELL_BYTES = 160
 MAX_SNAPSHOTS = 100_000      # output.every: snapshots of a run
 MAX_GAUGES = 1_000
 MAX_GAUGE_VALUES = 50_000_000  # gauges x samples (8 bytes each: 400 MB)
-MIN_POSITIVE = 1e-12
 
 
 def _is_number(v):
@@ -75,28 +73,8 @@ def _is_coordinate(v):
 
 def _number(d, key, path, default=None, required=False, positive=False,
             nonnegative=False, integer=False):
-    if key not in d:
-        if required:
-            raise SceneError(f"{path}{key}: required, a number" + (" > 0" if positive else ""))
-        return default
-    v = d[key]
-    what = "an integer" if integer else "a number"
-    if integer:
-        if isinstance(v, bool) or not isinstance(v, int):
-            raise SceneError(f"{path}{key} = {v!r}: must be {what}")
-    elif not _is_number(v):
-        raise SceneError(f"{path}{key} = {v!r}: must be {what}")
-    if not math.isfinite(v):
-        raise SceneError(f"{path}{key} = {v!r}: must be finite")
-    if abs(v) > MAX_ABS:
-        raise SceneError(f"{path}{key} = {v!r}: must be at most {MAX_ABS:g} in magnitude")
-    if positive and not v > 0:
-        raise SceneError(f"{path}{key} = {v!r}: must be > 0")
-    if positive and v < MIN_POSITIVE:
-        raise SceneError(f"{path}{key} = {v!r}: must be at least {MIN_POSITIVE:g}")
-    if nonnegative and not v >= 0:
-        raise SceneError(f"{path}{key} = {v!r}: must be >= 0")
-    return int(v) if integer else float(v)
+    return number(d, key, path, default, ("a number > 0" if positive else "a number") if required else None,
+                  positive=positive, nonnegative=nonnegative, integer=integer)
 
 
 def _table(d, path, allowed, name=None):
