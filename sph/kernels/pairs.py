@@ -2,10 +2,11 @@
 
 See ``sph.kernels`` for the equations and the layout.
 
-Each optional term is a small function of its own parameter (``sph.terms.PairTerms``: None
-where the term is absent) and of the pair; numba compiles a function with a None argument
-without its branch, so an absent term costs nothing. The pair loop passes the terms as one
-named structure and calls each term's function from one place.
+The optional terms travel as one named structure (``sph.terms.PairTerms``: None where a term
+is absent) to the one call of the pair sums, which take them as arguments: numba compiles a
+function with a None argument without its branch, so an absent term costs nothing. Each
+term's pair contribution is one block of that loop, in the order of ``PairTerms`` (as
+functions of their own they were not inlined there, and the loop ran a third slower).
 """
 import math
 from collections import namedtuple
@@ -24,135 +25,35 @@ PairSums = namedtuple("PairSums", "acx acz dc adx adz dd mxx mxz mzz scx scz gsx
 Motion = namedtuple("Motion", "un wn ua wa ax az")
 
 
-# ---------------------------------------------------------------- each term's pair contribution
-# ``pair`` = (dx, dz, r2, f, vx) of the pair a, b: x_ab, r^2, F_ab without its constant,
-# v_ab . x_ab; ``walls`` (1 or None): the walls take part in the viscous terms (no slip)
-@njit(cache=True)
-def _correction_sum(kgc, fp, dx, dz, lxx, lxz, lzz, b, scx, scz):
-    """Bonet & Lok's correction: the neighbour's half, sum_b (p/rho^2) F L_b x_ab."""
-    if kgc is not None:
-        scx += fp * (lxx[b] * dx + lxz[b] * dz)
-        scz += fp * (lxz[b] * dx + lzz[b] * dz)
-    return scx, scz
-
-
-@njit(cache=True)
-def _moment_sum(kgc, moment, f, irho, b, dx, dz, mxx, mxz, mzz):
-    """The correction's first moment sum_b V_b F x_ab x_ab^T, in a step that refreshes it."""
-    if kgc is not None:
-        if moment is not None:
-            fv = f * irho[b]
-            mxx += fv * dx * dx
-            mxz += fv * dx * dz
-            mzz += fv * dz * dz
-    return mxx, mxz, mzz
-
-
-@njit(cache=True)
-def _artificial(alpha, beta_coef, brk, walls, kind, nut, rho, b, nua, rhoa, pair, k, adx, adz):
-    """Monaghan's artificial viscosity (its quadratic term, the breaking switch's scaling); ``k`` = (eta2, visc_coef)."""
-    if alpha is not None:
-        # branchless on the sign of v.x (about half the pairs approach: a branch on it
-        # is mispredicted often); walls count unless free slip
-        if walls is not None or kind[b] != WALL:
-            dx, dz, r2, f, vx = pair
-            mu = min(vx, 0.0) / (r2 + k[0])
-            pi_ab = k[1] * mu
-            if beta_coef is not None:
-                pi_ab += beta_coef * mu * mu
-            if brk is not None:
-                # the breaking switch: alpha + (alpha_broken - alpha) (B_a + B_b) / 2
-                pi_ab *= 1.0 + brk[0] * (nua + (nut[b] if kind[b] == FLUID else nua))
-            pi_ab *= f / (rhoa + rho[b])
-            adx += pi_ab * dx
-            adz += pi_ab * dz
-    return adx, adz
-
-
-@njit(cache=True)
-def _laminar(nu, walls, kind, irho, b, irhoa, pair, eta2, dvx, dvz, adx, adz):
-    """Morris et al.'s laminar viscosity."""
-    if nu is not None:
-        if walls is not None or kind[b] != WALL:
-            r2 = pair[2]
-            lam = -nu * (irhoa + irho[b]) * r2 * pair[3] / (r2 + eta2)
-            adx += lam * dvx
-            adz += lam * dvz
-    return adx, adz
-
-
-@njit(cache=True)
-def _eddy_viscosity(eddy, walls, kind, nut, irho, b, nua, irhoa, pair, eta2, dvx, dvz, adx, adz):
-    """The mixing length's viscosity through Morris' operator, nu_a and nu_b of the last step."""
-    if eddy is not None:
-        if walls is not None or kind[b] != WALL:
-            r2 = pair[2]
-            nub = nut[b] if kind[b] == FLUID else nua
-            lam = -(nua * irho[b] + nub * irhoa) * r2 * pair[3] / (r2 + eta2)
-            adx += lam * dvx
-            adz += lam * dvz
-    return adx, adz
-
-
-@njit(cache=True)
-def _eddy_gradient(eddy, walls, kind, irho, b, pair, dvx, dvz, vg):
-    """The velocity gradient's sums ``vg`` = (vxx, vxz, vzx, vzz) of the mixing length's strain rate."""
-    if eddy is not None:
-        if walls is not None or kind[b] != WALL:
-            dx, dz, _, f, _ = pair
-            fi = f * irho[b]
-            vxx, vxz, vzx, vzz = vg
-            return (vxx + fi * dvx * dx, vxz + fi * dvx * dz, vzx + fi * dvz * dx, vzz + fi * dvz * dz)
-    return vg
-
-
-@njit(cache=True)
-def _diffusion(delta, renorm, hydro_dg, kind, rho, irho, gr, b, rhoa, ga, pair, dd, gsx, gsz):
-    """delta-SPH: Molteni's term, Fourtakas' hydrostatic or Antuono's renormalised correction;
-    ``gr`` = the neighbours' renormalised gradients (rows GRX, GRZ), ``ga`` the particle's."""
-    if delta is not None:
-        dx, dz, _, f, _ = pair
-        dr = rho[b] - rhoa
-        if renorm is not None:
-            gv = dr * f * irho[b]
-            gsx += gv * dx
-            gsz += gv * dz
-        if kind[b] != WALL:
-            if renorm is not None:
-                dr += 0.5 * ((ga[0] + gr[0][b]) * dx + (ga[1] + gr[1][b]) * dz)
-            elif hydro_dg is not None:
-                dr -= hydro_dg * dz
-            dd += dr * f * irho[b]
-    return dd, gsx, gsz
-
-
 # ---------------------------------------------------------------- the pair loop
 @njit(cache=True, error_model="numpy")
-def _pair_sums(pa, ix, iz, arrays, kind, grid, k, terms, moment, walls):
+def _pair_sums(pa, cell, arrays, geom, alpha, nu, delta, hydro_dg, kgc, moment, walls, beta_coef,
+               renorm, eddy, brk):
     """The gather sums of one fluid particle over its neighbours (``force_and_update``): a ``PairSums``.
 
-    ``pa`` = (x, z, u, w, rho, 1/rho, p/rho^2, G_x, G_z, nu or B) of the particle,
-    ``arrays`` = the rows (x, z, u, w, rho, p/rho^2, 1/rho, L_xx, L_xz, L_zz, G_x, G_z,
-    nu or B) of every particle, ``grid`` = (cell_start, ncx, ncz, reach), ``k`` =
-    (supp2, q2c, eta2, visc_coef), ``terms`` a ``PairTerms``; ``moment`` (1 or None) the
-    correction's moment in this step, ``walls`` (1 or None) no-slip walls.
+    ``pa`` = (x, z, u, w, rho, 1/rho, p/rho^2, G_x, G_z, nu or B) of the particle, ``cell``
+    = its (ix, iz), ``arrays`` = the rows (x, z, u, w, rho, p/rho^2, 1/rho, L_xx, L_xz,
+    L_zz, G_x, G_z, nu or B) of every particle and their kinds, ``geom`` = (cell_start,
+    ncx, ncz, reach, supp2, q2c, eta2, visc_coef); then the terms of ``sph.terms.PairTerms``
+    one by one, None where absent (so that numba compiles each pattern without the
+    branches of the absent ones: it prunes a branch on an argument that is None, not on a
+    member of a structure), ``moment`` (1 or None) the correction's moment in this step and
+    ``walls`` (1 or None) no-slip walls.
 
     Every sum is without the kernel constant 35/(4 pi h^4) (the caller multiplies): the
     pressure sum, the continuity sum, the lagged viscous and diffusive sums, the moment
     matrix of the correction and the correction's sum_b (...) F L_b x_ab, the density
     gradient's sum_b (rho_b - rho_a) F x_ab / rho_b (Antuono's diffusion), the velocity
     gradient's sums vxx = sum_b (u_a - u_b) F dx / rho_b, vxz (u, dz), vzx (w, dx), vzz
-    (w, dz) over the neighbours the viscous terms see (the mixing length). Candidates are
-    the contiguous index ranges of 2 reach + 1 cells of each cell row; the index runs
-    unsigned (numba then skips the negative-index wraparound of every array access).
+    (w, dz) over the neighbours the viscous terms see (the mixing length). Each term's
+    contribution is one block below, in the order of ``PairTerms``. Candidates are the
+    contiguous index ranges of 2 reach + 1 cells of each cell row; the index runs unsigned
+    (numba then skips the negative-index wraparound of every array access).
     """
     xa, za, ua, wa, rhoa, irhoa, pra, gxa, gza, nua = pa
-    x, z, u, w, rho, pr, irho, lxx, lxz, lzz, grx, grz, nut = arrays
-    cell_start, ncx, ncz, reach = grid
-    supp2, q2c, eta2, visc_coef = k
-    ga = (gxa, gza)
-    gr = (grx, grz)
-    kv = (eta2, visc_coef)
+    ix, iz = cell
+    x, z, u, w, rho, pr, irho, lxx, lxz, lzz, grx, grz, nut, kind = arrays
+    cell_start, ncx, ncz, reach, supp2, q2c, eta2, visc_coef = geom
     acx = 0.0
     acz = 0.0
     dc = 0.0
@@ -166,7 +67,10 @@ def _pair_sums(pa, ix, iz, arrays, kind, grid, k, terms, moment, walls):
     scz = 0.0
     gsx = 0.0
     gsz = 0.0
-    vg = (0.0, 0.0, 0.0, 0.0)
+    vxx = 0.0
+    vxz = 0.0
+    vzx = 0.0
+    vzz = 0.0
     c0_ = max(ix - reach, 0)
     c1_ = min(ix + reach, ncx - 1) + 1
     for jz in range(max(iz - reach, 0), min(iz + reach + 1, ncz)):
@@ -181,26 +85,70 @@ def _pair_sums(pa, ix, iz, arrays, kind, grid, k, terms, moment, walls):
                 continue
             tq = 1.0 - math.sqrt(r2 * q2c)
             f = tq * tq * tq
+            # pressure (and Bonet & Lok's correction: the neighbour's half, and the moment)
             fp = (pra + pr[b]) * f
             acx += fp * dx
             acz += fp * dz
-            scx, scz = _correction_sum(terms.kgc, fp, dx, dz, lxx, lxz, lzz, b, scx, scz)
-            mxx, mxz, mzz = _moment_sum(terms.kgc, moment, f, irho, b, dx, dz, mxx, mxz, mzz)
+            if kgc is not None:
+                scx += fp * (lxx[b] * dx + lxz[b] * dz)
+                scz += fp * (lxz[b] * dx + lzz[b] * dz)
+                if moment is not None:
+                    fv = f * irho[b]
+                    mxx += fv * dx * dx
+                    mxz += fv * dx * dz
+                    mzz += fv * dz * dz
+            # continuity
             dvx = ua - u[b]
             dvz = wa - w[b]
             vx = dvx * dx + dvz * dz
             dc -= f * vx
-            pair = (dx, dz, r2, f, vx)
-            adx, adz = _artificial(terms.alpha, terms.beta_coef, terms.brk, walls, kind, nut, rho, b,
-                                   nua, rhoa, pair, kv, adx, adz)
-            adx, adz = _laminar(terms.nu, walls, kind, irho, b, irhoa, pair, eta2, dvx, dvz, adx, adz)
-            adx, adz = _eddy_viscosity(terms.eddy, walls, kind, nut, irho, b, nua, irhoa, pair, eta2,
-                                       dvx, dvz, adx, adz)
-            vg = _eddy_gradient(terms.eddy, walls, kind, irho, b, pair, dvx, dvz, vg)
-            dd, gsx, gsz = _diffusion(terms.delta, terms.renorm, terms.hydro_dg, kind, rho, irho, gr, b,
-                                      rhoa, ga, pair, dd, gsx, gsz)
-    return PairSums(acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz, gsx, gsz,
-                    vg[0], vg[1], vg[2], vg[3])
+            # Monaghan's artificial viscosity (its quadratic term; the breaking switch's scaling)
+            if alpha is not None:
+                # branchless on the sign of v.x (about half the pairs approach: a branch on it
+                # is mispredicted often); walls count unless free slip
+                if walls is not None or kind[b] != WALL:
+                    mu = min(vx, 0.0) / (r2 + eta2)
+                    pi_ab = visc_coef * mu
+                    if beta_coef is not None:
+                        pi_ab += beta_coef * mu * mu
+                    if brk is not None:
+                        # the breaking switch: alpha + (alpha_broken - alpha) (B_a + B_b) / 2
+                        pi_ab *= 1.0 + brk[0] * (nua + (nut[b] if kind[b] == FLUID else nua))
+                    pi_ab *= f / (rhoa + rho[b])
+                    adx += pi_ab * dx
+                    adz += pi_ab * dz
+            # Morris et al.'s laminar viscosity
+            if nu is not None:
+                if walls is not None or kind[b] != WALL:
+                    lam = -nu * (irhoa + irho[b]) * r2 * f / (r2 + eta2)
+                    adx += lam * dvx
+                    adz += lam * dvz
+            # the mixing length: its viscosity through Morris' operator, the velocity gradient
+            if eddy is not None:
+                if walls is not None or kind[b] != WALL:
+                    nub = nut[b] if kind[b] == FLUID else nua
+                    lam = -(nua * irho[b] + nub * irhoa) * r2 * f / (r2 + eta2)
+                    adx += lam * dvx
+                    adz += lam * dvz
+                    fi = f * irho[b]
+                    vxx += fi * dvx * dx
+                    vxz += fi * dvx * dz
+                    vzx += fi * dvz * dx
+                    vzz += fi * dvz * dz
+            # delta-SPH: Molteni's term, Fourtakas' hydrostatic or Antuono's renormalised correction
+            if delta is not None:
+                dr = rho[b] - rhoa
+                if renorm is not None:
+                    gv = dr * f * irho[b]
+                    gsx += gv * dx
+                    gsz += gv * dz
+                if kind[b] != WALL:
+                    if renorm is not None:
+                        dr += 0.5 * ((gxa + grx[b]) * dx + (gza + grz[b]) * dz)
+                    elif hydro_dg is not None:
+                        dr -= hydro_dg * dz
+                    dd += dr * f * irho[b]
+    return PairSums(acx, acz, dc, adx, adz, dd, mxx, mxz, mzz, scx, scz, gsx, gsz, vxx, vxz, vzx, vzz)
 
 
 @njit(cache=True)
@@ -419,10 +367,9 @@ def force_and_update(S, kind, pid, fluid_idx, nf, SW, kind_w, pid_w, stats, grid
     grx = S[GRX]
     grz = S[GRZ]
     nut = S[NUT]
-    arrays = (x, z, u, w, rho, pr, irho, lxx, lxz, lzz, grx, grz, nut)
-    cells = (cell_start, ncx, ncz, reach)
+    arrays = (x, z, u, w, rho, pr, irho, lxx, lxz, lzz, grx, grz, nut, kind)
     diff_coef = _diff_coef(terms.delta, h, c0, m)
-    k = (supp2, q2c, eta2, _visc_coef(terms.alpha, c0, h))
+    geom = (cell_start, ncx, ncz, reach, supp2, q2c, eta2, _visc_coef(terms.alpha, c0, h))
     fcm = fc * m
     decay = _marker_decay(terms.brk, dt)
     chunk = 64
@@ -450,8 +397,9 @@ def force_and_update(S, kind, pid, fluid_idx, nf, SW, kind_w, pid_w, stats, grid
             wa = w[a]
             rhoa = rho[a]
             ix, iz = cell_of(xa, za, gx0, gz0, inv_cs, ncx, ncz)
-            s = _pair_sums((xa, za, ua, wa, rhoa, irho[a], pr[a], S[GRX, a], S[GRZ, a], nut[a]), ix, iz,
-                           arrays, kind, cells, k, terms, moment, walls)
+            s = _pair_sums((xa, za, ua, wa, rhoa, irho[a], pr[a], S[GRX, a], S[GRZ, a], nut[a]), (ix, iz),
+                           arrays, geom, terms.alpha, terms.nu, terms.delta, terms.hydro_dg, terms.kgc,
+                           moment, walls, terms.beta_coef, terms.renorm, terms.eddy, terms.brk)
             la = (lxx[a], lxz[a], lzz[a])
             acx, acz = _corrected(terms.kgc, la, s.acx, s.acz, s.scx, s.scz)
             # totals
