@@ -305,7 +305,7 @@ def parser():
                         description="Run a scene over the cartesian product of the --vary lists "
                         "(or a study shipped in cases/studies/) and write the error against the "
                         "reference and the wall time of each variant: DIR/study.csv, DIR/study.nc, "
-                        "DIR/frontier.png. See cases/study.py for the syntax.")
+                        "DIR/frontier.png. See cases/study/__init__.py for the syntax.")
     st.add_argument("scene", nargs="?", help="scene (file or shipped name) or a study "
                     "(shipped name or a study .toml with a `scene` key)")
     st.add_argument("--vary", action="append", metavar="KEY=V1,V2,...",

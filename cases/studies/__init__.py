@@ -1,1 +1,1 @@
-"""Accuracy-cost studies shipped with wavecouple (``wavecouple study NAME``; see cases/study.py)."""
+"""Accuracy-cost studies shipped with wavecouple (``wavecouple study NAME``; see cases/study/__init__.py)."""
