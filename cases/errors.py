@@ -5,7 +5,9 @@ class SceneError(ValueError):
     """An invalid scene: the message names the key and what is allowed."""
 
 
+import json as _json
 import math as _math
+import re as _re
 
 # bounds every number of a scene meets: beyond, the models' arithmetic overflows or underflows
 MAX_ABS = 1e15
@@ -45,3 +47,22 @@ def number(d, key, path, default=None, required=None, positive=False, nonnegativ
     if positive and v < MIN_POSITIVE:
         raise SceneError(f"{name} = {v!r}: must be at least {MIN_POSITIVE:g}")
     return int(v) if integer else float(v)
+
+
+def key_text(k):
+    """A key as the user wrote it, quoted (TOML-style) when it is not a bare key."""
+    return k if _re.fullmatch(r"[A-Za-z0-9_-]+", k) else _json.dumps(k)
+
+
+def table(d, path, allowed, label, not_a_table=None):
+    """``d`` checked to be a table whose keys are all in ``allowed``; SceneError otherwise.
+
+    ``path``: the dotted prefix of its keys ("" at the top), ``label``: its name in messages,
+    ``not_a_table``: the message when it is not a table (default: "LABEL: must be a table, got ...").
+    """
+    if not isinstance(d, dict):
+        raise SceneError(not_a_table or f"{label}: must be a table, got {type(d).__name__} {d!r}")
+    unknown = sorted(set(d) - set(allowed))
+    if unknown:
+        raise SceneError(f"{path}{key_text(unknown[0])}: unknown key; allowed in [{label}]: {', '.join(sorted(allowed))}")
+    return d

@@ -74,13 +74,11 @@ after the settle, and ``"auto"`` (default) holds it with the dispersive
 profile, which carries that pressure itself (followed, it would count twice),
 and follows it with the uniform one; see ``sph.OpenBoundary``.
 """
-import json
 import math
-import re
 
 import numpy as np
 
-from .errors import SceneError, number
+from .errors import SceneError, key_text, number, table
 
 ALLOWED = {"x", "dx", "top", "density", "viscosity", "density_diffusion", "left", "right",
            "smoothing_ratio", "kernel_gradient_correction", "sound_speed", "cfl", "layers",
@@ -110,8 +108,7 @@ _COUPLED_CHOICES = {
 
 
 def _key(k):
-    """A key as the user wrote it, quoted (TOML-style) when it is not a bare key."""
-    return k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else json.dumps(k)
+    return key_text(k)
 
 
 def _num(d, key, default=None, positive=False, lo=None, hi=None, integer=False):
@@ -291,16 +288,10 @@ def numerics_warnings(spec):
 
 
 def _subtable(d, key, allowed):
-    t = d[key]
-    if not isinstance(t, dict):
-        off = " or the string \"none\" (off)" if key in NUMERICS_DEFAULTS else ""
-        raise SceneError(f"nearfield.{key} = {t!r}: must be a table (an empty table {{}} turns "
-                         f"the term on with its defaults){off}")
-    unknown = sorted(set(t) - set(allowed))
-    if unknown:
-        raise SceneError(f"nearfield.{key}.{_key(unknown[0])}: unknown key; allowed in "
-                         f"[nearfield.{key}]: {', '.join(sorted(allowed))}")
-    return t
+    off = " or the string \"none\" (off)" if key in NUMERICS_DEFAULTS else ""
+    return table(d[key], f"nearfield.{key}.", allowed, f"nearfield.{key}",
+                 not_a_table=f"nearfield.{key} = {d[key]!r}: must be a table (an empty table {{}} turns "
+                             f"the term on with its defaults){off}")
 
 
 REQUIRED = object()

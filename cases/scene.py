@@ -31,7 +31,6 @@ Keys this project adds to the contract (all optional):
   (default) or "max".
 """
 import copy
-import json
 import math
 import re
 import tomllib
@@ -40,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import MAX_ABS, MIN_POSITIVE, SceneError, number
+from .errors import MAX_ABS, MIN_POSITIVE, SceneError, number, table
 from .nearfield import validate_nearfield
 
 SCENES_DIR = Path(__file__).resolve().parent / "scenes"
@@ -79,15 +78,7 @@ def _number(d, key, path, default=None, required=False, positive=False,
 
 def _table(d, path, allowed, name=None):
     """Check that d is a table whose keys are all in ``allowed``."""
-    label = name or path.rstrip(".") or "scene"
-    if not isinstance(d, dict):
-        raise SceneError(f"{label}: must be a table, got {type(d).__name__} {d!r}")
-    unknown = sorted(set(d) - set(allowed))
-    if unknown:
-        key = unknown[0] if re.fullmatch(r"[A-Za-z0-9_-]+", unknown[0]) else json.dumps(unknown[0])
-        raise SceneError(f"{path}{key}: unknown key; allowed in [{label}]: "
-                         f"{', '.join(sorted(allowed))}")
-    return d
+    return table(d, path, allowed, name or path.rstrip(".") or "scene")
 
 
 def _choice(d, key, path, choices, default=None):
