@@ -266,8 +266,8 @@ class BedFrictionManning:
     Hydraulics, table 5-6: glass 0.010, smooth cement 0.011, concrete 0.013),
     per column of width dx (V its mean velocity, h its depth), the column's loss
     carried by its fluid particles within one particle spacing of the bed
-    (``kernels.friction``). Without it the bed is
-    frictionless (free slip): a thin swash then decelerates under gravity alone.
+    (``kernels.friction``). Without it there is no friction term: a thin swash then
+    decelerates under gravity and the artificial viscosity alone.
     """
 
     n: float
