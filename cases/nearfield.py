@@ -107,10 +107,6 @@ _COUPLED_CHOICES = {
 }
 
 
-def _key(k):
-    return key_text(k)
-
-
 def _num(d, key, default=None, positive=False, lo=None, hi=None, integer=False):
     return number(d, key, "nearfield.", default, positive=positive, lo=lo, hi=hi, integer=integer)
 
@@ -338,7 +334,7 @@ def validate_nearfield(d):
         raise SceneError(f"nearfield: must be a table, got {d!r}")
     unknown = sorted(set(d) - ALLOWED)
     if unknown:
-        raise SceneError(f"nearfield.{_key(unknown[0])}: unknown key; allowed in [nearfield]: "
+        raise SceneError(f"nearfield.{key_text(unknown[0])}: unknown key; allowed in [nearfield]: "
                          f"{', '.join(sorted(ALLOWED))}")
     x = d.get("x")
     if (not isinstance(x, list) or len(x) != 2
@@ -482,7 +478,7 @@ def validate_nearfield(d):
             raise SceneError(f"{path}.type = {kind!r}: allowed {', '.join(map(repr, SIDE_KEYS))}")
         extra = sorted(set(b) - SIDE_KEYS[kind])
         if extra:
-            raise SceneError(f"{path}.{_key(extra[0])}: unknown key; allowed in a {kind} side: "
+            raise SceneError(f"{path}.{key_text(extra[0])}: unknown key; allowed in a {kind} side: "
                              f"{', '.join(sorted(SIDE_KEYS[kind]))}")
         spec[side] = _side(b, path, kind)
     return spec
@@ -544,7 +540,7 @@ def _side(b, path, kind):
             raise SceneError(f"{wp}.kind = {wk!r}: allowed 'solitary', 'sine', 'cnoidal'")
         extra = sorted(set(w) - keys[wk])
         if extra:
-            raise SceneError(f"{wp}.{_key(extra[0])}: unknown key; allowed: {', '.join(sorted(keys[wk]))}")
+            raise SceneError(f"{wp}.{key_text(extra[0])}: unknown key; allowed: {', '.join(sorted(keys[wk]))}")
         wave = {"kind": wk, "amplitude": _side_number(w, wp, "amplitude", required=True, positive=True)}
         if wk == "solitary":
             wave["crest"] = _side_number(w, wp, "crest", required=True)

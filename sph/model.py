@@ -279,10 +279,10 @@ class WCSPH2D(Views, Shoreline):
         self.terms = pair_terms(viscosity, density_diffusion, kernel_gradient_correction, self.h, dx,
                                 self.rho0, self.g, self.c0,
                                 float(np.max(eta0[wet0])) if np.any(wet0) else 0.0)
-        (self._alpha, self._nu, self._delta, self._hydro_dg, _, self._beta_coef, self._renorm,
-         self._eddy, self._brk) = self.terms
-        self._numax = viscosity.nu if self._eddy is not None else 0.0
-        self._kgc = self.kgc.det_min if self.kgc is not None else None
+        # the conservative part alone (the initial correction's pair loop): the correction only
+        self._conservative = PairTerms(alpha=None, nu=None, delta=None, hydro_dg=None, kgc=self.terms.kgc,
+                                       beta_coef=None, renorm=None, eddy=None, brk=None)
+        self._numax = viscosity.nu if self.terms.eddy is not None else 0.0
         self.kgc_every = self.kgc.every if self.kgc is not None else 1
         if self.kgc is not None:
             lw = 1.0 / lattice_moment(self.h, dx)
@@ -363,9 +363,9 @@ class WCSPH2D(Views, Shoreline):
         """``kernels.force_and_update``: the one pair loop of a step (``terms`` False: the conservative part only)."""
         P = self.particles
         g = self.grid
-        t = self.terms if terms else PairTerms(*(None,) * 4, self._kgc, *(None,) * 4)
+        t = self.terms if terms else self._conservative
         # the correction's refresh and the no-slip walls are flags of the compiled code (1 or None)
-        flags = (1 if self._kgc is not None and kgc_update else None, 1 if self.wall_viscosity else None)
+        flags = (1 if t.kgc is not None and kgc_update else None, 1 if self.wall_viscosity else None)
         K.force_and_update(P.S, P.kind, P.pid, g.fluid_idx, self.n_fluid, P.SW, P.kind_w, P.pid_w,
                            self._stats, g.cells(), (self.h, self.mass, self.g, self.c0), (dt, span, euler),
                            t, flags, self.contact_args())
@@ -412,8 +412,9 @@ class WCSPH2D(Views, Shoreline):
         dt = self.cfl * self.h / (self.c0 + self._vmax)
         if self._amax > 0.0:
             dt = min(dt, 0.25 * math.sqrt(self.h / self._amax))
-        if self._nu is not None and self._nu > 0.0:
-            dt = min(dt, 0.125 * self.h * self.h / self._nu)
+        nu = self.terms.nu
+        if nu is not None and nu > 0.0:
+            dt = min(dt, 0.125 * self.h * self.h / nu)
         if self._numax > 0.0:
             dt = min(dt, 0.125 * self.h * self.h / self._numax)
         return dt
@@ -510,9 +511,9 @@ class WCSPH2D(Views, Shoreline):
 
     def _update_numax(self):
         """The largest particle viscosity of the mixing-length model (its step limit)."""
-        if self._eddy is not None:
+        if self.terms.eddy is not None:
             P = self.particles
-            self._numax = float(np.max(P.S[K.NUT, :P.n_used], initial=self._eddy[1]))
+            self._numax = float(np.max(P.S[K.NUT, :P.n_used], initial=self.terms.eddy[1]))
 
     def load_state(self, state):
         """Continue from ``state_dict``'s arrays (or a checkpoint of the older layout, "counts" and "scalars")."""

@@ -164,10 +164,10 @@ class Views:
                 **self.sides.dataset_vars(),
                 **({"pnu": ("particle", per_particle(K.NUT), {
                     "units": "m2 s-1", "long_name": "particle kinematic viscosity (mixing-length model)"})}
-                   if self._eddy is not None else {}),
+                   if self.terms.eddy is not None else {}),
                 **({"pbroken": ("particle", per_particle(K.NUT), {
                     "units": "1", "long_name": "particle breaker marker (breaking switch: 1 broken "
-                    "this step, decaying after)"})} if self._brk is not None else {}),
+                    "this step, decaying after)"})} if self.terms.brk is not None else {}),
             },
             coords={"xs": xs, "particle": part, "time": self.time},
         )

@@ -170,7 +170,7 @@ def bump_subcritical(dx=0.025, duration=30.0, steady_start=1.0, t_avg=5.0, alpha
     tp, e1 = m.probe["t"], m.probe["eta_1m"]
     late = tp >= duration - t_avg
     return {"case": "bump_subcritical", "dx": m.dx, "duration": duration, "steady_start": bool(steady_start),
-            "t_avg": t_avg, "alpha": m._alpha,
+            "t_avg": t_avg, "alpha": m.terms.alpha,
             "max_rel_depth_error": float(np.max(np.abs(err))), "mean_rel_depth_error": float(np.mean(err)),
             "x_of_max_error": float(xs[away][np.argmax(np.abs(err))]),
             "crest_eta": float(np.interp(5.0, xs, eta)), "crest_eta_ref": float(np.interp(5.0, xs, ref + m.bed_at(xs))),

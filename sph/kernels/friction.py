@@ -65,8 +65,9 @@ def bed_friction(S, kind, fluid_idx, n_fluid, dt, gn2, dx, x0, cols, bed_x0, bed
         if speed == 0.0:
             continue
         depth = max(cols[TOP, i] + 0.5 * dx - zb, dx)
-        # the column's semi-implicit loss, V' - V, carried by its N_bed particles next to the bed
-        loss = -dt * gn2 * speed / depth ** (4.0 / 3.0) / (1.0 + dt * gn2 * speed / depth ** (4.0 / 3.0))
+        # the column's semi-implicit loss, V' - V = -k V / (1 + k), carried by its N_bed particles
+        k = dt * gn2 * speed / depth ** (4.0 / 3.0)
+        loss = -k / (1.0 + k)
         du = loss * vu * n / cols[NBED, i]
         dw = loss * vw * n / cols[NBED, i]
         # never past rest along V: the particle's own velocity along the column's direction

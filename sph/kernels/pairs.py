@@ -440,7 +440,7 @@ def force_and_update(S, kind, pid, fluid_idx, nf, SW, kind_w, pid_w, stats, grid
             _write_gradient(terms.renorm, SW, a, fcm, la, s.gsx, s.gsz)
             _write_marker(terms.eddy, terms.brk, SW, S, a, fcm, la, (s.vxx, s.vxz, s.vzx, s.vzz), un, xa,
                           bed, decay)
-            _write_correction(terms.kgc, moment, SW, a, fc * m, (s.mxx, s.mxz, s.mzz), la)
+            _write_correction(terms.kgc, moment, SW, a, fcm, (s.mxx, s.mxz, s.mzz), la)
             kind_w[a] = kind[a]
             pid_w[a] = pid[a]
             stats[0, t] = un * un + wn * wn

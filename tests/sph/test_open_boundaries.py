@@ -177,21 +177,29 @@ def test_a_held_surface_offset_follows_through_the_settle_and_then_stays():
         OpenBoundary("open", surface_offset="fixed")
 
 
+def _step_on_beside(a, state, steps):
+    """A fresh channel loaded from ``state``; both it and ``a`` step on ``steps`` steps of 2e-4 s and
+    must then hold the same particles (the first 8 rows) and diagnostics, bit for bit. Returns it."""
+    b = channel(OpenBoundary("discharge", q=0.1), OpenBoundary("open"))
+    b.load_state(state)
+    for m in (a, b):
+        for _ in range(steps):
+            m.step(2e-4)
+    n = a.particles.n_used
+    assert b.particles.n_used == n
+    assert np.array_equal(a.particles.S[:8, :n], b.particles.S[:8, :n])
+    assert a.diagnostics() == b.diagnostics()
+    return b
+
+
 def test_checkpoint_of_an_open_channel_resumes_bit_for_bit():
     # Given two identical channels, one saved after 100 steps and loaded into a fresh model
     a = channel(OpenBoundary("discharge", q=0.1), OpenBoundary("open"))
     for _ in range(100):
         a.step(a.max_dt())
     state = {k: np.array(v, copy=True) for k, v in a.state_dict().items()}
-    b = channel(OpenBoundary("discharge", q=0.1), OpenBoundary("open"))
-    b.load_state(state)
-    for m in (a, b):
-        for _ in range(60):
-            m.step(2e-4)
-    n = a.particles.n_used
-    assert b.particles.n_used == n
-    assert np.array_equal(a.particles.S[:8, :n], b.particles.S[:8, :n])
-    assert a.diagnostics() == b.diagnostics()
+    # When both step on, Then they stay the same model, bit for bit
+    _step_on_beside(a, state, 60)
 
 
 def test_a_checkpoint_of_the_older_unnamed_layout_still_loads():
@@ -210,16 +218,9 @@ def test_a_checkpoint_of_the_older_unnamed_layout_still_loads():
     old["open_counts"] = np.concatenate([st["open.regime"], st["open.regime_counts"].ravel(),
                                          st["open.n_in"], st["open.n_out"]])
     # When it is loaded into a fresh model and both step on
-    b = channel(OpenBoundary("discharge", q=0.1), OpenBoundary("open"))
-    b.load_state(old)
-    for m in (a, b):
-        for _ in range(40):
-            m.step(2e-4)
+    b = _step_on_beside(a, old, 40)
     # Then they stay the same model, bit for bit
-    n = a.particles.n_used
-    assert b.particles.n_used == n and b.time == a.time and b.steps == a.steps
-    assert np.array_equal(a.particles.S[:8, :n], b.particles.S[:8, :n])
-    assert a.diagnostics() == b.diagnostics()
+    assert b.time == a.time and b.steps == a.steps
 
 
 def test_open_scenes_validate_build_and_report_regimes(tmp_path):
