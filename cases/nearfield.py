@@ -37,6 +37,7 @@ Keys this project adds (all optional):
 | ``buffer_layers`` | columns (of dx) of an open or coupled side's buffer zone, allowed 1-40; default ``layers``, or ceil(8h/dx) (11 at h = 1.3 dx) where a side is coupled (``farfield``): under waves the buffer's particles swing with the flow, and a buffer one kernel support wide let the fluid lag its velocity by 7 % (``sph.WCSPH2D``) |
 | ``perturbation`` | ``{jitter = 1e-6, seed = 0}``: moves every fluid particle of the initial lattice by a uniform random offset of at most ``jitter`` dx in x and z (jitter in (0, 0.1], seed an integer >= 0): one member of an ensemble (``wavecouple study SCENE --ensemble N``); absent: the lattice as it is |
 | ``friction`` | ``{model = "manning", n = 0.01}``: Manning's bed stress rho g n^2 abs(V) V / h^(1/3) per column of dx (V its mean velocity), carried by its particles within dx of the bed (``sph.BedFrictionManning``; n in s/m^(1/3), Chow 1959: glass 0.010, smooth cement 0.011), the far field's law; absent: no friction term |
+| ``backend`` | ``"cpu"`` (default: numba on the machine's cores) or ``"cuda"``: the step (sort, walls, pair loop) on a CUDA device through numba-cuda (``pip install "wavecouple[cuda]"``; ``sph.device``), the particles kept there between steps; ``check`` says whether a device is present, and a run that asks for one where there is none stops before it starts |
 | ``slip`` | ``"free-slip"`` (default: the walls take no part in the viscous term) or ``"no-slip"`` (walls at rest in it: with the artificial viscosity, numerical friction of about alpha c0 h / 8) |
 | ``column_spacing`` | spacing of the surface-sampling columns ``xs`` in ``nearfield.nc`` (m), default dx, at least dx / 4 |
 | ``settle`` | seconds of settling before t = 0 (``WCSPH2D.settle``: velocities damped, open and coupled sides held at the still state; the clock, counters and ledger then restart), default 0; the released lattice otherwise sloshes by a fraction of a millimetre, which an open or coupled side sends out as waves; still water only (no dam, no initial velocity, no SPH solitary wave, no ``wave`` side) |
@@ -83,7 +84,7 @@ from .errors import SceneError, key_text, number, table
 ALLOWED = {"x", "dx", "top", "density", "viscosity", "density_diffusion", "left", "right",
            "smoothing_ratio", "kernel_gradient_correction", "sound_speed", "cfl", "layers",
            "slip", "column_spacing", "settle", "buffer_layers", "perturbation", "auto_margin",
-           "friction"}
+           "friction", "backend"}
 OPEN_TYPES = ("open", "discharge", "level", "wave")
 COUPLED_TYPES = ("farfield", "nearfield")
 _OPEN_KEYS = {"type", "method", "filter_time", "mass_time", "measure_distance"}
@@ -380,6 +381,9 @@ def validate_nearfield(d):
         # (nu ~ alpha c0 h / 8, about 100 nu_water) would be numerical bed friction
         "slip": "free-slip",
     }
+    spec["backend"] = d.get("backend", "cpu")
+    if spec["backend"] not in ("cpu", "cuda"):
+        raise SceneError(f"nearfield.backend = {spec['backend']!r}: allowed \"cpu\", \"cuda\"")
     spec["perturbation"] = None
     if "perturbation" in d:
         t = _subtable(d, "perturbation", {"jitter", "seed"})
@@ -754,6 +758,11 @@ def build_nearfield(scene):
             if spec[side] != "wall" and spec[side]["type"] == "wave":
                 raise SceneError(f"nearfield.settle = {spec['settle']:g}: not with a wave side "
                                  f"(nearfield.{side}), which generates its wave from t = 0")
+    if spec["backend"] == "cuda":
+        from sph.device import device_status
+        ok, what = device_status()
+        if not ok:
+            raise SceneError(f"nearfield.backend = \"cuda\": {what}; allowed here: \"cpu\" (the default)")
     model = WCSPH2D(x0, x1, dx, bed=scene.bed, left=sides[0], right=sides[1], surface=surface, velocity=velocity,
                    gravity=scene.gravity, density=spec["density"], sound_speed=c0,
                    smoothing_ratio=spec["smoothing_ratio"], cfl=spec["cfl"], viscosity=visc,
@@ -762,7 +771,7 @@ def build_nearfield(scene):
                    column_spacing=spec["column_spacing"], kinematics=kinematics,
                    buffer_layers=spec["buffer_layers"],
                    friction=(BedFrictionManning(spec["friction"]["n"])
-                             if spec["friction"] is not None else None))
+                             if spec["friction"] is not None else None), backend=spec["backend"])
     if spec["perturbation"] is not None:
         model.perturb(spec["perturbation"]["jitter"], spec["perturbation"]["seed"])
     return model

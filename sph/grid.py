@@ -10,6 +10,7 @@ from collections import namedtuple
 import numpy as np
 
 from . import kernels as K
+from .particles import Mirrored
 
 
 # the grid as the kernels take it: the cell starts, the origin, 1 / cell side, the cells in x and z,
@@ -19,6 +20,9 @@ Cells = namedtuple("Cells", "cell_start x0 z0 inv_cs ncx ncz reach")
 
 class CellGrid:
     """Cells over [x_lo, x_hi] x [z_lo, z_hi] (m) for a smoothing length h; room for ``capacity`` slots."""
+
+    cell_start, fluid_idx, wall_idx, col_wet = (Mirrored() for _ in range(4))
+    _device = None  # a device backend holding the current copy (``sph.device``), or None
 
     def __init__(self, x_lo, x_hi, z_lo, z_hi, h, reach, capacity):
         self.reach = int(reach)

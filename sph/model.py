@@ -40,24 +40,14 @@ from .terms import (BedFrictionManning, DensityDiffusionAntuono, DensityDiffusio
                     OpenBoundary, ViscosityArtificial, ViscosityBreaking, ViscosityLaminar,
                     ViscosityMixingLength, Wall, PairTerms, pair_terms)
 from .views import Columns, Views  # noqa: F401 (re-exported)
+from .checkpoint import BlowUp, Checkpoints, legacy_state  # noqa: F401 (re-exported)
 
 
 # the wall contact safeguard as the pair loop takes it (``kernels.force_and_update``)
 Contact = namedtuple("Contact", "distance column_top bed_x0 bed_dx bed_z x_left x_right")
 
 
-class BlowUp(RuntimeError):
-    """A numerical failure, with the time, place and quantity that went wrong."""
-
-    def __init__(self, message, time=None, x=None, quantity=None, z=None):
-        super().__init__(message)
-        self.time = time
-        self.x = x
-        self.z = z
-        self.quantity = quantity
-
-
-class WCSPH2D(Views, Shoreline):
+class WCSPH2D(Views, Shoreline, Checkpoints):
     """Weakly-compressible SPH in the vertical (x, z) plane, walls and a bed of boundary particles.
 
     Parameters
@@ -125,6 +115,10 @@ class WCSPH2D(Views, Shoreline):
         Extra free slots beyond the initial particles (for open boundaries).
     column_spacing : float or None
         Spacing of the surface-sampling columns ``xs`` of ``to_dataset`` (default dx).
+    backend : "cpu" or "cuda"
+        Where the step runs: numba on the CPU's cores, or a CUDA device through
+        numba-cuda (``sph.device``: the particles stay there between steps; what
+        reads them on the host copies them back first).
     cell_reach : int
         Cells of the neighbour list have side 2h / cell_reach and a particle
         looks ``cell_reach`` cells each way: 2 (cells of side h, 25 cells, about
@@ -140,7 +134,7 @@ class WCSPH2D(Views, Shoreline):
                  left=None, right=None, top=None, layers=None, wall_viscosity=True,
                  density_range=(0.8, 1.25), euler_every=40, spare_capacity=0,
                  column_spacing=None, cell_reach=2, kinematics=None, buffer_layers=None,
-                 friction=None):
+                 friction=None, backend="cpu"):
         x_start, x_end, dx = float(x_start), float(x_end), float(particle_spacing)
         if not x_end > x_start:
             raise ValueError(f"x = [{x_start}, {x_end}]: x_end must exceed x_start")
@@ -164,6 +158,8 @@ class WCSPH2D(Views, Shoreline):
             raise TypeError("kernel_gradient_correction must be KernelGradientCorrection or None")
         if friction is not None and not isinstance(friction, BedFrictionManning):
             raise TypeError("friction must be BedFrictionManning or None")
+        if backend not in ("cpu", "cuda"):
+            raise ValueError(f"backend = {backend!r}: must be 'cpu' or 'cuda'")
         if not smoothing_ratio > 0.0:
             raise ValueError(f"smoothing_ratio = {smoothing_ratio}: must be > 0")
         if not 0.0 < cfl <= 1.0:
@@ -305,9 +301,14 @@ class WCSPH2D(Views, Shoreline):
         # the largest particle speed of the run (its Mach number against c0 checks the sound speed)
         self.speed_max = self._vmax
         self._amax = self.g
+        self._device = None
         self._sort_from_state()
         if self.kgc is not None:
             self._initial_correction()
+        self.backend = backend
+        if backend == "cuda":
+            from .device import CudaBackend
+            self._device = CudaBackend(self)
 
     # ------------------------------------------------------------------ open sides (buffers.py)
     def interface_state(self, side):
@@ -337,6 +338,9 @@ class WCSPH2D(Views, Shoreline):
 
     # ------------------------------------------------------------------ internals
     def _sort(self, n_slots):
+        if self._device is not None:
+            self.n_fluid, self.n_wall = self._device.sort(n_slots)
+            return
         self.n_fluid, self.n_wall = self.grid.sort(self.particles, n_slots, self.rho0, self.b_eos)
 
     def _sort_from_state(self):
@@ -355,6 +359,9 @@ class WCSPH2D(Views, Shoreline):
         g = self.grid
         # an open side's buffer counts for the walls unless it imposes supercritical inflow
         self.sides.buf_walls[:] = self.sides.regime != OB.SUPERCRITICAL_INFLOW
+        if self._device is not None:
+            self._device.wall_pressure(self.sides.buf_walls, self.sides.x_mid)
+            return
         K.wall_pressure(P.S, P.kind, P.pid, g.cells(), (g.wall_idx, self.n_wall),
                         (self.h, self.g, self.rho0, self.b_eos), (P.SW, P.kind_w, P.pid_w),
                         (self.sides.buf_walls, self.sides.x_mid), (g.fluid_idx, self.n_fluid), g.col_wet)
@@ -366,6 +373,10 @@ class WCSPH2D(Views, Shoreline):
         t = self.terms if terms else self._conservative
         # the correction's refresh and the no-slip walls are flags of the compiled code (1 or None)
         flags = (1 if t.kgc is not None and kgc_update else None, 1 if self.wall_viscosity else None)
+        if self._device is not None:
+            self._device.pair_loop(t, flags, (self.h, self.mass, self.g, self.c0), (dt, span, euler),
+                                   self.contact_args())
+            return
         K.force_and_update(P.S, P.kind, P.pid, g.fluid_idx, self.n_fluid, P.SW, P.kind_w, P.pid_w,
                            self._stats, g.cells(), (self.h, self.mass, self.g, self.c0), (dt, span, euler),
                            t, flags, self.contact_args())
@@ -432,7 +443,7 @@ class WCSPH2D(Views, Shoreline):
                  or not 0.8 <= dt / prev <= 1.25)
         span = dt if euler else prev + dt
         kgc_update = self.steps % self.kgc_every == 0
-        threaded = numba.get_num_threads() > 1
+        threaded = numba.get_num_threads() > 1 and self._device is None
         if threaded:
             chunksize = numba.set_parallel_chunksize(1)
         self._pair_loop(dt, span, euler, kgc_update)
@@ -443,7 +454,8 @@ class WCSPH2D(Views, Shoreline):
             K.bed_friction(P.S, P.kind, self.grid.fluid_idx, self.n_fluid, dt, self._gn2, self.dx,
                            self.grid.x0, self._fric_cols, self._bed_x0, self._bed_dx, self._bed_z)
         self._update_numax()
-        self._vmax, self._amax = K.max_stats(self._stats, self.n_fluid)
+        self._vmax, self._amax = (K.max_stats(self._stats, self.n_fluid) if self._device is None
+                                  else self._device.max_stats(self.n_fluid))
         self.speed_max = max(self.speed_max, self._vmax)
         self._since_euler = 0 if euler else self._since_euler + 1
         self._dt_prev = dt
@@ -501,75 +513,15 @@ class WCSPH2D(Views, Shoreline):
         P.deleted = 0
         self.settled = duration
 
-    # ------------------------------------------------------------------ checkpoints
-    def state_dict(self):
-        """The full state as named arrays, for a checkpoint: resuming from it continues bit for bit."""
-        return {**self.particles.state(), "steps": self.steps, "since_euler": self._since_euler,
-                "time": self.time, "dt_prev": np.nan if self._dt_prev is None else self._dt_prev,
-                "vmax": self._vmax, "amax": self._amax, "speed_max": self.speed_max,
-                **self.sides.state()}
-
     def _update_numax(self):
         """The largest particle viscosity of the mixing-length model (its step limit)."""
         if self.terms.eddy is not None:
             P = self.particles
-            self._numax = float(np.max(P.S[K.NUT, :P.n_used], initial=self.terms.eddy[1]))
+            if self._device is not None:
+                self._numax = max(self._device.max_nut(P.n_used), float(self.terms.eddy[1]))
+            else:
+                self._numax = float(np.max(P.S[K.NUT, :P.n_used], initial=self.terms.eddy[1]))
 
-    def load_state(self, state):
-        """Continue from ``state_dict``'s arrays (or a checkpoint of the older layout, "counts" and "scalars")."""
-        if "counts" in state:
-            state = {**state, **legacy_state(state)}
-        self.particles.load(state)
-        self.steps, self._since_euler = int(state["steps"]), int(state["since_euler"])
-        self.time, self._vmax, self._amax = float(state["time"]), float(state["vmax"]), float(state["amax"])
-        self.speed_max = float(state.get("speed_max", self._vmax))
-        self._update_numax()
-        dtp = float(state["dt_prev"])
-        self._dt_prev = None if math.isnan(dtp) else dtp
-        self.sides.load(state)
-        self._sort_from_state()
-        if self.sides.sides and not bool(int(state.get("dirty", 1))):
-            # the saved model's buffers hold the hydrostatic p of set_buffers, not the p the
-            # sort derives from their density: restore them (and the walls that see them)
-            self.sides.restore_buffers()
-            self._wall_pressure()
-
-    def check(self):
-        """Raise BlowUp naming time, place and quantity: NaN, a particle through a wall or the bed, density out of range."""
-        P = self.particles
-        lo, hi = self.density_range
-        i, code = K.check_state(P.S, P.kind, P.n_used, self.x_start, self.x_end, not self._open[0],
-                                not self._open[1],
-                                self._bed_x0, self._bed_dx, self._bed_z, 0.5 * self.dx,
-                                lo * self.rho0, hi * self.rho0)
-        if code == K.OK:
-            return
-        x, z = float(P.S[K.X, i]), float(P.S[K.Z, i])
-        quantity = {K.NOT_FINITE: "state", K.LEFT_WALL: "x", K.RIGHT_WALL: "x", K.BED: "z",
-                    K.DENSITY: "rho"}[code]
-        detail = {
-            K.NOT_FINITE: f"x = {x!r}, z = {z!r}, u = {P.S[K.U, i]!r}, w = {P.S[K.W, i]!r}, "
-                          f"rho = {P.S[K.RHO, i]!r}",
-            K.LEFT_WALL: f"x = {x:.6g} m < x_start = {self.x_start:g} m",
-            K.RIGHT_WALL: f"x = {x:.6g} m > x_end = {self.x_end:g} m",
-            K.BED: f"z = {z:.6g} m below the bed z_b = "
-                   f"{K.bed_at(x, self._bed_x0, self._bed_dx, self._bed_z):.6g} m",
-            K.DENSITY: f"rho = {P.S[K.RHO, i]:.6g} kg/m^3 outside [{lo * self.rho0:g}, {hi * self.rho0:g}]",
-        }[code]
-        raise BlowUp(f"near field blew up at t = {self.time:.6g} s, x = {x:.6g} m, z = {z:.6g} m: "
-                     f"particle {int(P.pid[i])} {K.CHECK_NAMES[code]} ({detail})",
-                     time=self.time, x=x, z=z, quantity=quantity)
-
-
-def legacy_state(state):
-    """The named scalars of a checkpoint whose counters and scalars were two unnamed arrays."""
-    counts = [int(v) for v in state["counts"]]
-    sc = [float(v) for v in state["scalars"]]
-    out = dict(zip(("n_used", "created", "deleted", "steps", "since_euler"), counts[:5]))
-    out["dirty"] = counts[5] if len(counts) > 5 else 1
-    out.update(zip(("time", "dt_prev", "vmax", "amax"), sc[:4]))
-    out["speed_max"] = sc[4] if len(sc) > 4 else sc[2]
-    return out
 
 
 def lattice_moment(h, dx):

@@ -35,12 +35,37 @@ import numpy as np
 from . import kernels as K
 
 
+class Mirrored:
+    """An array attribute of ``Particles`` or ``CellGrid`` whose current copy a device may hold.
+
+    Reading it while the device holds the current state copies the device's arrays back
+    first (``CudaBackend.to_host``); with no device it is a plain attribute.
+    """
+
+    def __set_name__(self, owner, name):
+        self.key = "_m_" + name
+
+    def __get__(self, obj, objtype=None):
+        if obj is None:
+            return self
+        dev = obj.__dict__.get("_device")
+        if dev is not None and dev.resident:
+            dev.to_host()
+        return obj.__dict__[self.key]
+
+    def __set__(self, obj, value):
+        obj.__dict__[self.key] = value
+
+
 class CapacityError(RuntimeError):
     """More particles requested than the fixed capacity holds."""
 
 
 class Particles:
     """Fixed-capacity particle arrays (see the module docstring for the invariants)."""
+
+    S, SW, kind, kind_w, pid, pid_w = (Mirrored() for _ in range(6))
+    _device = None  # a device backend holding the current copy (``sph.device``), or None
 
     def __init__(self, capacity):
         capacity = int(capacity)

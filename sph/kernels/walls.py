@@ -12,7 +12,7 @@ from .pointwise import cell_of, kernel_w, tait_density
 
 
 # ---------------------------------------------------------------- walls (Adami et al. 2012)
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def wall_pressure(S, kind, pid, grid, walls, consts, work, buffers, moving, col_wet):
     """Pressure and density of every wall particle, extrapolated from the fluid (Adami et al. 2012).
 
@@ -35,15 +35,15 @@ def wall_pressure(S, kind, pid, grid, walls, consts, work, buffers, moving, col_
     the time (the coupled flagship's first 2 s, before the wave reaches the beach: the wall
     pass 8.5 -> 6.8 s of 58 s, one thread).
     """
-    cell_start, gx0, gz0, inv_cs, ncx, ncz, reach = grid
-    wall_idx, nw = walls
-    h, g, rho0, b_eos = consts
-    SW, kind_w, pid_w = work
-    buf_walls, mid = buffers
+    wet_columns(S[X], moving, grid, col_wet)
+    wall_gather(S, kind, pid, grid, walls, consts, work, buffers, col_wet)
+
+
+@njit(cache=True)
+def wet_columns(x, moving, grid, col_wet):
+    """``col_wet`` (ncx + 1) of ``wall_pressure``: the cell columns holding a moving particle, cumulated."""
     fluid_idx, nf = moving
-    supp2 = 4.0 * h * h
-    x = S[X]
-    z = S[Z]
+    gx0, inv_cs, ncx = grid[1], grid[3], grid[4]
     for c in range(ncx + 1):
         col_wet[c] = 0
     for t in range(nf):
@@ -51,6 +51,20 @@ def wall_pressure(S, kind, pid, grid, walls, consts, work, buffers, moving, col_
         col_wet[1 + (0 if ix < 0 else (ncx - 1 if ix >= ncx else ix))] = 1
     for c in range(ncx):
         col_wet[c + 1] += col_wet[c]
+
+
+@njit(cache=True, parallel=True)
+def wall_gather(S, kind, pid, grid, walls, consts, work, buffers, col_wet):
+    """The gather of ``wall_pressure`` over the wall particles ``walls`` = (wall_idx, nw) (a
+    device thread runs it for one: ``sph.device``), given ``wet_columns``' col_wet."""
+    cell_start, gx0, gz0, inv_cs, ncx, ncz, reach = grid
+    wall_idx, nw = walls
+    h, g, rho0, b_eos = consts
+    SW, kind_w, pid_w = work
+    buf_walls, mid = buffers
+    supp2 = 4.0 * h * h
+    x = S[X]
+    z = S[Z]
     for t in prange(nw):
         a = wall_idx[t]
         xa = x[a]

@@ -74,7 +74,7 @@ NEARFIELD_KEYS = ["x", "dx", "top", "density", "viscosity", "viscosity.model",
                   "density_diffusion.model", "density_diffusion.delta", "smoothing_ratio",
                   "kernel_gradient_correction", "kernel_gradient_correction.det_min",
                   "sound_speed", "cfl", "layers", "buffer_layers", "slip", "column_spacing", "settle",
-                  "friction", "friction.model", "friction.n"]
+                  "friction", "friction.model", "friction.n", "backend"]
 CONTRACT_KEYS = (
     ["name", "description", "duration", "gravity",
      "bed", "bed.points", "bed.bumps", "bed.bumps.center", "bed.bumps.half_width",
