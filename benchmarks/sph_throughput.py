@@ -62,14 +62,14 @@ TERMS = {
 }
 
 
-def build(n_fluid, drop=None, all_off=False, terms=None):
+def build(n_fluid, drop=None, all_off=False, terms=None, backend="cpu"):
     dx = A * np.sqrt(2.0 / n_fluid)
     dx = 4.0 * A / round(4.0 * A / dx)  # whole columns
     kw = {} if all_off else {k: f() for k, f in TERMS.items() if k != drop}
     kw.update({k: f() for k, f in (terms or {}).items()})
     t0 = time.perf_counter()
     m = WCSPH2D(0.0, 4.0 * A, dx, surface=lambda x: np.where(x < A, 2.0 * A, -1.0), top=3.0 * A,
-                wall_viscosity=False, **kw)
+                wall_viscosity=False, backend=backend, **kw)
     setup = time.perf_counter() - t0
     t0 = time.perf_counter()
     m.step(m.max_dt())
