@@ -325,11 +325,14 @@ def report_nearfield(scene, model):
     elif fric is not None and far_fric is not None and fric["n"] != far_fric["n"]:
         lines.append(f"  WARNING: Manning n differs between the far field ({far_fric['n']:g}) and the "
                      f"near field ({fric['n']:g}) on one bed")
-    if spec.get("backend", "cpu") == "cuda":
-        from sph.device import device_status  # present: building the model found it (cases.nearfield)
-        lines.append(f"  backend: cuda on {device_status()[1]}")
+    from sph.device import device_status
+    ok, what = device_status()
+    if spec.get("backend", "cpu") == "cuda":  # present: building the model found it (cases.nearfield)
+        lines.append(f"  backend: cuda on {what}")
     else:
-        lines.append("  backend: cpu (numba on this machine's cores; nearfield.backend = \"cuda\" for a GPU)")
+        lines.append("  backend: cpu (numba on this machine's cores); "
+                     + (f"a CUDA device is here, {what}: nearfield.backend = \"cuda\" runs on it" if ok
+                        else "no CUDA device here"))
     lines.append("numerics (the stabilisation WCSPH needs; the defaults are the same for every scene):")
     for key, src in spec["numerics"].items():
         what = key.replace("_", " ")

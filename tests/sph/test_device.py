@@ -153,3 +153,19 @@ def test_every_kernel_compiles_to_ptx():
         assert all(".entry" in text for _, text in ptx)
         names |= {n for n, _ in ptx}
     assert {"pair_step", "walls", "count_cells", "scatter", "scan_chunks", "pressure"} <= names
+
+
+def test_check_names_the_backend_and_the_device():
+    from sph.device import device_status
+    r = subprocess.run([sys.executable, "-m", "cases", "check", "sph_still_tank"], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    line = [ln for ln in r.stdout.splitlines() if "backend:" in ln]
+    assert len(line) == 1 and "backend: cpu" in line[0]
+    assert ("no CUDA device here" in line[0]) != device_status()[0]
+    # under the simulator a device is present, and a scene asking for it is checked on it
+    env = dict(os.environ, NUMBA_ENABLE_CUDASIM="1")
+    r = subprocess.run([sys.executable, "-m", "cases", "check", "sph_still_tank", "--set",
+                        'nearfield.backend="cuda"'], capture_output=True, text=True, timeout=300, env=env)
+    assert r.returncode == 0, r.stderr
+    assert "backend: cuda on numba's CUDA simulator" in r.stdout
