@@ -1,25 +1,27 @@
 """The near field's step on a CUDA device, through numba.cuda (``WCSPH2D(backend="cuda")``).
 
 What runs on the device: the neighbour sort, the wall pass, the pair loop with every term
-and the update, the step's statistics. The per-particle code is the CPU kernels' own: a
-device thread runs ``kernels.pairs.force_and_update`` over its one moving particle and
-``kernels.walls.wall_gather`` over its one wall particle, compiled a second time (with
+and the update, the bed friction, the step's statistics. The per-particle code is the CPU
+kernels' own: a device thread runs ``kernels.pairs.force_and_update`` over its one moving
+particle, ``kernels.walls.wall_gather`` over its one wall particle and
+``kernels.friction.friction_apply`` over its one particle, compiled a second time (with
 every ``@njit`` helper they call) as CUDA device functions (``device_twin``), so the two
 backends cannot drift apart. Each term pattern compiles its own pair kernel, the terms
 frozen into it (an absent term is a None constant, its branch pruned as on the CPU).
 
 The sort is a counting sort as the CPU's: cells counted with atomics, an inclusive scan
-(``CudaBackend.scan``), each particle placed in its cell, then each cell's particles put back in their
-order of the work arrays, so the sorted order is the CPU's, not the atomics' (the fluid's
-sums run in the same order on both and agree to the last bit).
+(``CudaBackend.scan``), each particle placed in its cell, then each cell's particles put
+back in their order of the work arrays, so the sorted order is the CPU's, not the
+atomics': the pair sums run in the same order on both. The bed friction's column sums
+are atomics (their order, and so their last bit, is the device's).
 
 Particles stay on the device between steps. The host copies (``Particles.S``, ...,
 ``CellGrid.fluid_idx``, ...) are ``Mirrored``: the first read of one after a device step
 copies the device's arrays back, and the next device step copies the host's up again (a
 host reader may have written). So everything that reads particles on the host (the open
-sides' buffers, the bed friction, gauges, snapshots, the state check) works unchanged; a
-scene with open sides or bed friction crosses to the host every step (those parts run on
-the CPU), a scene with walls only at its gauges' and snapshots' times.
+sides' buffers, gauges, snapshots, the state check) works unchanged; a scene with open
+or coupled sides crosses to the host every step (the buffers run on the CPU), a scene
+with walls only (bed friction included) at its gauges' and snapshots' times.
 
 Tested without a GPU under numba's CUDA simulator (``NUMBA_ENABLE_CUDASIM=1``:
 ``tests/sph/test_device.py`` runs the same small scenes on both backends) and, where the
@@ -33,7 +35,9 @@ import numpy as np
 from numba import cuda
 from numba.core.registry import CPUDispatcher
 
-from .layout import FREE, WALL, P, PR, IRHO, RHO, X, Z, NUT
+from .layout import FLUID, FREE, WALL, P, PR, IRHO, RHO, U, W, X, Z, NUT
+from .kernels.friction import COUNT, NBED, SU, SW_, TOP, friction_apply
+from .kernels.pointwise import bed_at
 from .kernels.pairs import force_and_update
 from .kernels.pointwise import cell_of, tait_pressure
 from .kernels.walls import wall_gather
@@ -227,7 +231,43 @@ def _kernels():
             for r in range(row0, row1):
                 cuda.atomic.max(out, r - row0, A[r, t])
 
-    _K.update(scan_chunks=scan_chunks, scan_add=scan_add, fill=fill, count_cells=count_cells, place=place,
+    bed_d = device_twin(bed_at)
+    apply_d = device_twin(friction_apply)
+
+    @cuda.jit
+    def friction_zero(cols):
+        i = cuda.grid(1)
+        if i < cols.shape[1]:
+            cols[TOP, i] = -math.inf
+            for r in (SU, SW_, COUNT, NBED):
+                cols[r, i] = 0.0
+
+    @cuda.jit
+    def friction_columns(S, kind, fluid_idx, nf, dx, x0, cols, bed_x0, bed_dx, bed_z):
+        # kernels.friction.friction_columns with atomics (the sums' order is the atomics')
+        t = cuda.grid(1)
+        if t < nf:
+            a = fluid_idx[t]
+            if kind[a] == FLUID:
+                xa = S[X, a]
+                za = S[Z, a]
+                i = min(max(int((xa - x0) / dx), 0), cols.shape[1] - 1)
+                cuda.atomic.max(cols, (TOP, i), za)
+                cuda.atomic.add(cols, (SU, i), S[U, a])
+                cuda.atomic.add(cols, (SW_, i), S[W, a])
+                cuda.atomic.add(cols, (COUNT, i), 1.0)
+                if za - bed_d(xa, bed_x0, bed_dx, bed_z) < dx:
+                    cuda.atomic.add(cols, (NBED, i), 1.0)
+
+    @cuda.jit
+    def friction(S, kind, fluid_idx, nf, law, dx, x0, cols, bed_x0, bed_dx, bed_z):
+        # thread t: the CPU's kernels.friction.friction_apply over the one moving particle t
+        t = cuda.grid(1)
+        if t < nf:
+            apply_d(S, kind, (fluid_idx[t:t + 1], 1), law, dx, x0, cols, (bed_x0, bed_dx, bed_z))
+
+    _K.update(friction_zero=friction_zero, friction_columns=friction_columns, friction=friction,
+              scan_chunks=scan_chunks, scan_add=scan_add, fill=fill, count_cells=count_cells, place=place,
               order_cells=order_cells, scatter=scatter, lists=lists, pressure=pressure,
               wet_columns=wet_columns, walls=walls, row_max=row_max)
     return _K
@@ -297,6 +337,7 @@ class CudaBackend:
         self.d["stats"] = self._empty((2, cap), np.float64)
         self.d["contact_top"] = self._to_device(np.ascontiguousarray(model._contact_top))
         self.d["bed_z"] = self._to_device(np.ascontiguousarray(model._bed_z, dtype=np.float64))
+        self.d["fric_cols"] = self._to_device(model._fric_cols)
         self._sums = {}
         self.resident = True  # the device holds the current state (the host's copy is the same now)
         self.stale = False    # the host may have written since the last upload
@@ -413,6 +454,18 @@ class CudaBackend:
                      (G.x0, G.z0, G.inv_cs, G.ncx, G.ncz, G.reach), tuple(float(c) for c in consts), step,
                      d["contact_top"], d["bed_z"],
                      (float(ct.distance), float(ct.bed_x0), float(ct.bed_dx), float(ct.x_left), float(ct.x_right)))
+
+    def bed_friction(self, dt, gn2):
+        """``kernels.bed_friction`` on the device (its column sums by atomics: agree to round-off)."""
+        self.to_device()
+        m, d, k, go = self.model, self.d, self.k, self._launch
+        cols = d["fric_cols"]
+        bed = (float(m._bed_x0), float(m._bed_dx), d["bed_z"])
+        go(k["friction_zero"], cols.shape[1], cols)
+        go(k["friction_columns"], m.n_fluid, d["S"], d["kind"], d["fluid_idx"], m.n_fluid, m.dx, m.grid.x0, cols,
+           *bed)
+        go(k["friction"], m.n_fluid, d["S"], d["kind"], d["fluid_idx"], m.n_fluid, (float(dt), float(gn2)), m.dx,
+           m.grid.x0, cols, *bed)
 
     def _row_max(self, A, rows, n):
         out = self._to_device(np.zeros(rows[1] - rows[0]))

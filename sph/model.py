@@ -450,7 +450,9 @@ class WCSPH2D(Views, Shoreline, Checkpoints):
         if threaded:
             numba.set_parallel_chunksize(chunksize)
         self._sort(P.n_used)
-        if self._gn2 is not None:
+        if self._gn2 is not None and self._device is not None:
+            self._device.bed_friction(dt, self._gn2)
+        elif self._gn2 is not None:
             K.bed_friction(P.S, P.kind, self.grid.fluid_idx, self.n_fluid, dt, self._gn2, self.dx,
                            self.grid.x0, self._fric_cols, self._bed_x0, self._bed_dx, self._bed_z)
         self._update_numax()

@@ -27,6 +27,17 @@ TOP, SU, SW_, COUNT, NBED = 0, 1, 2, 3, 4  # rows of the per-column work array
 @njit(cache=True)
 def bed_friction(S, kind, fluid_idx, n_fluid, dt, gn2, dx, x0, cols, bed_x0, bed_dx, bed_z):
     """Apply Manning bed friction (g n^2 = ``gn2``) over dt; ``cols``: work array (5, columns of dx from x0)."""
+    bed = (bed_x0, bed_dx, bed_z)
+    friction_columns(S, kind, (fluid_idx, n_fluid), dx, x0, cols, bed)
+    friction_apply(S, kind, (fluid_idx, n_fluid), (dt, gn2), dx, x0, cols, bed)
+
+
+@njit(cache=True)
+def friction_columns(S, kind, moving, dx, x0, cols, bed):
+    """Per column of dx from x0: its highest fluid particle, the sums of u and w, the count, the
+    count within dx of the bed (``moving`` = (fluid_idx, n_fluid), ``bed`` the bed table)."""
+    fluid_idx, n_fluid = moving
+    bed_x0, bed_dx, bed_z = bed
     ncol = cols.shape[1]
     for i in range(ncol):
         cols[TOP, i] = -math.inf
@@ -49,6 +60,17 @@ def bed_friction(S, kind, fluid_idx, n_fluid, dt, gn2, dx, x0, cols, bed_x0, bed
         cols[COUNT, i] += 1.0
         if za - bed_at(xa, bed_x0, bed_dx, bed_z) < dx:
             cols[NBED, i] += 1.0
+
+
+@njit(cache=True)
+def friction_apply(S, kind, moving, law, dx, x0, cols, bed):
+    """Each moving particle within dx of the bed takes its share of its column's loss
+    (``law`` = (dt, g n^2); a device thread runs it for one particle: ``sph.device``)."""
+    fluid_idx, n_fluid = moving
+    dt, gn2 = law
+    bed_x0, bed_dx, bed_z = bed
+    ncol = cols.shape[1]
+    inv = 1.0 / dx
     for t in range(n_fluid):
         a = fluid_idx[t]
         if kind[a] != FLUID:

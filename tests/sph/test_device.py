@@ -34,7 +34,11 @@ SCRIPT = textwrap.dedent("""
                                             density_diffusion=sph.DensityDiffusionFourtakas(0.1), backend=b),
         "dam_break": lambda b: sph.WCSPH2D(0, 0.3, 0.02, surface=dam, viscosity=sph.ViscosityBreaking(0.02, 0.1),
                                            density_diffusion=sph.DensityDiffusionAntuono(0.1),
-                                           kernel_gradient_correction=sph.KernelGradientCorrection(), backend=b),
+                                           kernel_gradient_correction=sph.KernelGradientCorrection(),
+                                           friction=sph.BedFrictionManning(0.02), backend=b),
+        "no_slip_tank": lambda b: sph.WCSPH2D(0, 0.2, 0.02, surface=0.1, viscosity=sph.ViscosityLaminar(1e-3),
+                                              density_diffusion=sph.DensityDiffusionMolteni(0.1),
+                                              wall_viscosity=True, backend=b),
         "open_channel": lambda b: sph.WCSPH2D(0, 0.3, 0.02, surface=0.1, velocity=0.2,
                                               viscosity=sph.ViscosityMixingLength(0.004, alpha=0.02),
                                               density_diffusion=sph.DensityDiffusionFourtakas(0.1),
@@ -71,7 +75,7 @@ def simulated():
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
-@pytest.mark.parametrize("name", ["still_tank", "dam_break", "open_channel"])
+@pytest.mark.parametrize("name", ["still_tank", "dam_break", "no_slip_tank", "open_channel"])
 def test_simulated_device_agrees_with_cpu(simulated, name):
     r = simulated[name]
     assert r["n"][0] == r["n"][1] > 0
@@ -84,8 +88,8 @@ def test_simulated_device_agrees_with_cpu(simulated, name):
 
 
 def test_walls_only_scene_stays_on_the_device(simulated):
-    # three steps of a tank with walls only cross to the host never; the open sides and the
-    # bed friction of the channel read the particles on the host every step
+    # three steps of a tank with walls only (and the dam break's bed friction) cross to the
+    # host never; the open sides of the channel read the particles on the host every step
     assert simulated["still_tank"]["transfers"] == 0
     assert simulated["dam_break"]["transfers"] == 0
     assert simulated["open_channel"]["transfers"] >= 3
@@ -142,7 +146,8 @@ def test_every_kernel_compiles_to_ptx():
                 dict(viscosity=sph.ViscosityBreaking(0.02, 0.1), density_diffusion=sph.DensityDiffusionAntuono(0.1),
                      kernel_gradient_correction=sph.KernelGradientCorrection()),
                 dict(viscosity=sph.ViscosityMixingLength(0.003), density_diffusion=sph.DensityDiffusionMolteni(0.1)),
-                dict(viscosity=sph.ViscosityLaminar(1e-3), wall_viscosity=False), {}]
+                dict(viscosity=sph.ViscosityLaminar(1e-3), wall_viscosity=False,
+                     friction=sph.BedFrictionManning(0.01)), {}]
     names = set()
     for kw in patterns:
         m = sph.WCSPH2D(0, 0.3, 0.02, surface=dam, **kw)
@@ -152,7 +157,7 @@ def test_every_kernel_compiles_to_ptx():
         ptx = m._device.ptx()
         assert all(".entry" in text for _, text in ptx)
         names |= {n for n, _ in ptx}
-    assert {"pair_step", "walls", "count_cells", "scatter", "scan_chunks", "pressure"} <= names
+    assert {"pair_step", "walls", "count_cells", "scatter", "scan_chunks", "pressure", "friction"} <= names
 
 
 def test_check_names_the_backend_and_the_device():
