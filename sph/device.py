@@ -17,8 +17,8 @@ are atomics (their order, and so their last bit, is the device's).
 
 Particles stay on the device between steps. The host copies (``Particles.S``, ...,
 ``CellGrid.fluid_idx``, ...) are ``Mirrored``: the first read of one after a device step
-copies the device's arrays back, and the next device step copies the host's up again (a
-host reader may have written). So everything that reads particles on the host (the open
+copies that array back, and the next device step copies it up again (a host reader may
+have written). So everything that reads particles on the host (the open
 sides' buffers, gauges, snapshots, the state check) works unchanged; a scene with open
 or coupled sides crosses to the host every step (the buffers run on the CPU), a scene
 with walls only (bed friction included) at its gauges' and snapshots' times.
@@ -328,8 +328,8 @@ class CudaBackend:
         self.what = what
         self.model = model
         P, G = model.particles, model.grid
-        self.owners = [(P, n) for n in self.PARTICLE_ARRAYS] + [(G, n) for n in self.GRID_ARRAYS]
-        self.d = {n: self._to_device(_host(o, n)) for o, n in self.owners}
+        self.owner = {**{n: P for n in self.PARTICLE_ARRAYS}, **{n: G for n in self.GRID_ARRAYS}}
+        self.d = {n: self._to_device(_host(o, n)) for n, o in self.owner.items()}
         cap = P.capacity
         ncell = G.ncx * G.ncz
         for name, shape in (("cellw", cap), ("inv", cap), ("flags", cap), ("cursor", ncell + 1)):
@@ -339,12 +339,14 @@ class CudaBackend:
         self.d["bed_z"] = self._to_device(np.ascontiguousarray(model._bed_z, dtype=np.float64))
         self.d["fric_cols"] = self._to_device(model._fric_cols)
         self._sums = {}
-        self.resident = True  # the device holds the current state (the host's copy is the same now)
-        self.stale = False    # the host may have written since the last upload
+        # the arrays whose current copy is the device's (a host read copies it back), and
+        # those the host may have written since (the next device pass copies them up)
+        self.on_device = set()
+        self.host_written = set()
         P._device = self
         G._device = self
         self.k = _kernels()
-        self.transfers = 0  # host <-> device copies of the whole state (each way counts one)
+        self.transfers = 0  # host <-> device copies of an array (each way counts one)
 
     # ------------------------------------------------------------ transfers, launches
     def _to_device(self, a):
@@ -364,24 +366,23 @@ class CudaBackend:
         """The PTX of every kernel launched so far (compile only): [(kernel name, PTX text)]."""
         return [(k.py_func.__name__, cuda.compile_ptx(k.py_func, sig, cc=cc)[0]) for k, sig in self.launches]
 
-    def to_host(self):
-        """Copy the state back to the host's arrays (a host reader asked for one)."""
-        self.resident = False
-        if self.compile_only:
-            return
-        for o, n in self.owners:
-            self.d[n].copy_to_host(_host(o, n))
-        self.stale = True
-        self.transfers += 1
+    def to_host(self, name):
+        """Copy array ``name`` back to the host (a host reader asked for it)."""
+        self.on_device.discard(name)
+        self.host_written.add(name)
+        if not self.compile_only:
+            self.d[name].copy_to_host(_host(self.owner[name], name))
+            self.transfers += 1
 
     def to_device(self):
-        """Before a device pass: the host's arrays up again if a host reader held them."""
-        if self.stale and not self.compile_only:
-            for o, n in self.owners:
-                self.d[n].copy_to_device(_host(o, n))
-            self.stale = False
-            self.transfers += 1
-        self.resident = True
+        """Before a device pass: the arrays a host reader held go up again; then the device's
+        copy of every mirrored array is the current one."""
+        for name in self.host_written:
+            if not self.compile_only:
+                self.d[name].copy_to_device(_host(self.owner[name], name))
+                self.transfers += 1
+        self.host_written.clear()
+        self.on_device.update(self.owner)
 
     def _scalar(self, name, i):
         if self.compile_only:

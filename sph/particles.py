@@ -38,19 +38,21 @@ from . import kernels as K
 class Mirrored:
     """An array attribute of ``Particles`` or ``CellGrid`` whose current copy a device may hold.
 
-    Reading it while the device holds the current state copies the device's arrays back
-    first (``CudaBackend.to_host``); with no device it is a plain attribute.
+    Reading it while the device holds its current copy copies that array back first
+    (``CudaBackend.to_host``; the next device pass copies it up again, since a reader
+    may write); with no device it is a plain attribute.
     """
 
     def __set_name__(self, owner, name):
+        self.name = name
         self.key = "_m_" + name
 
     def __get__(self, obj, objtype=None):
         if obj is None:
             return self
         dev = obj.__dict__.get("_device")
-        if dev is not None and dev.resident:
-            dev.to_host()
+        if dev is not None and self.name in dev.on_device:
+            dev.to_host(self.name)
         return obj.__dict__[self.key]
 
     def __set__(self, obj, value):
