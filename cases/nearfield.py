@@ -275,7 +275,16 @@ def numerics_summary(spec, model, scene=None):
                                                          else "derived")}
     out["smoothing_length"] = {"value": model.h, "source": f"smoothing_ratio {spec['smoothing_ratio']:g} dx"}
     out["cfl"] = {"value": spec["cfl"], "source": "scene or default 0.2"}
+    if model._device is not None:
+        out["backend"] = {"value": "cuda", "source": model._device.what}
+    else:
+        out["backend"] = {"value": "cpu", "source": f"numba, {numba_threads()} thread(s)"}
     return out
+
+
+def numba_threads():
+    import numba
+    return numba.get_num_threads()
 
 
 def numerics_warnings(spec):

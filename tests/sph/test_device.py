@@ -174,3 +174,11 @@ def test_check_names_the_backend_and_the_device():
                         'nearfield.backend="cuda"'], capture_output=True, text=True, timeout=300, env=env)
     assert r.returncode == 0, r.stderr
     assert "backend: cuda on numba's CUDA simulator" in r.stdout
+
+
+def test_summary_names_the_backend():
+    from cases.nearfield import build_nearfield, numerics_summary, settings
+    from cases.scene import load_scene
+    scene = load_scene("sph_still_tank", [("nearfield.dx", 0.05)])
+    out = numerics_summary(settings(scene), build_nearfield(scene), scene)
+    assert out["backend"]["value"] == "cpu" and "thread" in out["backend"]["source"]
