@@ -54,10 +54,11 @@ class Checkpoints:
         """Raise BlowUp naming time, place and quantity: NaN, a particle through a wall or the bed, density out of range."""
         P = self.particles
         lo, hi = self.density_range
-        i, code = K.check_state(P.S, P.kind, P.n_used, self.x_start, self.x_end, not self._open[0],
-                                not self._open[1],
-                                self._bed_x0, self._bed_dx, self._bed_z, 0.5 * self.dx,
-                                lo * self.rho0, hi * self.rho0)
+        args = (self.x_start, self.x_end, not self._open[0], not self._open[1], self._bed_x0, self._bed_dx,
+                self._bed_z, 0.5 * self.dx, lo * self.rho0, hi * self.rho0)
+        if self._device is not None and self._device.state_ok(args):
+            return  # checked on the device; a failure is read and named on the host below
+        i, code = K.check_state(P.S, P.kind, P.n_used, *args)
         if code == K.OK:
             return
         x, z = float(P.S[K.X, i]), float(P.S[K.Z, i])

@@ -39,7 +39,7 @@ from .layout import FLUID, FREE, WALL, P, PR, IRHO, RHO, U, W, X, Z, NUT
 from .kernels.friction import COUNT, NBED, SU, SW_, TOP, friction_apply
 from .kernels.pointwise import bed_at
 from .kernels.pairs import force_and_update
-from .kernels.pointwise import cell_of, tait_pressure
+from .kernels.pointwise import cell_of, check_state, tait_pressure
 from .kernels.walls import wall_gather
 from .terms import PairTerms
 
@@ -266,7 +266,19 @@ def _kernels():
         if t < nf:
             apply_d(S, kind, (fluid_idx[t:t + 1], 1), law, dx, x0, cols, (bed_x0, bed_dx, bed_z))
 
-    _K.update(friction_zero=friction_zero, friction_columns=friction_columns, friction=friction,
+    check_d = device_twin(check_state)
+
+    @cuda.jit
+    def first_bad(S, kind, n, limits, bed_z, bad):
+        # thread t: the CPU's kernels.check_state over the one slot t; bad[0] = the lowest failing slot
+        t = cuda.grid(1)
+        if t < n:
+            x_left, x_right, wall_left, wall_right, bed_x0, bed_dx, tol, rho_lo, rho_hi = limits
+            if check_d(S[:, t:t + 1], kind[t:t + 1], 1, x_left, x_right, wall_left, wall_right, bed_x0, bed_dx,
+                       bed_z, tol, rho_lo, rho_hi)[0] >= 0:
+                cuda.atomic.min(bad, 0, t)
+
+    _K.update(first_bad=first_bad, friction_zero=friction_zero, friction_columns=friction_columns, friction=friction,
               scan_chunks=scan_chunks, scan_add=scan_add, fill=fill, count_cells=count_cells, place=place,
               order_cells=order_cells, scatter=scatter, lists=lists, pressure=pressure,
               wet_columns=wet_columns, walls=walls, row_max=row_max)
@@ -467,6 +479,19 @@ class CudaBackend:
            *bed)
         go(k["friction"], m.n_fluid, d["S"], d["kind"], d["fluid_idx"], m.n_fluid, (float(dt), float(gn2)), m.dx,
            m.grid.x0, cols, *bed)
+
+    def state_ok(self, limits):
+        """``kernels.check_state`` on the device: True when every particle passes (nothing crosses to
+        the host), False when one fails or the host holds the current state (the host check runs)."""
+        if "S" not in self.on_device:
+            return False
+        n = self.model.particles.n_used
+        bad = self._to_device(np.full(1, n, np.int64))
+        x_left, x_right, wall_left, wall_right, bed_x0, bed_dx, _, tol, rho_lo, rho_hi = limits
+        self._launch(self.k["first_bad"], n, self.d["S"], self.d["kind"], n,
+                     (float(x_left), float(x_right), bool(wall_left), bool(wall_right), float(bed_x0),
+                      float(bed_dx), float(tol), float(rho_lo), float(rho_hi)), self.d["bed_z"], bad)
+        return not self.compile_only and int(bad.copy_to_host()[0]) == n
 
     def _row_max(self, A, rows, n):
         out = self._to_device(np.zeros(rows[1] - rows[0]))

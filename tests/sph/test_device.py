@@ -53,16 +53,25 @@ SCRIPT = textwrap.dedent("""
             m = make(b)
             for _ in range(3):
                 m.step(m.max_dt())
+                m.check()  # as the run loop does, every step: on the device
             # the walls-only scenes never read the particles on the host between steps
             transfers = m._device.transfers if b == "cuda" else 0
-            m.check()
             P = m.particles
             runs[b] = (P.S[:K.NV_WORK, :P.n_used].copy(), P.pid[:P.n_used].copy(), m.n_fluid, m.time, transfers)
-        (a, pa, na, ta, _), (c, pc, nc, tc, tr) = runs["cpu"], runs["cuda"]
+            # a density out of range on the device: named as on the CPU
+            P.S[K.RHO, P.kind[:P.n_used].tolist().index(K.FLUID)] = 2000.0
+            if b == "cuda":
+                m._device.to_device()
+            try:
+                m.check()
+                runs[b] += ("no error",)
+            except sph.BlowUp as e:
+                runs[b] += (str(e),)
+        (a, pa, na, ta, _, ea), (c, pc, nc, tc, tr, ec) = runs["cpu"], runs["cuda"]
         scale = np.maximum(np.max(np.abs(a), axis=1, keepdims=True), 1e-30)
         out[name] = {"n": [int(na), int(nc)], "same_order": bool(np.array_equal(pa, pc)),
                      "rel": float(np.max(np.abs(a - c) / scale)) if a.shape == c.shape else None,
-                     "time": [ta, tc], "transfers": tr, "moved": float(np.max(np.abs(a[1] - a[0])))}
+                     "time": [ta, tc], "transfers": tr, "errors": [ea, ec]}
     print(json.dumps(out))
 """)
 
@@ -85,6 +94,8 @@ def test_simulated_device_agrees_with_cpu(simulated, name):
     # operations per particle in double precision stay far below 1e-12
     assert r["rel"] is not None and r["rel"] <= 1e-12
     assert r["time"][0] == r["time"][1]
+    # the state check runs on the device and names a failure as the CPU's does
+    assert "density out of range" in r["errors"][0] and r["errors"][0] == r["errors"][1]
 
 
 def test_walls_only_scene_stays_on_the_device(simulated):
@@ -154,10 +165,12 @@ def test_every_kernel_compiles_to_ptx():
         m._device = CudaBackend(m, compile_only=True)
         m.step(m.max_dt())
         m.step(m.max_dt())
+        m.check()
         ptx = m._device.ptx()
         assert all(".entry" in text for _, text in ptx)
         names |= {n for n, _ in ptx}
-    assert {"pair_step", "walls", "count_cells", "scatter", "scan_chunks", "pressure", "friction"} <= names
+    assert {"pair_step", "walls", "count_cells", "scatter", "scan_chunks", "pressure", "friction",
+            "first_bad"} <= names
 
 
 def test_check_names_the_backend_and_the_device():
