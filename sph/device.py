@@ -18,10 +18,11 @@ are atomics (their order, and so their last bit, is the device's).
 Particles stay on the device between steps. The host copies (``Particles.S``, ...,
 ``CellGrid.fluid_idx``, ...) are ``Mirrored``: the first read of one after a device step
 copies that array back, and the next device step copies it up again (a host reader may
-have written). So everything that reads particles on the host (the open
-sides' buffers, gauges, snapshots, the state check) works unchanged; a scene with open
-or coupled sides crosses to the host every step (the buffers run on the CPU), a scene
-with walls only (bed friction included) at its gauges' and snapshots' times.
+have written). So everything that reads particles on the host (the open sides' buffers,
+gauges, the runup rules, snapshots, checkpoints) works unchanged. The state check runs
+on the device (``CudaBackend.state_ok``: 8 bytes a step come back). A scene with open or
+coupled sides, gauges or a shoreline copies the arrays those read across every step; one
+with walls only (bed friction included) at its snapshots' times.
 
 Tested without a GPU under numba's CUDA simulator (``NUMBA_ENABLE_CUDASIM=1``:
 ``tests/sph/test_device.py`` runs the same small scenes on both backends) and, where the
