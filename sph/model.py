@@ -492,7 +492,6 @@ class WCSPH2D(Views, Shoreline, Checkpoints):
             raise ValueError("settle: a wave side generates its wave from t = 0; settle a model "
                              "with wall, open, discharge, level or external sides only")
         tau = 0.1 * duration if damping_time is None else float(damping_time)
-        S = self.particles.S
         self.sides.settling = True
         try:
             while self.time < duration - 1e-12:
@@ -500,11 +499,13 @@ class WCSPH2D(Views, Shoreline, Checkpoints):
                 self.step(dt)
                 f = self.fluid()
                 k = math.exp(-dt / tau)
+                S = self.particles.S  # read after the step (a device backend copies it back)
                 for row in (K.U, K.W, K.U1, K.W1):
                     S[row, f] *= k
         finally:
             self.sides.settling = False
         P = self.particles
+        S = P.S
         self.time = 0.0
         self.steps = 0
         self._since_euler = 0

@@ -46,6 +46,11 @@ SCRIPT = textwrap.dedent("""
                                               right=sph.OpenBoundary("level", level=0.1),
                                               friction=sph.BedFrictionManning(0.02), backend=b),
     }
+    def settled(b):
+        m = sph.WCSPH2D(0, 0.2, 0.02, surface=0.1, viscosity=sph.ViscosityArtificial(0.02), backend=b)
+        m.settle(2.5 * m.max_dt())  # three damped steps, then the clock restarts
+        return m
+    SCENES["settled_tank"] = settled
     out = {}
     for name, make in SCENES.items():
         runs = {}
@@ -84,7 +89,7 @@ def simulated():
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
-@pytest.mark.parametrize("name", ["still_tank", "dam_break", "no_slip_tank", "open_channel"])
+@pytest.mark.parametrize("name", ["still_tank", "dam_break", "no_slip_tank", "open_channel", "settled_tank"])
 def test_simulated_device_agrees_with_cpu(simulated, name):
     r = simulated[name]
     assert r["n"][0] == r["n"][1] > 0
