@@ -252,7 +252,8 @@ def _kernels():
             if kind[a] == FLUID:
                 xa = S[X, a]
                 za = S[Z, a]
-                i = min(max(int((xa - x0) / dx), 0), cols.shape[1] - 1)
+                inv = 1.0 / dx  # the column as the CPU's: times 1/dx, not over dx
+                i = min(max(int((xa - x0) * inv), 0), cols.shape[1] - 1)
                 cuda.atomic.max(cols, (TOP, i), za)
                 cuda.atomic.add(cols, (SU, i), S[U, a])
                 cuda.atomic.add(cols, (SW_, i), S[W, a])
@@ -291,7 +292,7 @@ _STEP = {}
 
 def step_kernel(terms, moment, walls):
     """The pair loop's kernel of one term pattern: ``terms`` (``PairTerms``) and the two flags
-    frozen in, one thread per moving particle running ``kernels.pairs.advance``."""
+    frozen in, one thread per moving particle running ``kernels.pairs.force_and_update`` over it."""
     values = tuple(_frozen(v) for v in terms)
     key = (values, moment, walls)
     if key in _STEP:
